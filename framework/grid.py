@@ -1,0 +1,278 @@
+"""The joint grid and the hypersurface of constraints B (paper eqs. 13-15, Fig. 7).
+
+``B`` has shape ``(L+1)^m``; the paper stores 1 for forbidden, 0 for allowed (eq. 15).
+In memory we keep ``free = (B == 0)`` as a bool array.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from framework.errors import TripodError
+from framework.mechanisms import JointSpace, Mechanism, Planar3RPR
+from framework.workpiece import Workpiece
+
+#: bump when the builder's output could change, so no stale cache is ever served
+BUILDER_VERSION = 3
+
+
+@dataclass(frozen=True)
+class JointGrid:
+    """Indices ``0..L`` per drive: ``L_j = Lmin + idx/L (Lmax - Lmin)`` (eq. 13)."""
+
+    m: int
+    lmin: float
+    lmax: float
+    L: int
+
+    def __post_init__(self) -> None:
+        if int(self.L) != self.L or self.L < 2:
+            raise TripodError(f"grid.L: must be an integer >= 2 (got {self.L})")
+        if not self.lmin < self.lmax:
+            raise TripodError(f"grid: lmin must be < lmax (got {self.lmin}, {self.lmax})")
+
+    @property
+    def h(self) -> float:
+        """Grid step in length units."""
+        return (self.lmax - self.lmin) / self.L
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        return (self.L + 1,) * self.m
+
+    def lengths(self, idx: np.ndarray) -> np.ndarray:
+        """Eq. 13 (works for fractional indices too)."""
+        return self.lmin + np.asarray(idx, dtype=float) / self.L * (self.lmax - self.lmin)
+
+    def index(self, lengths: np.ndarray) -> np.ndarray:
+        """Fractional index of lengths (inverse of eq. 13)."""
+        return (np.asarray(lengths, dtype=float) - self.lmin) / (self.lmax - self.lmin) * self.L
+
+    def all_lengths(self) -> np.ndarray:
+        """Lengths of every cell, ``((L+1)^m, m)`` in C order."""
+        g = self.lengths(np.arange(self.L + 1))
+        return np.stack(np.meshgrid(*([g] * self.m), indexing="ij"), axis=-1).reshape(-1, self.m)
+
+
+@dataclass
+class GridResult:
+    """B with the statistics of its build."""
+
+    free: np.ndarray  # bool (L+1)^m, True = allowed
+    grid: JointGrid
+    #: cells with 0, 1 and 2+ FK poses in the aspect (None when the mechanism has no FK)
+    pose_counts: tuple[int, int, int] | None
+    build_seconds: float
+    cached: bool = False
+    key: str = ""
+    meta: dict = field(default_factory=dict)
+
+    @property
+    def B(self) -> np.ndarray:
+        """The paper's convention: 1 forbidden, 0 allowed (eq. 15)."""
+        return (~self.free).astype(np.uint8)
+
+    def stats(self) -> dict:
+        out = {
+            "cells": int(self.free.size),
+            "allowed": int(self.free.sum()),
+            "allowed_fraction": float(self.free.mean()),
+            "build_seconds": 0.0 if self.cached else float(self.build_seconds),
+            "cached": bool(self.cached),
+            "L": self.grid.L,
+            "m": self.grid.m,
+            "h": self.grid.h,
+            "key": self.key,
+        }
+        if self.pose_counts is not None:
+            out["poses_0"], out["poses_1"], out["poses_2plus"] = (int(c) for c in self.pose_counts)
+        return out
+
+
+# --- builders ----------------------------------------------------------------------------
+
+
+def _counts(count: np.ndarray) -> tuple[int, int, int]:
+    c = np.bincount(np.minimum(count.ravel(), 2), minlength=3)
+    return int(c[0]), int(c[1]), int(c[2])
+
+
+def build_free(
+    mech: Mechanism,
+    grid: JointGrid,
+    workpiece: Workpiece | None,
+    clearance: float,
+    joint_forbidden: np.ndarray | None = None,
+) -> tuple[np.ndarray, tuple[int, int, int] | None]:
+    """The production builder: vectorised / compiled, same cells as ``faithful_free``."""
+    if isinstance(mech, JointSpace):
+        free = np.ones(grid.shape, dtype=bool)
+        if joint_forbidden is not None:
+            free &= ~joint_forbidden
+        return free, None
+    if isinstance(mech, Planar3RPR):
+        from framework import kernels
+
+        A, ext, R, D, pad = _workpiece_args(workpiece, clearance)
+        lo, hi = mech.phi_bounds_rad
+        free, count = kernels.build_3rpr(
+            grid.L, grid.lmin, grid.lmax, mech.theta, mech.r, mech.jmin, float(mech.aspect),
+            lo, hi, A, *ext, R, D, pad,
+        )
+        return free.view(bool), _counts(count)
+    return _build_generic(mech, grid, workpiece, clearance)
+
+
+def _workpiece_args(workpiece: Workpiece | None, clearance: float):
+    if workpiece is None or clearance <= 0 or not workpiece.A.any():
+        return np.zeros((2, 2), dtype=np.bool_), (0.0, 1.0, 0.0, 1.0), 0.0, np.zeros((1, 1)), 0
+    D, pad = workpiece.padded_distance(clearance)
+    return workpiece.A, workpiece.extent, float(clearance), D, pad
+
+
+def clearance_blocked(workpiece: Workpiece | None, clearance: float, xy: np.ndarray) -> np.ndarray:
+    """Eqs. 9-11 for many points: True where a forbidden pixel is closer than the clearance."""
+    from framework import kernels
+
+    xy = np.ascontiguousarray(np.asarray(xy, dtype=float).reshape(-1, 2))
+    A, ext, R, D, pad = _workpiece_args(workpiece, clearance)
+    if R <= 0:
+        return np.zeros(len(xy), dtype=bool)
+    return kernels.blocked_points(xy, A, *ext, R, D, pad)
+
+
+def _build_generic(mech, grid, workpiece, clearance, chunk: int = 1 << 18):
+    """Any mechanism with ``fk_all``: batched FK, conservative over the aspect's poses."""
+    lengths = grid.all_lengths()
+    free = np.zeros(len(lengths), dtype=bool)
+    count = np.zeros(len(lengths), dtype=np.int64)
+    for s in range(0, len(lengths), chunk):
+        poses, valid = mech.fk_all(lengths[s : s + chunk])
+        safe_p = np.nan_to_num(poses)
+        asp = valid & mech.in_aspect(safe_p)
+        ok = mech.in_workspace(safe_p)
+        if workpiece is not None and clearance > 0:
+            ok &= ~clearance_blocked(workpiece, clearance, mech.tool_xy(safe_p)).reshape(ok.shape)
+        count[s : s + chunk] = asp.sum(axis=1)
+        free[s : s + chunk] = (count[s : s + chunk] > 0) & np.all(~asp | ok, axis=1)
+    return free.reshape(grid.shape), _counts(count)
+
+
+def faithful_free(
+    mech: Mechanism, grid: JointGrid, workpiece: Workpiece | None, clearance: float
+) -> tuple[np.ndarray, tuple[int, int, int]]:
+    """Paper Fig. 7, cell by cell in plain Python: the correctness reference (small L only).
+
+    For every cell: lengths (eq. 13) -> FK -> the poses of the aspect; the cell is forbidden
+    (eq. 15) if there is none, or if one of them leaves the workspace, or has a forbidden
+    pixel of A closer than R (eqs. 9-11, scanning only the eq. 9 window).
+    """
+    free = np.zeros(grid.shape, dtype=bool)
+    counts = [0, 0, 0]
+    for idx in np.ndindex(*grid.shape):
+        lengths = np.array([[grid.lmin + i / grid.L * (grid.lmax - grid.lmin) for i in idx]])
+        poses, valid = mech.fk_all(lengths)
+        n_aspect, ok = 0, True
+        for s in range(poses.shape[1]):
+            if not valid[0, s]:
+                continue
+            pose = poses[0, s]
+            if not mech.in_aspect(pose):
+                continue
+            n_aspect += 1
+            if not mech.in_workspace(pose):
+                ok = False
+            elif workpiece is not None and clearance > 0 and _faithful_blocked(workpiece, clearance, *mech.tool_xy(pose)):
+                ok = False
+        counts[min(n_aspect, 2)] += 1
+        free[idx] = n_aspect > 0 and ok
+    return free, tuple(counts)
+
+
+def _faithful_blocked(wp: Workpiece, R: float, x: float, y: float) -> bool:
+    """Eq. 9 bounds the pixel window, eqs. 10-11 test each pixel in it."""
+    xmin, xmax, ymin, ymax = wp.extent
+    M, N = wp.A.shape[0] - 1, wp.A.shape[1] - 1
+    dx, dy = (xmax - xmin) / M, (ymax - ymin) / N
+    mlo, mhi = max(math.floor((x - R - xmin) / dx) - 1, 0), min(math.ceil((x + R - xmin) / dx) + 1, M)
+    nlo, nhi = max(math.floor((y - R - ymin) / dy) - 1, 0), min(math.ceil((y + R - ymin) / dy) + 1, N)
+    for m in range(mlo, mhi + 1):
+        px = xmin + m / M * (xmax - xmin)
+        for n in range(nlo, nhi + 1):
+            if wp.A[m, n]:
+                py = ymin + n / N * (ymax - ymin)
+                if math.hypot(x - px, y - py) < R:
+                    return True
+    return False
+
+
+# --- cache ---------------------------------------------------------------------------------
+
+
+def cache_dir() -> Path:
+    """``$TRIPOD_CACHE`` or ``~/.cache/tripod``."""
+    return Path(os.environ.get("TRIPOD_CACHE", Path.home() / ".cache" / "tripod"))
+
+
+def grid_key(
+    mech: Mechanism,
+    grid: JointGrid,
+    workpiece: Workpiece | None,
+    clearance: float,
+    joint_forbidden: np.ndarray | None,
+) -> str:
+    """A hash of everything B depends on, including the builder's version."""
+    h = hashlib.sha256()
+    h.update(json.dumps({"kind": mech.kind, "params": mech.params(), "L": grid.L,
+                         "clearance": float(clearance), "builder": BUILDER_VERSION},
+                        sort_keys=True).encode())
+    if workpiece is not None:
+        h.update(workpiece.digest().encode())
+    if joint_forbidden is not None:
+        h.update(np.packbits(joint_forbidden).tobytes())
+    return h.hexdigest()[:20]
+
+
+def build_grid(
+    mech: Mechanism,
+    L: int,
+    workpiece: Workpiece | None = None,
+    clearance: float = 0.0,
+    joint_forbidden: np.ndarray | None = None,
+    use_cache: bool = True,
+) -> GridResult:
+    """B for a scene, loaded from the on-disk cache when it was built before."""
+    lo, hi = mech.joint_limits()
+    grid = JointGrid(mech.m, float(lo.min()), float(hi.max()), int(L))
+    key = grid_key(mech, grid, workpiece, clearance, joint_forbidden)
+    path = cache_dir() / f"B-{key}.npz"
+    if use_cache and path.exists():
+        try:
+            with np.load(path) as z:
+                free = np.unpackbits(z["packed"], count=int(np.prod(grid.shape))).reshape(grid.shape).astype(bool)
+                pc = tuple(int(c) for c in z["pose_counts"]) if z["pose_counts"].size else None
+                secs = float(z["build_seconds"])
+            return GridResult(free, grid, pc, secs, cached=True, key=key)
+        except Exception:
+            pass  # a damaged cache entry is rebuilt
+    t0 = time.perf_counter()
+    free, pc = build_free(mech, grid, workpiece, clearance, joint_forbidden)
+    secs = time.perf_counter() - t0
+    if use_cache:
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            tmp = path.with_suffix(f".{os.getpid()}.tmp.npz")
+            np.savez_compressed(tmp, packed=np.packbits(free), build_seconds=secs,
+                                pose_counts=np.array(pc if pc else [], dtype=np.int64))
+            os.replace(tmp, path)
+        except OSError:
+            pass  # a read-only cache is not an error
+    return GridResult(free, grid, pc, secs, cached=False, key=key)

@@ -1,0 +1,195 @@
+"""Scene files (YAML) -> a validated ``SceneSpec`` -> a ``Problem``.
+
+See ``experiments/scenes/default.yaml`` for the keys. Relative file paths are resolved
+against the scene file's folder.
+"""
+
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+from typing import Annotated, Literal
+
+import numpy as np
+from pydantic import Field, field_validator, model_validator
+
+from framework.errors import TripodError, did_you_mean
+from framework.mechanisms import JointSpace, Mechanism, Planar3RPR
+from framework.schema import Strict, load_yaml, validate
+from framework.workpiece import Workpiece, load_matrix, rasterize_shapes, shapes_mask
+
+MECHANISM_KINDS = ("planar_3rpr", "joint_space")
+
+
+class Planar3RPRSpec(Strict):
+    kind: Literal["planar_3rpr"]
+    theta: float = 1.0
+    r: float = 0.4
+    lmin: float = 0.30
+    lmax: float = 1.30
+    jmin: float = Field(0.5, ge=0)
+    aspect: Literal[1, -1] = 1
+    phi_range: tuple[float, float] | None = (0.0, 90.0)
+
+    def build(self) -> Mechanism:
+        return Planar3RPR(self.theta, self.r, self.lmin, self.lmax, self.jmin, self.aspect, self.phi_range)
+
+
+class JointSpaceSpec(Strict):
+    kind: Literal["joint_space"]
+    m: int = Field(2, ge=1, le=6)
+    lmin: float = 0.0
+    lmax: float = 100.0
+
+    def build(self) -> Mechanism:
+        return JointSpace(self.m, self.lmin, self.lmax)
+
+
+class WorkpieceSpec(Strict):
+    extent: tuple[float, float, float, float]
+    size: tuple[int, int] | None = None
+    shapes: list[dict] | None = None
+    file: str | None = None
+    threshold: float = Field(128.0, ge=0, le=256)
+
+    @model_validator(mode="after")
+    def _one_source(self):
+        if (self.shapes is None) == (self.file is None):
+            raise ValueError("give exactly one of 'shapes' or 'file'")
+        if self.shapes is not None and self.size is None:
+            raise ValueError("'shapes' need 'size' (pixels along x and y)")
+        return self
+
+
+class ForbiddenSpec(Strict):
+    shapes: list[dict] | None = None
+    file: str | None = None
+    threshold: float = Field(128.0, ge=0, le=256)
+
+    @model_validator(mode="after")
+    def _one_source(self):
+        if self.shapes is not None and self.file is not None:
+            raise ValueError("give 'shapes' or 'file', not both")
+        return self
+
+
+class GridSpec(Strict):
+    L: int = Field(128, ge=2)
+
+
+class EndpointSpec(Strict):
+    pose: list[float] | None = None
+    lengths: list[float] | None = None
+    index: list[int] | None = None
+
+    @model_validator(mode="after")
+    def _one(self):
+        given = [k for k in ("pose", "lengths", "index") if getattr(self, k) is not None]
+        if len(given) != 1:
+            raise ValueError("give exactly one of 'pose', 'lengths' or 'index'")
+        return self
+
+
+class SceneSpec(Strict):
+    name: str | None = None
+    mechanism: Annotated[Planar3RPRSpec | JointSpaceSpec, Field(discriminator="kind")]
+    workpiece: WorkpieceSpec | None = None
+    forbidden: ForbiddenSpec | None = None
+    clearance: float = Field(0.0, ge=0)
+    grid: GridSpec = GridSpec()
+    start: EndpointSpec
+    goal: EndpointSpec
+    alpha: float = Field(0.001, ge=0)
+    vmax: float = Field(0.05, gt=0)
+
+    @field_validator("mechanism", mode="before")
+    @classmethod
+    def _kind(cls, v):
+        if isinstance(v, dict):
+            kind = v.get("kind")
+            if kind is None:
+                raise ValueError(f"mechanism needs a 'kind' (one of {', '.join(MECHANISM_KINDS)})")
+            if kind not in MECHANISM_KINDS:
+                raise ValueError(
+                    f"unknown mechanism kind '{kind}'{did_you_mean(kind, MECHANISM_KINDS)}; known: {', '.join(MECHANISM_KINDS)}"
+                )
+        return v
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        if self.mechanism.lmin >= self.mechanism.lmax:
+            raise ValueError(f"mechanism: lmin must be < lmax (got lmin={self.mechanism.lmin}, lmax={self.mechanism.lmax})")
+        if self.mechanism.kind == "joint_space":
+            if self.workpiece is not None:
+                raise ValueError("a joint_space scene takes 'forbidden', not 'workpiece'")
+            for end in ("start", "goal"):
+                if getattr(self, end).pose is not None:
+                    raise ValueError(f"{end}: a joint_space scene has no poses; use 'lengths' or 'index'")
+        elif self.forbidden is not None:
+            raise ValueError("'forbidden' is for joint_space scenes; a planar_3rpr scene takes 'workpiece'")
+        return self
+
+
+def load_scene_dict(path: str | Path) -> dict:
+    return load_yaml(path)
+
+
+def parse_scene(data: dict, source: str = "scene") -> SceneSpec:
+    return validate(SceneSpec, data, source)
+
+
+def load_scene(path: str | Path, overrides: dict | None = None) -> tuple[SceneSpec, Path]:
+    """Read and validate a scene file; ``overrides`` are dotted keys (``{"grid.L": 64}``)."""
+    path = Path(path)
+    data = load_yaml(path)
+    if overrides:
+        data = apply_overrides(data if isinstance(data, dict) else {}, overrides, str(path))
+    return parse_scene(data, str(path)), path.parent
+
+
+def apply_overrides(data: dict, overrides: dict, source: str) -> dict:
+    """Set dotted keys (``grid.L``) in a copy of a scene mapping."""
+    data = copy.deepcopy(data)
+    for key, value in overrides.items():
+        node = data
+        parts = key.split(".")
+        for p in parts[:-1]:
+            if not isinstance(node.get(p, {}), dict):
+                raise TripodError(f"{source}: cannot set '{key}': '{p}' is not a mapping")
+            node = node.setdefault(p, {})
+        node[parts[-1]] = value
+    return data
+
+
+def build_workpiece(spec: WorkpieceSpec, base: Path) -> Workpiece:
+    ext = spec.extent
+    if spec.shapes is not None:
+        A = rasterize_shapes(spec.shapes, ext, spec.size)
+    else:
+        A = load_matrix(base / spec.file, "workpiece.file", spec.threshold)
+        if A.ndim != 2 or min(A.shape) < 2:
+            raise TripodError(f"workpiece.file: {base / spec.file} must hold a 2-D matrix of at least 2x2 (got shape {A.shape})")
+        if spec.size is not None and tuple(A.shape) != tuple(spec.size):
+            raise TripodError(
+                f"workpiece.file: {base / spec.file} has {A.shape[0]}x{A.shape[1]} pixels but workpiece.size says {spec.size[0]}x{spec.size[1]}"
+            )
+    return Workpiece(A, ext)
+
+
+def joint_forbidden_mask(spec: ForbiddenSpec | None, mech: Mechanism, L: int, base: Path) -> np.ndarray | None:
+    """Forbidden cells of a joint_space scene: grid points inside a shape, or a file over the grid."""
+    if spec is None:
+        return None
+    from framework.grid import JointGrid
+
+    grid = JointGrid(mech.m, mech.lmin, mech.lmax, L)
+    if spec.shapes is not None:
+        return shapes_mask(spec.shapes, grid.all_lengths(), where="forbidden.shapes").reshape(grid.shape)
+    if spec.file is not None:
+        arr = load_matrix(base / spec.file, "forbidden.file", spec.threshold)
+        if arr.shape != grid.shape:
+            raise TripodError(
+                f"forbidden.file: {base / spec.file} has shape {arr.shape}, but the joint grid at L={L} is {grid.shape}"
+            )
+        return arr
+    return None

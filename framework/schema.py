@@ -1,0 +1,98 @@
+"""Validation helpers shared by the scene and sweep schemas (pydantic v2).
+
+Every error names the file, the key path and the bad value, with a close-match suggestion
+for misspelt keys.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import yaml
+from pydantic import BaseModel, ConfigDict, ValidationError
+
+from framework.errors import TripodError, did_you_mean
+
+
+class Strict(BaseModel):
+    """Base model: unknown keys are errors."""
+
+    model_config = ConfigDict(extra="forbid", arbitrary_types_allowed=True)
+
+
+def _vocabulary(model: type[BaseModel], seen: set | None = None) -> set[str]:
+    """Every field name reachable from ``model`` (for 'did you mean' on unknown keys)."""
+    import typing
+
+    seen = seen if seen is not None else set()
+    if model in seen:
+        return set()
+    seen.add(model)
+    names: set[str] = set()
+    for name, f in model.model_fields.items():
+        names.add(f.alias or name)
+        stack = [f.annotation]
+        while stack:
+            t = stack.pop()
+            if isinstance(t, type) and issubclass(t, BaseModel):
+                names |= _vocabulary(t, seen)
+            stack.extend(typing.get_args(t))
+    return names
+
+
+def _loc(loc: tuple) -> str:
+    parts: list[str] = []
+    for p in loc:
+        if isinstance(p, int):
+            parts.append(f"[{p}]")
+        elif "[" in str(p) or "-" in str(p) and not str(p).replace("-", "").isalnum():
+            continue  # pydantic's union-branch labels, not keys of the file
+        else:
+            parts.append(("." if parts else "") + str(p))
+    return "".join(parts) or "(top level)"
+
+
+def format_error(err: ValidationError, model: type[BaseModel], source: str) -> str:
+    """One line per problem (the first few), each naming file, key path and bad value."""
+    vocab = _vocabulary(model)
+    lines = []
+    seen = set()
+    for e in err.errors():
+        loc = tuple(p for p in e["loc"] if not (isinstance(p, str) and (":" in p or "function-" in p or p.startswith(("tagged-union", "union")))))
+        path = _loc(loc)
+        if e["type"] == "extra_forbidden":
+            key = str(loc[-1]) if loc else "?"
+            msg = f"{source}: unknown key '{path}'{did_you_mean(key, vocab)}"
+        elif e["type"] == "missing":
+            msg = f"{source}: missing required key '{path}'"
+        else:
+            text = e["msg"].removeprefix("Value error, ")
+            msg = f"{source}: {path}: {text} (got {e.get('input')!r})"
+        if msg not in seen:
+            seen.add(msg)
+            lines.append(msg)
+    return "; ".join(lines[:3]) + (f" (and {len(lines) - 3} more)" if len(lines) > 3 else "")
+
+
+def validate(model: type[BaseModel], data: Any, source: str):
+    if not isinstance(data, dict):
+        raise TripodError(f"{source}: expected a mapping of keys at the top level (got {type(data).__name__})")
+    try:
+        return model.model_validate(data)
+    except ValidationError as e:
+        raise TripodError(format_error(e, model, source)) from None
+
+
+def load_yaml(path: str | Path) -> Any:
+    path = Path(path)
+    if not path.exists():
+        raise TripodError(f"file not found: {path}")
+    try:
+        with open(path) as f:
+            return yaml.safe_load(f)
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        where = f" line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(e, "problem", None) or str(e).splitlines()[0]
+        raise TripodError(f"{path}:{where}: not valid YAML: {problem}") from None

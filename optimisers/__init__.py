@@ -1,0 +1,1 @@
+"""Refiners, one module each, behind ``optimisers.base.Refiner``."""

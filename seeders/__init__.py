@@ -1,0 +1,1 @@
+"""Initial-trajectory generators (seeders), one module each, behind ``seeders.base.Seeder``."""

@@ -1,0 +1,55 @@
+"""The seeder interface: an initial family of trajectories from C0 to CK."""
+
+from __future__ import annotations
+
+import time
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from framework.problem import Problem
+from framework.trajectory import Trajectory
+
+
+@dataclass
+class SeedResult:
+    """What a seeder produced and what happened on the way.
+
+    ``trajectories`` are point-safe and segment-safe grid trajectories from
+    ``problem.start`` to ``problem.goal``; fewer than asked only with a ``reason``.
+    """
+
+    trajectories: list[Trajectory]
+    attempts: int = 0
+    failures: int = 0
+    seconds: float = 0.0
+    reason: str = ""
+    deterministic: bool = True
+    info: dict = field(default_factory=dict)
+
+
+class Seeder(ABC):
+    """One documented method, ``seed``; parameters are constructor arguments.
+
+    All randomness comes from the ``numpy.random.Generator`` passed in, so a seeder is
+    reproducible from its seed (``deterministic = False`` says where it is not).
+    """
+
+    name: str = "abstract"
+    deterministic: bool = True
+
+    @abstractmethod
+    def seed(self, problem: Problem, n: int, rng: np.random.Generator) -> SeedResult:
+        """Return up to ``n`` distinct safe trajectories from C0 to CK."""
+
+    def __call__(self, problem: Problem, n: int, rng: np.random.Generator) -> SeedResult:
+        """``seed`` with timing and the unreachable case handled uniformly."""
+        t0 = time.perf_counter()
+        if not problem.reachable:
+            res = SeedResult([], reason=problem.unreachable_reason(), deterministic=self.deterministic)
+        else:
+            res = self.seed(problem, n, rng)
+        res.seconds = time.perf_counter() - t0
+        res.deterministic = res.deterministic and self.deterministic
+        return res

@@ -1,0 +1,64 @@
+"""The directed wave: wavefront from CK, random descent from C0 (SPEC section 4)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from framework.problem import Problem
+from framework.trajectory import Trajectory
+from framework.wavefront import neighbour_steps
+from seeders.base import Seeder, SeedResult
+
+
+def descend(problem: Problem, rng: np.random.Generator, dist: np.ndarray | None = None) -> np.ndarray:
+    """One random steepest descent of the distance field from C0 to CK, ``(d + 1, m)`` indices.
+
+    At each step one neighbour whose distance is one less is chosen uniformly at random,
+    so the path has exactly ``d`` unit steps: Chebyshev-optimal on the grid.
+    """
+    dist = problem.dist if dist is None else dist
+    steps = neighbour_steps(problem.m)
+    shape = np.array(dist.shape)
+    cur = np.array(problem.start, dtype=np.int64)
+    d = int(dist[tuple(cur)])
+    path = np.empty((d + 1, problem.m), dtype=np.int64)
+    path[0] = cur
+    for k in range(1, d + 1):
+        nb = cur + steps
+        inside = np.all((nb >= 0) & (nb < shape), axis=1)
+        nb = nb[inside]
+        cand = nb[dist[tuple(nb.T)] == d - k]
+        cur = cand[rng.integers(len(cand))]
+        path[k] = cur
+    return path
+
+
+class WaveSeeder(Seeder):
+    """Directed wave. Every path is Chebyshev-optimal: its length is the lower bound.
+
+    Parameters
+    ----------
+    max_attempts_factor: descents tried per trajectory asked for, to find distinct ones.
+    """
+
+    name = "wave"
+
+    def __init__(self, max_attempts_factor: int = 20) -> None:
+        self.max_attempts_factor = int(max_attempts_factor)
+
+    def seed(self, problem: Problem, n: int, rng: np.random.Generator) -> SeedResult:
+        seen: set[bytes] = set()
+        out: list[Trajectory] = []
+        attempts = 0
+        while len(out) < n and attempts < self.max_attempts_factor * max(n, 1):
+            attempts += 1
+            path = descend(problem, rng)
+            key = path.tobytes()
+            if key in seen:
+                continue
+            seen.add(key)
+            out.append(problem.trajectory(path))
+        reason = ""
+        if len(out) < n:
+            reason = f"only {len(out)} distinct Chebyshev-optimal paths found in {attempts} descents"
+        return SeedResult(out, attempts=attempts, failures=attempts - len(out), reason=reason)
