@@ -120,12 +120,17 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--json", action="store_true")
     c.set_defaults(func=cmd_check)
 
-    try:
-        from framework import cli_more
-    except ImportError:
-        pass
-    else:
-        cli_more.add_commands(sub)
+    import importlib
+
+    # further commands live next to what they drive: run/plan/refine/figures/list, bench
+    for mod in ("framework.cli_more", "framework.bench"):
+        try:
+            module = importlib.import_module(mod)
+        except ModuleNotFoundError as e:
+            if e.name != mod:
+                raise
+            continue
+        module.add_commands(sub)
     return p
 
 
