@@ -1,0 +1,218 @@
+"""The paper's discrete local optimiser (Fig. 8, eqs. 12-16), vectorised over candidate boxes.
+
+At step ``n`` of a pass, the inner point ``C_{n+1}`` of the section ``C_n -> C_{n+1} ->
+C_{n+2}`` may move to any allowed grid point ``C1`` of the index box
+``[min(C_n, C_{n+1}, C_{n+2}), max(...)]`` (eq. 14, fixed at the start of the step). With the
+local objective (eq. 12)
+
+    M = max_j|L_n - L_{n+1}| + max_j|L_{n+2} - L_{n+1}|
+        + alpha (||L_n - L_{n+1}|| + ||L_{n+2} - L_{n+1}||),
+
+every candidate is tried in turn; if its ``M1 < M``, ``C_{n+1}`` moves to it and ``M = M1``
+(ties keep the current point). A pass that changes nothing ends the algorithm (eq. 16);
+repeated consecutive points are dropped at the end.
+
+Why the vectorised scan equals the published loop: ``M1`` depends only on ``C_n``, ``C_{n+2}``
+and ``C1`` (not on where ``C_{n+1}`` currently is), and the loop moves whenever ``M1 < M`` and
+then lowers ``M`` to ``M1``. So once the box has been scanned, ``C_{n+1}`` sits on the first
+candidate (in the loop's scan order, C order over the box) of smallest ``M1`` among the
+acceptable ones if that ``M1`` is below the starting ``M``, and stays put otherwise. The
+vectorised scan computes exactly that with one stable sort; ``refine_reference`` keeps the
+plain loop as the reference of the tests.
+
+``M`` is computed in index units (``M / h``: integer Chebyshev steps plus ``alpha`` times the
+square roots of integer sums of squares), so both versions compare bit-identical numbers.
+Each accepted move lowers ``M`` and ``M`` is exactly the part of the objective (eq. 3) that
+depends on ``C_{n+1}``, so the objective never increases.
+"""
+
+from __future__ import annotations
+
+import itertools
+from typing import Literal
+
+import numpy as np
+
+from framework.errors import TripodError
+from framework.problem import Problem
+from framework.safety import path_safety, points_safe, segments_safe
+from framework.trajectory import Trajectory
+from optimisers.base import RefineResult, Refiner
+
+Mode = Literal["safe", "faithful"]
+MODES = ("safe", "faithful")
+
+
+def local_objective(a: np.ndarray, c: np.ndarray, b: np.ndarray, alpha: float) -> np.ndarray:
+    """Eq. 12 divided by the grid step ``h``, for candidates ``c (..., m)`` between ``a`` and ``b``.
+
+    Integer index arithmetic up to the two square roots, so the value of one candidate does
+    not depend on how many others are computed with it.
+    """
+    da = np.asarray(a, dtype=np.int64) - c
+    db = np.asarray(b, dtype=np.int64) - c
+    cheb = np.abs(da).max(axis=-1) + np.abs(db).max(axis=-1)
+    eucl = np.sqrt((da * da).sum(axis=-1).astype(float)) + np.sqrt((db * db).sum(axis=-1).astype(float))
+    return cheb + alpha * eucl
+
+
+def _box(a: np.ndarray, c: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. 14: the per-coordinate index box of the three points, ``(lo, hi)`` inclusive."""
+    pts = np.stack([a, c, b])
+    return pts.min(axis=0), pts.max(axis=0)
+
+
+def _box_points(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """All grid points of the box in C order (the last coordinate varies fastest), ``(P, m)``."""
+    axes = [np.arange(int(lo_j), int(hi_j) + 1) for lo_j, hi_j in zip(lo, hi, strict=True)]
+    return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(lo))
+
+
+def snap_to_grid(problem: Problem, trajectory: Trajectory) -> tuple[np.ndarray | None, str]:
+    """Grid indices of a trajectory: its own, or its lengths rounded to the nearest grid points.
+
+    Returns ``(idx, note)``; ``idx`` is None (with the reason) when the snapped path is not
+    segment-safe or does not join C0 to CK, since the optimiser must start from a safe path.
+    """
+    if trajectory.idx is not None:
+        return trajectory.idx.astype(np.int64), ""
+    fidx = problem.grid.index(trajectory.lengths)
+    idx = np.clip(np.rint(fidx), 0, problem.grid.L).astype(np.int64)
+    moved = float(np.abs(fidx - idx).max()) if len(idx) else 0.0
+    note = f"input off the grid: snapped to the nearest grid points (largest move {moved:.3g} cells)"
+    pt_ok, seg_ok = path_safety(problem.free, idx)
+    if not (pt_ok.all() and seg_ok.all()):
+        return None, (f"input off the grid and its snap to the grid is not segment-safe "
+                      f"({int((~pt_ok).sum())} unsafe points, {int((~seg_ok).sum())} unsafe segments)")
+    if tuple(idx[0]) != tuple(problem.start) or tuple(idx[-1]) != tuple(problem.goal):
+        return None, "input off the grid and its snap to the grid does not join C0 to CK"
+    return idx, note
+
+
+class DiscreteLocalRefiner(Refiner):
+    """Discrete local optimisation of a grid trajectory (paper Fig. 8, eqs. 12-16).
+
+    Parameters
+    ----------
+    mode: ``"safe"`` (default) also requires both new segments ``C_n -> C1 -> C_{n+2}`` to be
+        segment-safe (SPEC section 3); ``"faithful"`` is the published algorithm, which checks
+        only the point ``C1`` against B (eq. 15). Faithful results are labelled
+        (``info["mode"]``, status ``"faithful (point check only)"``) and their safety is
+        measured and reported, never assumed.
+    max_passes: a guard; the algorithm ends by itself (each pass that changes something lowers
+        the objective, which takes finitely many values on the grid).
+    """
+
+    name = "discrete_local"
+
+    def __init__(self, mode: Mode = "safe", max_passes: int = 10_000) -> None:
+        if mode not in MODES:
+            raise TripodError(f"discrete_local.mode: must be one of {', '.join(MODES)} (got {mode!r})")
+        if int(max_passes) < 1:
+            raise TripodError(f"discrete_local.max_passes: must be >= 1 (got {max_passes})")
+        self.mode = mode
+        self.max_passes = int(max_passes)
+
+    # --- one step, two ways ---------------------------------------------------------------
+
+    def _step_vectorised(self, free: np.ndarray, a: np.ndarray, c: np.ndarray, b: np.ndarray, alpha: float) -> np.ndarray | None:
+        """The new ``C_{n+1}`` of one step (eqs. 12-15) or None; all candidates at once."""
+        lo, hi = _box(a, c, b)
+        cand = _box_points(lo, hi)
+        cand = cand[free[tuple(cand.T)]]  # eq. 15
+        if len(cand) == 0:
+            return None
+        m1 = local_objective(a, cand, b, alpha)
+        better = m1 < local_objective(a, c, b, alpha)
+        if not better.any():
+            return None
+        cand, m1 = cand[better], m1[better]
+        order = np.argsort(m1, kind="stable")  # ties: the loop's scan order
+        cand = cand[order]
+        if self.mode == "safe":
+            n = len(cand)
+            ok = segments_safe(free, np.concatenate([np.broadcast_to(a, cand.shape), cand]),
+                               np.concatenate([cand, np.broadcast_to(b, cand.shape)]))
+            ok = ok[:n] & ok[n:]
+            if not ok.any():
+                return None
+            return cand[int(np.argmax(ok))]
+        return cand[0]
+
+    def _step_loop(self, free: np.ndarray, a: np.ndarray, c: np.ndarray, b: np.ndarray, alpha: float) -> np.ndarray | None:
+        """The published loop, one candidate at a time (the tests' reference)."""
+        lo, hi = _box(a, c, b)
+        M = float(local_objective(a, c, b, alpha))
+        best = None
+        for p in itertools.product(*(range(int(lo_j), int(hi_j) + 1) for lo_j, hi_j in zip(lo, hi, strict=True))):
+            c1 = np.array(p, dtype=np.int64)
+            if not free[p]:  # eq. 15
+                continue
+            m1 = float(local_objective(a, c1, b, alpha))
+            if not m1 < M:
+                continue
+            if self.mode == "safe":
+                if not (segments_safe(free, a, c1)[0] and segments_safe(free, c1, b)[0]):
+                    continue
+            M, best = m1, c1
+        return best
+
+    # --- the algorithm --------------------------------------------------------------------
+
+    def _run(self, problem: Problem, trajectory: Trajectory, vectorised: bool) -> RefineResult:
+        idx, note = snap_to_grid(problem, trajectory)
+        if idx is None:
+            return RefineResult(trajectory, success=False, status=f"input returned unchanged: {note}",
+                                info={"mode": self.mode})
+        step = self._step_vectorised if vectorised else self._step_loop
+        free, alpha = problem.free, problem.alpha
+        C = idx.copy()
+        passes = moves = 0
+        changed = True
+        while changed and passes < self.max_passes:  # eq. 16: stop after a pass without changes
+            changed = False
+            passes += 1
+            for n in range(len(C) - 2):
+                new = step(free, C[n], C[n + 1], C[n + 2], alpha)
+                if new is not None:
+                    C[n + 1] = new
+                    moves += 1
+                    changed = True
+        out = problem.trajectory(C).dedupe()
+        before, after = problem.evaluate(problem.trajectory(idx), continuous=False), problem.evaluate(out, continuous=False)
+        info = {
+            "mode": self.mode,
+            "passes": passes,
+            "moves": moves,
+            "converged": not changed,
+            "objective_before": before["objective"],
+            "objective_after": after["objective"],
+            "point_safe": after["point_safe"],
+            "segment_safe": after["segment_safe"],
+            "unsafe_segments": after["unsafe_segments"],
+        }
+        parts = [] if not note else [note]
+        success = True
+        if self.mode == "faithful":
+            parts.insert(0, "faithful (point check only)")
+            if not after["segment_safe"]:
+                parts.append(f"{after['unsafe_segments']} segment(s) cross forbidden cells")
+        elif not after["segment_safe"]:  # cannot happen from a safe input; never pass it on as a success
+            success = False
+            parts.append("result not segment-safe; input returned unchanged")
+            out = trajectory
+        if changed:
+            parts.append(f"stopped at max_passes={self.max_passes} before a pass without changes")
+        status = "; ".join(parts) if parts else "ok"
+        return RefineResult(out, success=success, status=status, iterations=passes, info=info)
+
+    def refine(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
+        """Run passes of the vectorised scan until one changes nothing (Fig. 8)."""
+        return self._run(problem, trajectory, vectorised=True)
+
+    def refine_reference(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
+        """The same algorithm as the published plain loop over candidates (slow; tests only)."""
+        return self._run(problem, trajectory, vectorised=False)
+
+
+__all__ = ["DiscreteLocalRefiner", "local_objective", "snap_to_grid", "points_safe"]
