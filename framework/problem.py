@@ -247,12 +247,9 @@ def _resolve_endpoint(prob: Problem, ep: EndpointSpec, end: str, forbidden_shape
 def _check_pose(prob: Problem, pose: np.ndarray, what: str) -> None:
     """A pose must satisfy every constraint itself; say which fails and by how much."""
     mech = prob.mechanism
-    if not mech.in_aspect(pose):
-        J = float(mech.jacobian(pose))
-        raise TripodError(f"{what} is outside the workspace: J = {_fmt(J)} is not in the chosen aspect (sign {getattr(mech, 'aspect', 1):+d}) or phi is out of range")
-    for cname, v in mech.workspace_violations(pose).items():
-        if float(v) > 0:
-            raise TripodError(f"{what} is outside the workspace: {cname} fails by {_fmt(float(v))}")
+    failed = [f"{cname} fails by {_fmt(float(v))}" for cname, v in mech.workspace_violations(pose).items() if float(v) > 0]
+    if failed:
+        raise TripodError(f"{what} is outside the workspace: " + "; ".join(failed))
     if prob.workpiece is not None and prob.clearance > 0:
         xy = mech.tool_xy(pose)
         if clearance_blocked(prob.workpiece, prob.clearance, xy)[0]:

@@ -107,18 +107,20 @@ class Planar3RPR(Mechanism):
         Solution order: (root +, phi +), (root +, phi -), (root -, phi +), (root -, phi -).
         """
         lengths = np.asarray(lengths, dtype=float).reshape(-1, 3)
-        sq = lengths**2
-        s = sq.sum(axis=1)
-        q = sq @ U / 3.0
-        qq = (q**2).sum(axis=1)
-        disc = s**2 / 36.0 - qq
+        # written out term by term, in the same order as the compiled B kernel, so both
+        # round identically near the branch points (disc = 0, |cos phi| = 1)
+        s1, s2, s3 = lengths[:, 0] * lengths[:, 0], lengths[:, 1] * lengths[:, 1], lengths[:, 2] * lengths[:, 2]
+        s = s1 + s2 + s3
+        q = np.stack([(s1 * U[0, 0] + s2 * U[1, 0] + s3 * U[2, 0]) / 3.0,
+                      (s1 * U[0, 1] + s2 * U[1, 1] + s3 * U[2, 1]) / 3.0], axis=1)
+        disc = s * s / 36.0 - (q[:, 0] * q[:, 0] + q[:, 1] * q[:, 1])
         root = np.sqrt(np.maximum(disc, 0.0))
         th, r = self.theta, self.r
         poses = np.zeros((len(lengths), 4, 3))
         valid = np.zeros((len(lengths), 4), dtype=bool)
         for k, sign in enumerate((1.0, -1.0)):
             m2 = s / 6.0 + sign * root
-            c = (th**2 + r**2 - m2) / (2 * th * r)
+            c = (th * th + r * r - m2) / (2.0 * th * r)
             ok = (disc >= 0) & (m2 > 0) & (np.abs(c) <= 1.0)
             c = np.clip(c, -1.0, 1.0)
             base_phi = np.arccos(c)
