@@ -14,11 +14,11 @@ import numpy as np
 from pydantic import Field, field_validator, model_validator
 
 from framework.errors import TripodError, did_you_mean
-from framework.mechanisms import JointSpace, Mechanism, Planar3RPR
+from framework.mechanisms import JointSpace, Mechanism, Planar3RPR, TwoRod
 from framework.schema import Strict, load_yaml, validate
 from framework.workpiece import Workpiece, load_matrix, rasterize_shapes, shapes_mask
 
-MECHANISM_KINDS = ("planar_3rpr", "joint_space")
+MECHANISM_KINDS = ("planar_3rpr", "joint_space", "two_rod")
 
 
 class Planar3RPRSpec(Strict):
@@ -43,6 +43,18 @@ class JointSpaceSpec(Strict):
 
     def build(self) -> Mechanism:
         return JointSpace(self.m, self.lmin, self.lmax)
+
+
+class TwoRodSpec(Strict):
+    kind: Literal["two_rod"]
+    d: float = Field(1.0, gt=0)
+    lmin: float = 0.2
+    lmax: float = 1.5
+    jmin: float = Field(0.05, ge=0)
+    aspect: Literal[1, -1] = 1
+
+    def build(self) -> Mechanism:
+        return TwoRod(self.d, self.lmin, self.lmax, self.jmin, self.aspect)
 
 
 class WorkpieceSpec(Strict):
@@ -92,7 +104,7 @@ class EndpointSpec(Strict):
 
 class SceneSpec(Strict):
     name: str | None = None
-    mechanism: Annotated[Planar3RPRSpec | JointSpaceSpec, Field(discriminator="kind")]
+    mechanism: Annotated[Planar3RPRSpec | JointSpaceSpec | TwoRodSpec, Field(discriminator="kind")]
     workpiece: WorkpieceSpec | None = None
     forbidden: ForbiddenSpec | None = None
     clearance: float = Field(0.0, ge=0)
@@ -126,7 +138,7 @@ class SceneSpec(Strict):
                 if getattr(self, end).pose is not None:
                     raise ValueError(f"{end}: a joint_space scene has no poses; use 'lengths' or 'index'")
         elif self.forbidden is not None:
-            raise ValueError("'forbidden' is for joint_space scenes; a planar_3rpr scene takes 'workpiece'")
+            raise ValueError(f"'forbidden' is for joint_space scenes; a {self.mechanism.kind} scene takes 'workpiece'")
         return self
 
 

@@ -69,7 +69,6 @@ class Workpiece:
 
     def clearance(self, xy: np.ndarray) -> np.ndarray:
         """Exact distance from each point ``(..., 2)`` to the nearest forbidden pixel (inf if none)."""
-        from scipy.spatial import cKDTree
 
         xy = np.asarray(xy, dtype=float)
         if len(self.forbidden_points) == 0:

@@ -144,3 +144,14 @@ def test_eq11_pixel_points():
     wp = Workpiece(np.zeros((5, 3), dtype=bool), (0.0, 4.0, -1.0, 1.0))
     x, y = wp.pixel_xy(np.array([0, 4, 2]), np.array([0, 2, 1]))
     assert x.tolist() == [0.0, 4.0, 2.0] and y.tolist() == [-1.0, 1.0, 0.0]
+
+
+def test_two_rod_generic_builder_equals_faithful():
+    from framework.problem import load_problem
+    from tests.conftest import SCENES
+
+    p = load_problem(SCENES / "two_rod.yaml", L=24)
+    fast, c1 = build_free(p.mechanism, p.grid, p.workpiece, p.clearance)
+    ref, c2 = faithful_free(p.mechanism, p.grid, p.workpiece, p.clearance)
+    assert np.array_equal(fast, ref) and c1 == c2
+    assert p.reachable and 0.5 < fast.mean() < 0.95

@@ -82,3 +82,20 @@ def test_workspace_violation_amounts():
 def test_bad_mechanism_parameters(kwargs, word):
     with pytest.raises(TripodError, match=word):
         Planar3RPR(**kwargs)
+
+
+def test_two_rod_fk_is_circle_intersection():
+    from framework.mechanisms import TwoRod
+
+    mech = TwoRod(d=1.2)
+    rng = np.random.default_rng(2)
+    P = np.column_stack([rng.uniform(-1, 1, 500), rng.uniform(0.05, 1, 500)])
+    poses, valid = mech.fk_all(mech.ik(P))
+    assert valid.all()
+    assert np.abs(poses[:, 0] - P).max() < 1e-10  # solution 0 is the y > 0 branch
+    assert np.allclose(poses[:, 1, 1], -P[:, 1])
+    # J = l1 l2 det(dl/dp)
+    p = P[0]
+    e = 1e-6
+    D = np.column_stack([(mech.ik(p + e * u) - mech.ik(p - e * u)) / (2 * e) for u in np.eye(2)])
+    assert mech.jacobian(p) == pytest.approx(np.prod(mech.ik(p)) * np.linalg.det(D), rel=1e-6)
