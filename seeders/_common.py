@@ -1,0 +1,329 @@
+"""Helpers shared by the search-based seeders (genetic, swarm, decomposition).
+
+Everything works on grid cells in index units. The building blocks:
+
+- ``reach_mask``: the allowed cells of the goal's component (``problem.dist >= 0``); a
+  waypoint there can always be joined to C0 and CK by unit steps.
+- ``connect``: a random shortest unit-step path between two cells through a wavefront
+  restricted to a box around them (grown until it succeeds), the repair operator of
+  SPEC section 4 ("reconnecting an unsafe segment through a local search of B").
+- ``shortcut``: greedy farthest-visible simplification with the exact segment check;
+  never lengthens a path (the triangle inequality holds for S_inf and S_2).
+- ``repair``: every unsafe segment of a waypoint sequence replaced by a shortcut
+  ``connect`` path, so the result is point-safe and segment-safe.
+- ``Pool``: distinct safe trajectories with their objective, best first.
+
+All randomness comes from the ``numpy.random.Generator`` passed in.
+"""
+
+from __future__ import annotations
+
+import math
+import weakref
+from collections.abc import Callable, Iterable
+
+import numpy as np
+
+from framework.problem import Problem, nearest_free_cell
+from framework.safety import path_safety, segments_safe
+from framework.trajectory import Trajectory
+from framework.wavefront import distance_field, neighbour_steps
+
+_REACH: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def reach_mask(problem: Problem) -> np.ndarray:
+    """Allowed cells connected to the goal (cached per problem)."""
+    mask = _REACH.get(problem)
+    if mask is None:
+        mask = problem.dist >= 0
+        _REACH[problem] = mask
+    return mask
+
+
+def descend_field(dist: np.ndarray, start: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """A random steepest descent of a wavefront ``dist`` from ``start`` to its source.
+
+    Each step picks uniformly among the neighbours one step closer, so the path is a
+    shortest unit-step path (``dist[start] + 1`` cells).
+    """
+    steps = neighbour_steps(dist.ndim)
+    shape = np.array(dist.shape)
+    cur = np.asarray(start, dtype=np.int64)
+    d = int(dist[tuple(cur)])
+    if d < 0:
+        raise ValueError("start is not connected to the source of the field")
+    path = np.empty((d + 1, dist.ndim), dtype=np.int64)
+    path[0] = cur
+    for k in range(1, d + 1):
+        nb = cur + steps
+        nb = nb[np.all((nb >= 0) & (nb < shape), axis=1)]
+        cand = nb[dist[tuple(nb.T)] == d - k]
+        cur = cand[rng.integers(len(cand))]
+        path[k] = cur
+    return path
+
+
+def connect(
+    problem: Problem,
+    a: np.ndarray,
+    b: np.ndarray,
+    rng: np.random.Generator,
+    margin: int = 3,
+    extra: np.ndarray | None = None,
+) -> np.ndarray | None:
+    """A random shortest unit-step path ``a -> b`` over allowed cells (both ends included).
+
+    The wavefront is run from ``b`` inside the bounding box of ``a``, ``b`` (and the cells
+    ``extra``) widened by ``margin``; the margin doubles until the box holds a path, up to
+    the whole grid. ``None`` only if ``a`` and ``b`` are in different components.
+    """
+    a = np.asarray(a, dtype=np.int64)
+    b = np.asarray(b, dtype=np.int64)
+    if np.array_equal(a, b):
+        return a[None].copy()
+    pts = np.vstack([a, b] if extra is None else [a[None], b[None], np.asarray(extra, dtype=np.int64).reshape(-1, a.size)])
+    shape = np.array(problem.free.shape)
+    lo0, hi0 = pts.min(axis=0), pts.max(axis=0)
+    r = max(int(margin), 1)
+    while True:
+        lo = np.maximum(lo0 - r, 0)
+        hi = np.minimum(hi0 + r, shape - 1)
+        whole = bool(np.all(lo == 0) and np.all(hi == shape - 1))
+        if whole and tuple(b) == tuple(problem.goal):
+            dist = problem.dist
+        else:
+            sl = tuple(slice(int(x), int(y) + 1) for x, y in zip(lo, hi, strict=True))
+            dist = distance_field(problem.free[sl], b - lo)
+        if dist[tuple(a - lo)] >= 0:
+            return descend_field(dist, a - lo, rng) + lo
+        if whole:
+            return None
+        r *= 2
+
+
+def shortcut(free: np.ndarray, path: np.ndarray) -> np.ndarray:
+    """Greedy farthest-visible simplification: from each kept point jump to the farthest
+    later point joined to it by a safe segment (exact check, one batched call per point)."""
+    path = np.asarray(path, dtype=np.int64)
+    if len(path) <= 2:
+        return path
+    out = [0]
+    i = 0
+    last = len(path) - 1
+    while i < last:
+        cand = np.arange(i + 1, last + 1)
+        ok = segments_safe(free, np.repeat(path[i][None], len(cand), axis=0), path[cand])
+        good = cand[ok]
+        # the next point is a unit step (or a safe segment) of a safe path, so good is never empty
+        i = int(good.max()) if len(good) else i + 1
+        out.append(i)
+    return path[out]
+
+
+def dedupe(path: np.ndarray) -> np.ndarray:
+    """Drop repeated consecutive points."""
+    path = np.asarray(path, dtype=np.int64)
+    if len(path) < 2:
+        return path
+    keep = np.ones(len(path), dtype=bool)
+    keep[1:] = np.any(path[1:] != path[:-1], axis=1)
+    return path[keep]
+
+
+def erase_loops(path: np.ndarray) -> np.ndarray:
+    """Cut every cycle: when a point comes back, drop what lies between its two visits."""
+    out: list[np.ndarray] = []
+    where: dict[bytes, int] = {}
+    for p in np.asarray(path, dtype=np.int64):
+        k = p.tobytes()
+        if k in where:
+            cut = where[k]
+            for q in out[cut + 1:]:
+                where.pop(q.tobytes(), None)
+            del out[cut + 1:]
+            continue
+        where[k] = len(out)
+        out.append(p)
+    return np.array(out, dtype=np.int64).reshape(-1, np.asarray(path).shape[1])
+
+
+def merge_collinear(path: np.ndarray) -> np.ndarray:
+    """Merge consecutive segments of the same direction: the joined segment passes through
+    exactly the cells of the two (their common point lies on it), so safety is unchanged."""
+    path = dedupe(path)
+    if len(path) <= 2:
+        return path
+    d = np.diff(path, axis=0)
+    g = np.gcd.reduce(np.abs(d), axis=1)[:, None]
+    u = d // g
+    keep = np.ones(len(path), dtype=bool)
+    keep[1:-1] = np.any(u[1:] != u[:-1], axis=1)
+    return path[keep]
+
+
+def unit_line(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cells ``a .. b`` joined by unit steps along the straight line (a Bresenham in m-D:
+    ``k = max |b - a|`` steps, each coordinate rounded half up, so every step is one of the
+    3^m - 1 neighbour steps)."""
+    a = np.asarray(a, dtype=np.int64)
+    b = np.asarray(b, dtype=np.int64)
+    k = int(np.abs(b - a).max())
+    if k == 0:
+        return a[None].copy()
+    t = np.arange(k + 1)[:, None] / k
+    return np.floor(a + t * (b - a) + 0.5).astype(np.int64)
+
+
+def rasterise(fidx: np.ndarray, L: int) -> np.ndarray:
+    """A chain of unit steps through the cells of fractional index points ``(K, m)``
+    (clipped to the grid): consecutive cells are joined by ``unit_line``."""
+    cells = np.clip(np.floor(np.asarray(fidx, dtype=float) + 0.5), 0, L).astype(np.int64)
+    cells = dedupe(cells)
+    parts = [cells[:1]]
+    for p, q in zip(cells[:-1], cells[1:], strict=True):
+        parts.append(unit_line(p, q)[1:])
+    return np.concatenate(parts)
+
+
+def snap(problem: Problem, pts: np.ndarray) -> np.ndarray:
+    """Round points to cells and move every cell outside the goal's component to the
+    nearest cell inside it (Euclidean, index units)."""
+    reach = reach_mask(problem)
+    fidx = np.asarray(pts, dtype=float).reshape(-1, problem.m)
+    cells = np.clip(np.floor(fidx + 0.5), 0, problem.grid.L).astype(np.int64)
+    bad = ~reach[tuple(cells.T)]
+    for i in np.flatnonzero(bad):
+        cells[i] = nearest_free_cell(reach, fidx[i])
+    return cells
+
+
+def full_path(problem: Problem, inner: np.ndarray) -> np.ndarray:
+    """``C0, inner..., CK`` as one ``(k + 2, m)`` array."""
+    inner = np.asarray(inner, dtype=np.int64).reshape(-1, problem.m)
+    return np.vstack([np.array(problem.start)[None], inner, np.array(problem.goal)[None]])
+
+
+def repair(problem: Problem, path: np.ndarray, rng: np.random.Generator, margin: int = 3,
+           limit: int | None = None) -> np.ndarray:
+    """Replace unsafe segments of a waypoint sequence (cells of the goal's component) by
+    shortcut ``connect`` paths. ``limit`` repairs only that many (the first ones).
+
+    With ``limit=None`` the result is point-safe and segment-safe.
+    """
+    path = dedupe(path)
+    ok = segments_safe(problem.free, path[:-1], path[1:])
+    if ok.all():
+        return path
+    bad = np.flatnonzero(~ok)
+    if limit is not None:
+        bad = bad[:limit]
+    parts: list[np.ndarray] = []
+    prev = 0
+    for s in bad:
+        parts.append(path[prev:s])
+        det = connect(problem, path[s], path[s + 1], rng, margin)
+        if det is None:  # cannot happen inside one component; keep the caller's contract
+            raise RuntimeError(f"cells {path[s].tolist()} and {path[s + 1].tolist()} are not connected")
+        parts.append(shortcut(problem.free, det)[:-1])
+        prev = s + 1
+    parts.append(path[prev:])
+    return dedupe(np.concatenate(parts))
+
+
+def objective_of(problem: Problem, path: np.ndarray) -> float:
+    """F = S_inf + alpha S_2 of a cell path, in length units (paper eq. 3)."""
+    d = np.abs(np.diff(np.asarray(path, dtype=np.int64), axis=0))
+    if not len(d):
+        return 0.0
+    h = problem.grid.h
+    return float(d.max(axis=1).sum() * h + problem.alpha * np.sqrt((d**2).sum(axis=1)).sum() * h)
+
+
+def batch_objective(problem: Problem, paths: list[np.ndarray], penalty: float) -> tuple[np.ndarray, np.ndarray]:
+    """Objective with penalty of many cell paths, all segments in one ``segments_safe`` call.
+
+    Returns ``(F_penalised, n_unsafe)`` per path. Each unsafe segment costs
+    ``penalty * (1 + its Chebyshev length / L)`` drive ranges, so shorter violations rank
+    better and a safe path always beats an unsafe one of similar length.
+    """
+    counts = np.array([len(p) - 1 for p in paths])
+    a = np.concatenate([p[:-1] for p in paths])
+    b = np.concatenate([p[1:] for p in paths])
+    ok = segments_safe(problem.free, a, b)
+    d = np.abs(b - a)
+    cheb = d.max(axis=1)
+    h, L = problem.grid.h, problem.grid.L
+    seg_f = cheb * h + problem.alpha * np.sqrt((d**2).sum(axis=1)) * h
+    span = L * h
+    seg_f = seg_f + np.where(ok, 0.0, penalty * span * (1.0 + cheb / L))
+    starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    F = np.add.reduceat(seg_f, starts)
+    unsafe = np.add.reduceat((~ok).astype(np.int64), starts)
+    empty = counts == 0
+    F[empty] = 0.0
+    unsafe[empty] = 0
+    return F, unsafe
+
+
+class Pool:
+    """Distinct safe cell paths with their objective; ``best(n)`` returns the n lowest."""
+
+    def __init__(self, problem: Problem) -> None:
+        self.problem = problem
+        self._items: dict[bytes, tuple[float, np.ndarray]] = {}
+
+    def __len__(self) -> int:
+        return len(self._items)
+
+    def __contains__(self, path: np.ndarray) -> bool:
+        return np.ascontiguousarray(path, dtype=np.int64).tobytes() in self._items
+
+    def add(self, path: np.ndarray, F: float | None = None, checked: bool = False) -> bool:
+        """Add ``path`` if it is new, starts at C0, ends at CK and is safe (core check)."""
+        path = np.ascontiguousarray(path, dtype=np.int64)
+        key = path.tobytes()
+        if key in self._items:
+            return False
+        p = self.problem
+        if tuple(path[0]) != tuple(p.start) or tuple(path[-1]) != tuple(p.goal):
+            return False
+        if not checked:
+            pt, seg = path_safety(p.free, path)
+            if not (pt.all() and seg.all()):
+                return False
+        self._items[key] = (objective_of(p, path) if F is None else float(F), path)
+        return True
+
+    def first(self, n: int) -> list[np.ndarray]:
+        """The first ``n`` paths added (generation order)."""
+        return [p for _, p in list(self._items.values())[:n]]
+
+    def best(self, n: int) -> list[np.ndarray]:
+        items = list(self._items.values())
+        order = np.argsort(np.array([f for f, _ in items]), kind="stable")
+        return [items[i][1] for i in order[:n]]
+
+
+def fill(pool: Pool, n: int, make: Callable[[], np.ndarray | None], attempts: int) -> int:
+    """Call ``make`` until the pool holds ``n`` paths or ``attempts`` run out; returns tries."""
+    tries = 0
+    while len(pool) < n and tries < attempts:
+        tries += 1
+        path = make()
+        if path is not None:
+            pool.add(path)
+    return tries
+
+
+def to_trajectories(problem: Problem, paths: Iterable[np.ndarray]) -> list[Trajectory]:
+    return [problem.trajectory(p) for p in paths]
+
+
+def shortfall_reason(name: str, got: int, n: int, detail: str) -> str:
+    return "" if got >= n else f"{name}: only {got} distinct safe trajectories of {n} asked ({detail})"
+
+
+def index_scale(problem: Problem, frac: float) -> int:
+    """``frac`` of the grid resolution L, in whole cells (at least 1)."""
+    return max(1, int(math.ceil(frac * problem.grid.L)))

@@ -1,0 +1,173 @@
+"""Particle swarm optimisation over waypoint coordinates (SPEC section 4, ref. [10]).
+
+A particle is ``K`` waypoints between C0 and CK, continuous in index space; it is snapped
+to the grid (rounded) before it is scored. The score is the paper's objective
+F = S_inf + alpha S_2 (eq. 3) of the snapped trajectory plus a penalty for every segment
+that is not segment-safe (SPEC section 3) and for every waypoint outside the goal's
+component. Velocities follow the standard inertia-weight update
+``v <- w v + c1 r1 (pbest - x) + c2 r2 (lbest - x)`` with a ring (local-best) topology by
+default, which keeps the swarm diverse enough to yield several distinct trajectories.
+The best distinct snapped solutions are made safe (unsafe segments reconnected through a
+box-restricted wavefront search of B, see ``seeders._common.repair``), so only safe
+trajectories are returned.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from framework.problem import Problem
+from seeders._common import (
+    Pool,
+    batch_objective,
+    dedupe,
+    fill,
+    full_path,
+    reach_mask,
+    repair,
+    shortfall_reason,
+    snap,
+    to_trajectories,
+)
+from seeders.base import Seeder, SeedResult
+from seeders.wave import descend
+
+
+class SwarmSeeder(Seeder):
+    """PSO on ``waypoints`` continuous waypoints; returns the best ``n`` distinct safe ones.
+
+    Parameters
+    ----------
+    particles: swarm size.
+    iterations: velocity/position updates.
+    waypoints: inner points per particle (K).
+    inertia, cognitive, social: w, c1, c2 of the velocity update.
+    vmax_frac: velocity clamp, as a fraction of L per coordinate.
+    spread: initial scatter of the waypoints around the C0-CK line, fraction of L.
+    guided_fraction: share of particles started around a random directed-wave path
+        (its points at K evenly spaced fractions); the rest start around the straight line.
+    topology: "ring" (each particle follows the best of itself and its two neighbours)
+        or "global".
+    penalty: cost of an unsafe segment (or a waypoint outside the goal's component), in
+        drive ranges (Lmax - Lmin).
+    """
+
+    name = "swarm"
+
+    def __init__(
+        self,
+        particles: int = 30,
+        iterations: int = 60,
+        waypoints: int = 4,
+        inertia: float = 0.7,
+        cognitive: float = 1.5,
+        social: float = 1.5,
+        vmax_frac: float = 0.15,
+        spread: float = 0.2,
+        guided_fraction: float = 0.3,
+        topology: str = "ring",
+        penalty: float = 1.0,
+    ) -> None:
+        if particles < 1 or iterations < 0 or waypoints < 1:
+            raise ValueError(f"need particles >= 1, iterations >= 0, waypoints >= 1 (got {particles}, {iterations}, {waypoints})")
+        if topology not in ("ring", "global"):
+            raise ValueError(f"topology must be 'ring' or 'global' (got {topology!r})")
+        if not 0.0 <= guided_fraction <= 1.0:
+            raise ValueError(f"guided_fraction must lie in [0, 1] (got {guided_fraction})")
+        self.particles = int(particles)
+        self.iterations = int(iterations)
+        self.waypoints = int(waypoints)
+        self.inertia, self.cognitive, self.social = float(inertia), float(cognitive), float(social)
+        self.vmax_frac = float(vmax_frac)
+        self.spread = float(spread)
+        self.guided_fraction = float(guided_fraction)
+        self.topology = topology
+        self.penalty = float(penalty)
+
+    def _score(self, problem: Problem, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Snapped cells ``(P, K, m)``, penalised F and the number of violations per particle."""
+        L = problem.grid.L
+        cells = np.clip(np.floor(x + 0.5), 0, L).astype(np.int64)
+        reach = reach_mask(problem)
+        off = (~reach[tuple(cells.reshape(-1, problem.m).T)]).reshape(cells.shape[:2]).sum(axis=1)
+        paths = [full_path(problem, c) for c in cells]
+        F, bad = batch_objective(problem, paths, self.penalty)
+        F = F + self.penalty * L * problem.grid.h * off
+        return cells, F, bad + off
+
+    def _init(self, problem: Problem, rng: np.random.Generator) -> np.ndarray:
+        P, K, m, L = self.particles, self.waypoints, problem.m, problem.grid.L
+        a, b = np.array(problem.start, float), np.array(problem.goal, float)
+        t = (np.arange(1, K + 1) / (K + 1))[:, None]
+        x = np.empty((P, K, m))
+        n_guided = int(round(self.guided_fraction * P))
+        for i in range(P):
+            if i < n_guided:
+                path = descend(problem, rng)
+                centre = path[np.round(t[:, 0] * (len(path) - 1)).astype(int)].astype(float)
+                x[i] = centre + rng.normal(0.0, 0.25 * self.spread * L, size=(K, m))
+            else:
+                x[i] = a + t * (b - a) + rng.normal(0.0, self.spread * L, size=(K, m))
+        return np.clip(x, 0, L)
+
+    def seed(self, problem: Problem, n: int, rng: np.random.Generator) -> SeedResult:
+        """Run the swarm; archive every safe snapped particle met; return the best ``n``.
+
+        If the archive holds fewer than ``n`` distinct paths, the personal bests and then
+        the final positions are repaired (made safe) and added, then fresh random
+        particles, then directed-wave descents.
+        """
+        P, L = self.particles, problem.grid.L
+        pool = Pool(problem)
+        x = self._init(problem, rng)
+        v = rng.normal(0.0, 0.05 * L, size=x.shape)
+        vmax = max(self.vmax_frac * L, 1.0)
+
+        def score(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            cells, F, bad = self._score(problem, x)
+            for c, f, b in zip(cells, F, bad, strict=True):
+                if b == 0:
+                    pool.add(dedupe(full_path(problem, c)), f, checked=True)
+            return F, bad
+
+        F, bad = score(x)
+        pbest, pF = x.copy(), F.copy()
+        ring = np.stack([np.roll(np.arange(P), 1), np.arange(P), np.roll(np.arange(P), -1)], axis=1)
+        for _ in range(self.iterations):
+            if self.topology == "ring":
+                leader = ring[np.arange(P), np.argmin(pF[ring], axis=1)]
+                lbest = pbest[leader]
+            else:
+                lbest = np.broadcast_to(pbest[int(np.argmin(pF))], x.shape)
+            r1, r2 = rng.random(x.shape), rng.random(x.shape)
+            v = self.inertia * v + self.cognitive * r1 * (pbest - x) + self.social * r2 * (lbest - x)
+            v = np.clip(v, -vmax, vmax)
+            x = np.clip(x + v, 0, L)
+            F, bad = score(x)
+            better = F < pF
+            pbest[better], pF[better] = x[better], F[better]
+
+        tries = 0
+        for xs in (pbest[np.argsort(pF, kind="stable")], x[np.argsort(F, kind="stable")]):
+            for xi in xs:
+                if len(pool) >= n:
+                    break
+                tries += 1
+                pool.add(repair(problem, full_path(problem, snap(problem, xi)), rng))
+
+        def fresh() -> np.ndarray:
+            a, b = np.array(problem.start, float), np.array(problem.goal, float)
+            t = (np.arange(1, self.waypoints + 1) / (self.waypoints + 1))[:, None]
+            xi = a + t * (b - a) + rng.normal(0.0, self.spread * L, size=(self.waypoints, problem.m))
+            return repair(problem, full_path(problem, snap(problem, xi)), rng)
+
+        tries += fill(pool, n, fresh, attempts=20 * max(n, 1))
+        tries += fill(pool, n, lambda: descend(problem, rng), attempts=20 * max(n, 1))
+        paths = pool.best(n)
+        return SeedResult(
+            to_trajectories(problem, paths),
+            attempts=P * (self.iterations + 1) + tries,
+            failures=0,
+            reason=shortfall_reason(self.name, len(paths), n, "the problem admits few distinct safe paths"),
+            info={"archive": len(pool), "repaired": tries, "best_objective": float(pF.min())},
+        )
