@@ -105,6 +105,27 @@ class Problem:
         poses, valid = self.mechanism.fk_all(lengths)
         return poses, valid & self.mechanism.in_aspect(np.nan_to_num(poses))
 
+    def path_poses(self, lengths: np.ndarray) -> np.ndarray | None:
+        """One pose per point (the aspect pose nearest the previous one), None without FK."""
+        if not self.mechanism.has_fk:
+            return None
+        poses, mask = self.poses_along(np.asarray(lengths, dtype=float))
+        out = np.full((len(poses), self.mechanism.pose_dim), np.nan)
+        prev = None
+        for k in range(len(poses)):
+            cand = poses[k][mask[k]]
+            if len(cand) == 0:
+                continue
+            j = 0 if prev is None else int(np.argmin(np.abs(cand - prev).sum(axis=1)))
+            out[k] = prev = cand[j]
+        return out
+
+    def write_trajectory(self, traj: Trajectory, path: str | Path) -> None:
+        """The trajectory CSV: ``l1..lm``, ``i1..im`` on the grid, and the poses where FK exists."""
+        from framework.trajectory import write_csv
+
+        write_csv(traj, path, self.path_poses(traj.lengths), self.mechanism.pose_names)
+
     def continuous_check(self, traj: Trajectory, per_cell: int = 4) -> dict:
         """Smallest clearance and aspect*J along the whole path, from dense samples of every
         segment through FK (every aspect pose counts, as in B). NaN without FK."""
