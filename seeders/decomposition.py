@@ -14,8 +14,8 @@ two free ends, grown until it succeeds (so a reachable goal is always reached).
 Start and goal poses are the forward kinematics of the start and goal cells (the first
 pose of the chosen aspect), so the rasterised chain starts at C0 and ends at CK exactly.
 
-Mechanisms without forward kinematics (a scene given in joint space) have no linear and
-angular coordinates; there the seeder falls back to a per-drive decomposition: one drive
+Mechanisms without an angular pose coordinate (a scene given in joint space, the two-rod
+point) have no linear/angular split; there the seeder falls back to a per-drive decomposition: one drive
 moves at a time, in random order and with random intermediate levels, and says so in
 ``SeedResult.info["mode"]``.
 """
@@ -183,10 +183,12 @@ class DecompositionSeeder(Seeder):
 
     def seed(self, problem: Problem, n: int, rng: np.random.Generator) -> SeedResult:
         """Random decompositions until ``n`` distinct safe trajectories (or attempts run out)."""
+        if not problem.reachable:
+            return SeedResult([], reason=problem.unreachable_reason())
         mech = problem.mechanism
         mode = PER_DRIVE
         p0 = pk = None
-        if mech.has_fk and mech.pose_dim == 3:
+        if mech.has_fk and tuple(mech.pose_names) == ("x", "y", "phi"):
             poses, mask = problem.poses_along(np.vstack([problem.start_lengths, problem.goal_lengths]))
             if mask.any(axis=1).all():
                 p0 = poses[0][np.argmax(mask[0])]
@@ -195,7 +197,7 @@ class DecompositionSeeder(Seeder):
         info: dict = {"mode": mode}
         if mode == PER_DRIVE:
             info["note"] = (
-                f"mechanism '{mech.kind}' has no linear/angular pose coordinates: per-drive "
+                f"mechanism '{mech.kind}' has no angular pose coordinate (poses {list(mech.pose_names)}): per-drive "
                 "decomposition (one drive moves at a time, random order and intermediate levels)"
             )
         pool = Pool(problem)

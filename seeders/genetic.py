@@ -162,6 +162,8 @@ class GeneticSeeder(Seeder):
         repaired; if that still gives fewer than ``n`` distinct paths, new random
         individuals are repaired until it does (or the attempts run out).
         """
+        if not problem.reachable:
+            return SeedResult([], reason=problem.unreachable_reason())
         reach_mask(problem)
         P = self.population
         n_guided = int(round(self.guided_fraction * P))

@@ -117,6 +117,8 @@ class SwarmSeeder(Seeder):
         the final positions are repaired (made safe) and added, then fresh random
         particles, then directed-wave descents.
         """
+        if not problem.reachable:
+            return SeedResult([], reason=problem.unreachable_reason())
         P, L = self.particles, problem.grid.L
         pool = Pool(problem)
         x = self._init(problem, rng)
