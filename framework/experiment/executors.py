@@ -1,0 +1,204 @@
+"""Executors: serial, local processes, Dask distributed.
+
+Each yields one ``JobOutput`` per job as the jobs finish (in any order). A job that raises,
+hangs or runs past the time limit gives failed rows; the sweep goes on.
+
+- ``serial``: in this process, one job after another; the time limit is a ``SIGALRM`` (it
+  interrupts Python code, not a C call that never returns).
+- ``processes``: each job in a forked child process (it inherits the problems built here,
+  so B is built once per scene, and a process-global RNG such as OMPL's is per job); a child
+  that passes the time limit is killed.
+- ``dask``: ``Client(address)``, or a ``LocalCluster`` when no address is given; each job is
+  one task (problems are built in the workers from the B cache); the time limit is enforced
+  on the client side, which gives up on the task and cancels it.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import pickle
+import signal
+import threading
+import time
+import traceback
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+
+from framework.experiment.jobs import Job, JobOutput, JobTimeout, execute_job, failed_rows
+from framework.problem import Problem
+
+ProblemFor = Callable[[Job], Problem]
+
+
+def _timeout_message(job: Job) -> str:
+    return f"timed out after {job.time_limit:g} s (the sweep's time_limit)"
+
+
+@contextmanager
+def _alarm(seconds: float):
+    """Raise ``JobTimeout`` in this thread after ``seconds`` (main thread only, else no limit)."""
+    if threading.current_thread() is not threading.main_thread() or not hasattr(signal, "setitimer"):
+        yield
+        return
+
+    def handler(signum, frame):
+        raise JobTimeout()
+
+    old = signal.signal(signal.SIGALRM, handler)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, old)
+
+
+def run_guarded(job: Job, problem: Problem | None) -> JobOutput:
+    """``execute_job`` with the time limit as an alarm; a crash of the harness itself is rows too."""
+    t0 = time.perf_counter()
+    try:
+        with _alarm(job.time_limit):
+            return execute_job(job, problem)
+    except JobTimeout:
+        return JobOutput(job.job_id, failed_rows(job, "timeout", _timeout_message(job), time.perf_counter() - t0))
+    except Exception as e:
+        return JobOutput(job.job_id, failed_rows(job, "error", f"{type(e).__name__}: {e}", time.perf_counter() - t0))
+
+
+def run_serial(jobs: list[Job], problem_for: ProblemFor) -> Iterator[JobOutput]:
+    for job in jobs:
+        try:
+            prob = problem_for(job)
+        except Exception as e:
+            yield JobOutput(job.job_id, failed_rows(job, "error", f"scene: {type(e).__name__}: {e}"))
+            continue
+        yield run_guarded(job, prob)
+
+
+# --- processes -----------------------------------------------------------------------------
+
+
+def _child(job: Job, problem: Problem | None, conn) -> None:
+    try:
+        out = run_guarded(job, problem)
+        data = pickle.dumps(out, protocol=pickle.HIGHEST_PROTOCOL)
+    except BaseException as e:  # noqa: BLE001 - the parent must always get an answer
+        data = pickle.dumps(JobOutput(job.job_id, failed_rows(job, "error", f"worker: {type(e).__name__}: {e}")))
+        traceback.print_exc()
+    try:
+        conn.send_bytes(data)
+    finally:
+        conn.close()
+
+
+def run_processes(jobs: list[Job], problem_for: ProblemFor, workers: int) -> Iterator[JobOutput]:
+    """At most ``workers`` forked children at a time; each runs one job and is then gone."""
+    ctx = mp.get_context("fork")
+    pending = list(jobs)
+    running: dict = {}  # reader connection -> (job, process, start time)
+    try:
+        while pending or running:
+            while pending and len(running) < workers:
+                job = pending.pop(0)
+                try:
+                    prob = problem_for(job)
+                except Exception as e:
+                    yield JobOutput(job.job_id, failed_rows(job, "error", f"scene: {type(e).__name__}: {e}"))
+                    continue
+                r, w = ctx.Pipe(duplex=False)
+                proc = ctx.Process(target=_child, args=(job, prob, w), daemon=True)
+                proc.start()
+                w.close()
+                running[r] = (job, proc, time.monotonic())
+            if not running:
+                continue
+            ready = mp.connection.wait(list(running), timeout=0.2)
+            for r in ready:
+                job, proc, _ = running.pop(r)
+                try:
+                    out = pickle.loads(r.recv_bytes())
+                except (EOFError, OSError):
+                    proc.join(1.0)
+                    code = proc.exitcode
+                    out = JobOutput(job.job_id, failed_rows(
+                        job, "error", f"worker process died (exit code {code}) before finishing"))
+                r.close()
+                proc.join(5.0)
+                yield out
+            now = time.monotonic()
+            for r, (job, proc, t0) in list(running.items()):
+                # the child's alarm normally fires first; this catches a hang inside C code
+                if now - t0 > job.time_limit + 2.0:
+                    proc.kill()
+                    proc.join(5.0)
+                    r.close()
+                    del running[r]
+                    yield JobOutput(job.job_id, failed_rows(job, "timeout", _timeout_message(job), now - t0))
+    finally:
+        for r, (_job, proc, _) in running.items():
+            proc.kill()
+            proc.join(1.0)
+            r.close()
+
+
+# --- dask ----------------------------------------------------------------------------------
+
+_WORKER_PROBLEMS: dict[str, Problem] = {}
+
+
+def _dask_task(job: Job) -> JobOutput:
+    """One job on a Dask worker; the worker keeps the problems it has built."""
+    try:
+        prob = _WORKER_PROBLEMS.get(job.problem_key)
+        if prob is None:
+            prob = job.build_problem()
+            _ = prob.dist
+            _WORKER_PROBLEMS[job.problem_key] = prob
+    except Exception as e:
+        return JobOutput(job.job_id, failed_rows(job, "error", f"scene: {type(e).__name__}: {e}"))
+    return run_guarded(job, prob)
+
+
+def run_dask(jobs: list[Job], workers: int, address: str | None = None, processes: bool = True) -> Iterator[JobOutput]:
+    from dask.distributed import Client, LocalCluster, wait
+
+    cluster = None
+    if address:
+        client = Client(address)
+    else:
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=processes,
+                               dashboard_address=None, silence_logs=40)
+        client = Client(cluster)
+    try:
+        futures = {client.submit(_dask_task, job, pure=False, key=f"tripod-{job.job_id}-{os.getpid()}"): job
+                   for job in jobs}
+        started: dict = {}
+        remaining = set(futures)
+        while remaining:
+            try:
+                done, _ = wait(list(remaining), timeout=0.5, return_when="FIRST_COMPLETED")
+            except TimeoutError:
+                done = set()
+            for f in done:
+                remaining.discard(f)
+                job = futures[f]
+                try:
+                    yield f.result()
+                except Exception as e:
+                    yield JobOutput(job.job_id, failed_rows(job, "error", f"dask: {type(e).__name__}: {e}"))
+            # a task counts from when it started processing (queued tasks are not late)
+            now = time.monotonic()
+            processing = {k for ks in client.processing().values() for k in ks}
+            for f in list(remaining):
+                if f.key in processing:
+                    started.setdefault(f.key, now)
+                    job = futures[f]
+                    if now - started[f.key] > job.time_limit + 5.0:
+                        f.cancel()
+                        remaining.discard(f)
+                        yield JobOutput(job.job_id, failed_rows(job, "timeout", _timeout_message(job), now - started[f.key]))
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()

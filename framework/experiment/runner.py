@@ -1,0 +1,138 @@
+"""``tripod run SWEEP.yaml``: validate, expand, run (resuming), store, summarise, plot."""
+
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pandas as pd
+
+from framework.errors import TripodError
+from framework.experiment.executors import run_dask, run_processes, run_serial
+from framework.experiment.jobs import Job, expand
+from framework.experiment.schema import Sweep, load_sweep
+from framework.experiment.store import ResultStore
+from framework.experiment.summary import write_summary
+from framework.problem import Problem
+
+
+@dataclass
+class RunReport:
+    sweep: Sweep
+    table: pd.DataFrame
+    jobs: int
+    skipped: int
+    ran: int
+    failed_rows: int
+    seconds: float
+    files: list[str] = field(default_factory=list)
+    extras: dict = field(default_factory=dict)
+
+
+class ProblemCache:
+    """One Problem (B, wavefront) per distinct scene and swept values, built on first use."""
+
+    def __init__(self, log=None) -> None:
+        self._problems: dict[str, Problem] = {}
+        self.log = log
+
+    def __call__(self, job: Job) -> Problem:
+        key = job.problem_key
+        if key not in self._problems:
+            prob = job.build_problem()
+            _ = prob.dist  # computed here, so forked workers inherit it
+            gr = prob.grid_result
+            if self.log is not None and gr is not None:
+                how = "from cache" if gr.cached else f"built in {gr.build_seconds:.2f} s"
+                sw = ", ".join(f"{k}={v}" for k, v in job.swept.items())
+                self.log(f"B for {job.scene}{' (' + sw + ')' if sw else ''}: L={prob.grid.L}, "
+                         f"{100 * float(prob.free.mean()):.1f} % allowed, {how}")
+            self._problems[key] = prob
+        return self._problems[key]
+
+
+def run_sweep(
+    sweep: Sweep | str | Path,
+    fresh: bool = False,
+    workers: int | None = None,
+    executor: str | None = None,
+    progress: bool = True,
+    figures: bool = True,
+    log=None,
+) -> RunReport:
+    """Run every job of a sweep that has no finished part yet, then write the outputs."""
+    t0 = time.perf_counter()
+    sw = sweep if isinstance(sweep, Sweep) else load_sweep(sweep)
+    log = log or (lambda msg: print(msg, file=sys.stderr))
+    store = ResultStore(sw.output)
+    if fresh:
+        store.reset()
+    store.prepare()
+    jobs = expand(sw)
+    done = store.done()
+    todo = [j for j in jobs if j.job_id not in done]
+    skipped = len(jobs) - len(todo)
+    kind = executor or sw.executor.kind
+    n_workers = int(workers or sw.executor.workers)
+    if kind not in ("serial", "processes", "dask"):
+        raise TripodError(f"executor: unknown kind '{kind}' (serial, processes, dask)")
+    total_rows = sum(j.n_rows for j in jobs)
+    log(f"sweep {sw.name}: {len(jobs)} jobs ({total_rows} rows); {skipped} already done, "
+        f"{len(todo)} to run with {kind}{'' if kind == 'serial' else f' x {n_workers}'} -> {sw.output}")
+
+    problems = ProblemCache(log)
+    if kind == "dask":
+        stream = run_dask(todo, n_workers, sw.executor.address, sw.executor.processes)
+    elif kind == "processes" and n_workers > 1:
+        stream = run_processes(todo, problems, n_workers)
+    else:
+        stream = run_serial(todo, problems)
+
+    failed = 0
+    bar = _bar(total_rows, sum(j.n_rows for j in jobs if j.job_id in done), progress)
+    try:
+        for out in stream:
+            store.write(out)
+            bad = sum(r["status"] != "ok" for r in out.rows)
+            failed += bad
+            if bar is not None:
+                bar.update(len(out.rows))
+                bar.set_postfix(failed=failed, refresh=False)
+    finally:
+        if bar is not None:
+            bar.close()
+    report = finish(sw, store, jobs, log=log, figures=figures)
+    report.skipped, report.ran, report.failed_rows = skipped, len(todo), failed
+    report.seconds = time.perf_counter() - t0
+    return report
+
+
+def _bar(total: int, initial: int, enabled: bool):
+    if not enabled:
+        return None
+    from tqdm.auto import tqdm
+
+    return tqdm(total=total, initial=initial, unit="row", desc="rows", dynamic_ncols=True,
+                file=sys.stderr, mininterval=0.5)
+
+
+def finish(sw: Sweep, store: ResultStore, jobs: list[Job], log=print, figures: bool = True) -> RunReport:
+    """Consolidate the parts, write summary.md, the figures and the paper's extras."""
+    df = store.consolidate(jobs, meta=sw.describe())
+    notes: list[str] = []
+    extras: dict = {}
+    if sw.paper is not None:
+        from framework.experiment.paper import make_paper
+
+        extras = make_paper(sw, store.folder, df, log=log, figures=figures)
+        notes += extras.get("notes", [])
+    write_summary(df, store.folder, f"Sweep '{sw.name}'", notes)
+    files = ["results.parquet", "results.csv", "summary.md"]
+    if figures and not df.empty:
+        from framework.figures.sweep import sweep_figures
+
+        files += [str(p.relative_to(store.folder)) for p in sweep_figures(df, store.figures)]
+    return RunReport(sw, df, len(jobs), 0, 0, int((df["status"] != "ok").sum()) if len(df) else 0, 0.0,
+                     files, extras)

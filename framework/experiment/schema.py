@@ -1,0 +1,295 @@
+"""The sweep file (``experiments/*.yaml``): schema and whole-file validation.
+
+Everything is checked before anything runs: the keys and values of the file (pydantic, via
+``framework.schema``), every scene file it names (with every swept value applied), every
+seeder and refiner name and each of their parameter names. Each error names the sweep file,
+the key path and the bad value, with a close-match suggestion where one exists.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+from pydantic import Field, field_validator, model_validator
+
+from framework.errors import TripodError, did_you_mean
+from framework.registry import REFINERS, SEEDERS, Registry, check_params, parse_spec
+from framework.scene import SceneSpec, apply_overrides, parse_scene
+from framework.schema import Strict, load_yaml, validate
+
+
+class SeederEntry(Strict):
+    """One seeder of the sweep: its registered name, how many trajectories, its parameters."""
+
+    name: str
+    n: int = Field(5, ge=1, le=10_000)
+    params: dict[str, Any] = {}
+    label: str | None = None
+
+
+class RefinerEntry(Strict):
+    name: str
+    params: dict[str, Any] = {}
+
+
+class SceneEntry(Strict):
+    """A scene file, optionally renamed and with fixed overrides (dotted keys)."""
+
+    file: str
+    name: str | None = None
+    set: dict[str, Any] = {}
+
+
+class ExecutorSpec(Strict):
+    kind: Literal["serial", "processes", "dask"] = "serial"
+    workers: int = Field(2, ge=1, le=256)
+    address: str | None = None
+    #: dask LocalCluster only: worker processes (True) or threads of this process (False)
+    processes: bool = True
+
+    @model_validator(mode="after")
+    def _address_only_for_dask(self):
+        if self.address is not None and self.kind != "dask":
+            raise ValueError(f"'address' is only for kind: dask (kind is '{self.kind}')")
+        return self
+
+
+class PaperSpec(Strict):
+    """The paper's figures and Table 1 (SPEC section 6), made beside the sweep's table."""
+
+    scene: str = "scenes/default.yaml"
+    table1: str | None = "scenes/table1.yaml"
+    L: int = Field(64, ge=4, le=512)
+    family: SeederEntry = SeederEntry(name="prm", n=12)
+    refiner: RefinerEntry = RefinerEntry(name="discrete_local")
+    seed: int = 0
+    figures: bool = True
+
+
+class SweepSpec(Strict):
+    name: str
+    output: str | None = None
+    seeds: list[int] | int = [0]
+    # items are checked one by one in ``load_sweep`` (clearer messages than a union's)
+    scenes: list[str | dict] = Field(min_length=1)
+    seeders: list[str | dict] = Field(min_length=1)
+    refiners: list[list[str | dict]] = [[]]
+    sweep: dict[str, list[Any]] = {}
+    executor: ExecutorSpec = ExecutorSpec()
+    time_limit: float = Field(300.0, gt=0)
+    continuous_check: bool = True
+    paper: PaperSpec | None = None
+
+    @field_validator("seeds")
+    @classmethod
+    def _seeds(cls, v):
+        if isinstance(v, int):
+            if v < 1:
+                raise ValueError("a number of seeds must be >= 1")
+            return list(range(v))
+        if not v:
+            raise ValueError("give at least one seed")
+        if len(set(v)) != len(v):
+            raise ValueError("seeds repeat")
+        return v
+
+    @field_validator("sweep")
+    @classmethod
+    def _sweep_lists(cls, v):
+        for key, values in v.items():
+            if not values:
+                raise ValueError(f"sweep key '{key}' has an empty list of values")
+        return v
+
+
+# --- the resolved sweep --------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Stage:
+    """One refiner of a pipeline: name and parameters."""
+
+    name: str
+    params: tuple[tuple[str, Any], ...] = ()
+
+    @property
+    def label(self) -> str:
+        if not self.params:
+            return self.name
+        return f"{self.name}(" + ",".join(f"{k}={v}" for k, v in self.params) + ")"
+
+    def make(self):
+        return REFINERS.make(self.name, **dict(self.params))
+
+
+def pipeline_label(stages: tuple[Stage, ...]) -> str:
+    """``none`` for the seeds as they are, else the stages joined by ``+``."""
+    return "+".join(s.label for s in stages) if stages else "none"
+
+
+@dataclass
+class SceneRef:
+    """A scene of the sweep: its label, file, base folder and (override-applied) data."""
+
+    label: str
+    file: str
+    base: Path
+    data: dict
+    fixed: dict = field(default_factory=dict)
+
+
+@dataclass
+class Sweep:
+    """A validated sweep with every path resolved."""
+
+    name: str
+    source: Path
+    output: Path
+    seeds: list[int]
+    scenes: list[SceneRef]
+    seeders: list[SeederEntry]
+    pipelines: list[tuple[Stage, ...]]
+    sweep: dict[str, list[Any]]
+    executor: ExecutorSpec
+    time_limit: float
+    continuous_check: bool
+    paper: PaperSpec | None
+    spec: SweepSpec
+
+    def combinations(self) -> list[dict[str, Any]]:
+        """The Cartesian product of the ``sweep:`` block, in file order."""
+        keys = list(self.sweep)
+        return [dict(zip(keys, vals, strict=True)) for vals in itertools.product(*(self.sweep[k] for k in keys))]
+
+    def resolve(self, rel: str) -> Path:
+        p = Path(rel)
+        return p if p.is_absolute() else (self.source.parent / p)
+
+    def describe(self) -> dict:
+        return {
+            "name": self.name, "source": str(self.source), "output": str(self.output),
+            "seeds": self.seeds, "scenes": [s.label for s in self.scenes],
+            "seeders": [s.model_dump() for s in self.seeders],
+            "pipelines": [pipeline_label(p) for p in self.pipelines], "sweep": self.sweep,
+            "executor": self.executor.model_dump(), "time_limit": self.time_limit,
+            "paper": self.paper.model_dump() if self.paper else None,
+        }
+
+
+def _check_name(reg: Registry, name: str, params: dict, where: str, source: str) -> None:
+    if name not in reg:
+        raise TripodError(
+            f"{source}: {where}: unknown {reg.kind} '{name}'{did_you_mean(name, reg.names())}; known: {', '.join(reg.names())}"
+        )
+    try:
+        cls = reg.get(name)
+    except TripodError as e:
+        raise TripodError(f"{source}: {where}: {e}") from None
+    try:
+        check_params(cls, params, f"{reg.kind} '{name}'")
+    except TripodError as e:
+        raise TripodError(f"{source}: {where}.params: {e}") from None
+
+
+def _stage(item: str | dict, where: str, source: str) -> Stage:
+    if isinstance(item, str):
+        name, params = parse_spec(item)
+    else:
+        entry = validate(RefinerEntry, item, f"{source}: {where}")
+        name, params = entry.name, dict(entry.params)
+    _check_name(REFINERS, name, params, where, source)
+    return Stage(name, tuple(sorted(params.items())))
+
+
+def _scene_ref(item: str | dict, where: str, source: Path) -> SceneRef:
+    folder = source.parent
+    if isinstance(item, dict) and "mechanism" in item:
+        # an inline scene: validated like a scene file, relative paths against the sweep file
+        spec = _parse_scene(item, f"{source}: {where}")
+        label = spec.name or f"scene{where}"
+        return SceneRef(label, "(inline)", folder, item)
+    entry = SceneEntry(file=item) if isinstance(item, str) else validate(SceneEntry, item, f"{source}: {where}")
+    path = Path(entry.file)
+    path = path if path.is_absolute() else folder / path
+    if not path.exists():
+        raise TripodError(f"{source}: {where}: scene file not found: {path} (paths are relative to the sweep file's folder)")
+    data = load_yaml(path)
+    if not isinstance(data, dict):
+        raise TripodError(f"{source}: {where}: scene file {path} must hold a mapping of keys")
+    if entry.set:
+        data = apply_overrides(data, entry.set, f"{source}: {where}.set")
+    spec = _parse_scene(data, f"{path} (from {source}: {where})")
+    label = entry.name or spec.name or path.stem
+    return SceneRef(label, str(path), path.parent, data, dict(entry.set))
+
+
+def _parse_scene(data: dict, source: str) -> SceneSpec:
+    return parse_scene(data, source)
+
+
+def load_sweep(path: str | Path) -> Sweep:
+    """Read and validate a whole sweep file (nothing runs before this succeeds)."""
+    path = Path(path)
+    src = str(path)
+    data = load_yaml(path)
+    spec: SweepSpec = validate(SweepSpec, data, src)
+
+    scenes = [_scene_ref(item, f"scenes[{i}]", path) for i, item in enumerate(spec.scenes)]
+    labels = [s.label for s in scenes]
+    dup = sorted({x for x in labels if labels.count(x) > 1})
+    if dup:
+        raise TripodError(f"{src}: scenes: two scenes are named '{dup[0]}'; give one of them a 'name'")
+
+    seeders: list[SeederEntry] = []
+    for i, item in enumerate(spec.seeders):
+        if isinstance(item, str):
+            name, params = parse_spec(item)
+            item = SeederEntry(name=name, params=params)
+        else:
+            item = validate(SeederEntry, item, f"{src}: seeders[{i}]")
+        _check_name(SEEDERS, item.name, item.params, f"seeders[{i}].name", src)
+        seeders.append(item)
+    slabels = [s.label or s.name + ("" if not s.params else json.dumps(s.params, sort_keys=True)) for s in seeders]
+    if len(set(slabels)) != len(slabels):
+        raise TripodError(f"{src}: seeders: the same seeder is listed twice; give one a different 'label'")
+
+    pipelines = []
+    for i, pipe in enumerate(spec.refiners):
+        pipelines.append(tuple(_stage(item, f"refiners[{i}][{j}]", src) for j, item in enumerate(pipe)))
+    plabels = [pipeline_label(p) for p in pipelines]
+    if len(set(plabels)) != len(plabels):
+        raise TripodError(f"{src}: refiners: pipeline '{plabels[[plabels.count(x) > 1 for x in plabels].index(True)]}' is listed twice")
+
+    # every swept value must give a valid scene (unknown keys get a suggestion from the scene schema)
+    for key, values in spec.sweep.items():
+        for v in values:
+            for sc in scenes:
+                try:
+                    parse_scene(apply_overrides(sc.data, {key: v}, src), "scene")
+                except TripodError as e:
+                    msg = str(e).removeprefix("scene: ")
+                    raise TripodError(f"{src}: sweep.{key}: value {v!r} does not fit scene '{sc.label}': {msg}") from None
+
+    if spec.paper is not None:
+        for key in ("scene", "table1"):
+            rel = getattr(spec.paper, key)
+            if rel is None:
+                continue
+            p = Path(rel) if Path(rel).is_absolute() else path.parent / rel
+            if not p.exists():
+                raise TripodError(f"{src}: paper.{key}: scene file not found: {p}")
+            parse_scene(load_yaml(p), f"{p} (from {src}: paper.{key})")
+        _check_name(SEEDERS, spec.paper.family.name, spec.paper.family.params, "paper.family.name", src)
+        _check_name(REFINERS, spec.paper.refiner.name, spec.paper.refiner.params, "paper.refiner.name", src)
+
+    out = Path(spec.output) if spec.output else Path("../results") / spec.name
+    out = out if out.is_absolute() else path.parent / out
+    return Sweep(
+        name=spec.name, source=path, output=out.resolve(), seeds=list(spec.seeds), scenes=scenes,
+        seeders=seeders, pipelines=pipelines, sweep=dict(spec.sweep), executor=spec.executor,
+        time_limit=spec.time_limit, continuous_check=spec.continuous_check, paper=spec.paper, spec=spec,
+    )
