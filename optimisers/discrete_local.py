@@ -35,9 +35,9 @@ import numpy as np
 
 from framework.errors import TripodError
 from framework.problem import Problem
-from framework.safety import path_safety, points_safe, segments_safe
+from framework.safety import path_safety, segments_safe
 from framework.trajectory import Trajectory
-from optimisers.base import RefineResult, Refiner
+from optimisers.base import Refiner, RefineResult
 
 Mode = Literal["safe", "faithful"]
 MODES = ("safe", "faithful")
@@ -215,4 +215,4 @@ class DiscreteLocalRefiner(Refiner):
         return self._run(problem, trajectory, vectorised=False)
 
 
-__all__ = ["DiscreteLocalRefiner", "local_objective", "snap_to_grid", "points_safe"]
+__all__ = ["DiscreteLocalRefiner", "local_objective", "snap_to_grid"]
