@@ -99,18 +99,23 @@ class DiscreteLocalRefiner(Refiner):
         only the point ``C1`` against B (eq. 15). Faithful results are labelled
         (``info["mode"]``, status ``"faithful (point check only)"``) and their safety is
         measured and reported, never assumed.
+    repeat: dropping repeated points at the end can open new moves (a point that sat on its
+        neighbour's cell had a degenerate box), so by default the algorithm is run again on
+        its own output until a run changes nothing: a true fixed point, a second call changes
+        nothing. ``False`` runs the published algorithm once.
     max_passes: a guard; the algorithm ends by itself (each pass that changes something lowers
         the objective, which takes finitely many values on the grid).
     """
 
     name = "discrete_local"
 
-    def __init__(self, mode: Mode = "safe", max_passes: int = 10_000) -> None:
+    def __init__(self, mode: Mode = "safe", repeat: bool = True, max_passes: int = 10_000) -> None:
         if mode not in MODES:
             raise TripodError(f"discrete_local.mode: must be one of {', '.join(MODES)} (got {mode!r})")
         if int(max_passes) < 1:
             raise TripodError(f"discrete_local.max_passes: must be >= 1 (got {max_passes})")
         self.mode = mode
+        self.repeat = bool(repeat)
         self.max_passes = int(max_passes)
 
     # --- one step, two ways ---------------------------------------------------------------
@@ -167,22 +172,31 @@ class DiscreteLocalRefiner(Refiner):
         step = self._step_vectorised if vectorised else self._step_loop
         free, alpha = problem.free, problem.alpha
         C = idx.copy()
-        passes = moves = 0
-        changed = True
-        while changed and passes < self.max_passes:  # eq. 16: stop after a pass without changes
-            changed = False
-            passes += 1
-            for n in range(len(C) - 2):
-                new = step(free, C[n], C[n + 1], C[n + 2], alpha)
-                if new is not None:
-                    C[n + 1] = new
-                    moves += 1
-                    changed = True
-        out = problem.trajectory(C).dedupe()
+        passes = moves = runs = 0
+        while True:
+            runs += 1
+            changed, run_moves = True, 0
+            while changed and passes < self.max_passes:  # eq. 16: stop after a pass without changes
+                changed = False
+                passes += 1
+                for n in range(len(C) - 2):
+                    new = step(free, C[n], C[n + 1], C[n + 2], alpha)
+                    if new is not None:
+                        C[n + 1] = new
+                        run_moves += 1
+                        changed = True
+            moves += run_moves
+            keep = np.ones(len(C), dtype=bool)
+            keep[1:] = np.any(np.diff(C, axis=0) != 0, axis=1)  # equal consecutive points go
+            C = C[keep]
+            if not self.repeat or changed or run_moves == 0 or keep.all():
+                break
+        out = problem.trajectory(C)
         before, after = problem.evaluate(problem.trajectory(idx), continuous=False), problem.evaluate(out, continuous=False)
         info = {
             "mode": self.mode,
             "passes": passes,
+            "runs": runs,
             "moves": moves,
             "converged": not changed,
             "objective_before": before["objective"],
