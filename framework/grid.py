@@ -21,7 +21,7 @@ from framework.mechanisms import JointSpace, Mechanism, Planar3RPR
 from framework.workpiece import Workpiece
 
 #: bump when the builder's output could change, so no stale cache is ever served
-BUILDER_VERSION = 3
+BUILDER_VERSION = 4
 
 
 @dataclass(frozen=True)
@@ -123,11 +123,20 @@ def build_free(
 
         A, ext, R, D, pad = _workpiece_args(workpiece, clearance)
         lo, hi = mech.phi_bounds_rad
-        free, count = kernels.build_3rpr(
+        state, counts = kernels.build_3rpr(
             grid.L, grid.lmin, grid.lmax, mech.theta, mech.r, mech.jmin, float(mech.aspect),
             lo, hi, A, *ext, R, D, pad,
         )
-        return free.view(bool), _counts(count)
+        pc = [int(c) for c in counts[:3]]
+        if counts[3]:
+            # cells too close to a threshold to certify (e.g. on the surface l_a = l_b + l_c,
+            # where the FK discriminant is 0 up to rounding) are decided by the reference
+            flat = state.reshape(-1)
+            cells = kernels.cells_with(state, 2, int(counts[3]))
+            n_aspect, ok = _faithful_cells(mech, grid, workpiece, clearance, cells)
+            flat[cells] = n_aspect.astype(bool) & ok
+            pc = [c + int(v) for c, v in zip(pc, np.bincount(np.minimum(n_aspect, 2), minlength=3), strict=True)]
+        return state.view(bool), (pc[0], pc[1], pc[2])
     return _build_generic(mech, grid, workpiece, clearance)
 
 
@@ -178,23 +187,55 @@ def faithful_free(
     free = np.zeros(grid.shape, dtype=bool)
     counts = [0, 0, 0]
     for idx in np.ndindex(*grid.shape):
-        lengths = np.array([[grid.lmin + i / grid.L * (grid.lmax - grid.lmin) for i in idx]])
-        poses, valid = mech.fk_all(lengths)
-        n_aspect, ok = 0, True
-        for s in range(poses.shape[1]):
-            if not valid[0, s]:
-                continue
-            pose = poses[0, s]
-            if not mech.in_aspect(pose):
-                continue
-            n_aspect += 1
-            if not mech.in_workspace(pose):
-                ok = False
-            elif workpiece is not None and clearance > 0 and _faithful_blocked(workpiece, clearance, *mech.tool_xy(pose)):
-                ok = False
+        n_aspect, ok = _faithful_cell(mech, grid, workpiece, clearance, idx)
         counts[min(n_aspect, 2)] += 1
         free[idx] = n_aspect > 0 and ok
     return free, tuple(counts)
+
+
+def _faithful_cell(
+    mech: Mechanism, grid: JointGrid, workpiece: Workpiece | None, clearance: float, idx: tuple[int, ...]
+) -> tuple[int, bool]:
+    """One cell of Fig. 7: (number of aspect poses, all of them safe)."""
+    lengths = np.array([[grid.lmin + int(i) / grid.L * (grid.lmax - grid.lmin) for i in idx]])
+    poses, valid = mech.fk_all(lengths)
+    n_aspect, ok = 0, True
+    for s in range(poses.shape[1]):
+        if not valid[0, s]:
+            continue
+        pose = poses[0, s]
+        if not mech.in_aspect(pose):
+            continue
+        n_aspect += 1
+        if not mech.in_workspace(pose):
+            ok = False
+        elif workpiece is not None and clearance > 0 and _faithful_blocked(workpiece, clearance, *mech.tool_xy(pose)):
+            ok = False
+    return n_aspect, ok
+
+
+def _faithful_cells(
+    mech: Mechanism, grid: JointGrid, workpiece: Workpiece | None, clearance: float, cells: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """``_faithful_cell`` for many flat cell indices at once, with the same numpy calls.
+
+    numpy evaluates its elementwise loops (and the (n, 3) @ (3, 2) product) the same way for
+    one row as for many, so this gives the reference's values bit for bit; the clearance
+    scan is the reference's own function, pose by pose.
+    """
+    idx = np.stack(np.unravel_index(cells, grid.shape), axis=1)
+    lengths = grid.lmin + idx / grid.L * (grid.lmax - grid.lmin)
+    poses, valid = mech.fk_all(lengths)
+    safe = np.where(valid[..., None], poses, 0.0)
+    with np.errstate(invalid="ignore"):
+        asp = valid & mech.in_aspect(safe)
+        ok = ~asp | mech.in_workspace(safe)
+    if workpiece is not None and clearance > 0:
+        xy = mech.tool_xy(safe)
+        for c, s in zip(*np.nonzero(asp & ok), strict=True):
+            if _faithful_blocked(workpiece, clearance, *xy[c, s]):
+                ok[c, s] = False
+    return asp.sum(axis=1), ok.all(axis=1)
 
 
 def _faithful_blocked(wp: Workpiece, R: float, x: float, y: float) -> bool:

@@ -59,67 +59,245 @@ def _blocked(x, y, A, x0, x1, y0, y1, R, D, pad, slack):
     return _blocked_exact(x, y, A, x0, x1, y0, y1, R)
 
 
+#: relative tolerance of the certified decisions in ``build_3rpr``: about 900 units in the
+#: last place, far above the few ulps by which two IEEE evaluations of the same formulas
+#: (numba here, numpy's matmul / arccos in the reference) can differ
+TOL = 1e-13
+
+
+@njit(cache=True, inline="always")
+def _scan_window(x, y, A, x0, x1, y0, y1, R, mR):
+    """Exact eq. 9-11 scan with a rounding band: 0 clear, 1 blocked, 2 too close to call.
+
+    Blocked needs a forbidden pixel at distance < R - mR; a pixel within R +- mR (and none
+    below) leaves the cell to the reference.
+    """
+    M = A.shape[0] - 1
+    N = A.shape[1] - 1
+    dx = (x1 - x0) / M
+    dy = (y1 - y0) / N
+    Rw = R + mR
+    mlo = max(int(math.floor((x - Rw - x0) / dx)) - 1, 0)
+    mhi = min(int(math.ceil((x + Rw - x0) / dx)) + 1, M)
+    nlo = max(int(math.floor((y - Rw - y0) / dy)) - 1, 0)
+    nhi = min(int(math.ceil((y + Rw - y0) / dy)) + 1, N)
+    lo2 = (R - mR) * (R - mR) if R > mR else -1.0
+    hi2 = Rw * Rw
+    res = 0
+    for m in range(mlo, mhi + 1):
+        ex = x - (x0 + m / M * (x1 - x0))
+        ex2 = ex * ex
+        if ex2 >= hi2:
+            continue
+        for n in range(nlo, nhi + 1):
+            if A[m, n]:
+                ey = y - (y0 + n / N * (y1 - y0))
+                d2 = ex2 + ey * ey
+                if d2 < lo2:
+                    return 1
+                if d2 < hi2:
+                    res = 2
+    return res
+
+
 @njit(parallel=True, cache=True)
 def build_3rpr(L, lmin, lmax, theta, r, jmin, aspect, philo, phihi, A, x0, x1, y0, y1, R, D, pad):
-    """Fused per-cell Fig. 7 for the symmetric 3-RPR: closed-form FK, aspect, margin,
-    phi range and clearance. Returns (free, n_aspect_poses) as uint8 grids (L+1)^3."""
+    """Fused per-cell Fig. 7 for the symmetric 3-RPR (closed-form FK, aspect, margin, phi
+    range, rod limits, clearance), every decision certified against rounding.
+
+    Each test (discriminant >= 0, |cos phi| <= 1, phi range, sign of J, J >= jmin, the rod
+    round trip, distance < R) is made only when the computed value is farther from its
+    threshold than a bound on the difference between this evaluation and the reference's
+    (``faithful_free``, numpy). Cells where some test is within its bound get state 2 and
+    are decided by the reference itself, so the result equals it cell for cell.
+
+    Returns ``(state, counts)``: ``state`` uint8 (L+1)^3 with 0 forbidden, 1 allowed, 2 left
+    to the reference; ``counts`` int64 [cells with 0, 1, 2+ aspect poses, cells left].
+    """
     n = L + 1
-    free = np.zeros((n, n, n), dtype=np.uint8)
-    count = np.zeros((n, n, n), dtype=np.uint8)
+    state = np.empty((n, n, n), dtype=np.uint8)
+    lg = np.empty(n)
+    for t in range(n):
+        lg[t] = lmin + t / L * (lmax - lmin)
+    sq = lg * lg
+    tx = sq * UX[2]
+    ty = sq * UY[2]
+    th2r2 = theta * theta + r * r
+    tr2 = 2.0 * theta * r
+    inv2tr = 1.0 / tr2
+    K = 12.0 * SQRT3 * theta * r
+    rod_tol = 1e-9 * (lmax - lmin) - 4e-16 * lmax
+    m2min = 1e-6 * th2r2
+    has_wp = R > 0.0
     dxp = (x1 - x0) / (A.shape[0] - 1)
     dyp = (y1 - y0) / (A.shape[1] - 1)
-    # |q - nearest pixel| <= half the pixel diagonal; a little more for rounding
+    # |p - nearest pixel| <= half the pixel diagonal (a little more for rounding)
     slack = 0.5 * math.hypot(dxp, dyp) * (1.0 + 1e-9) + 1e-12
-    has_wp = R > 0.0
-    th2r2 = theta * theta + r * r
-    for i in prange(n):
-        l1 = lmin + i / L * (lmax - lmin)
-        for j in range(n):
-            l2 = lmin + j / L * (lmax - lmin)
-            for k in range(n):
-                l3 = lmin + k / L * (lmax - lmin)
-                s1, s2, s3 = l1 * l1, l2 * l2, l3 * l3
-                s = s1 + s2 + s3
-                qx = (s1 * UX[0] + s2 * UX[1] + s3 * UX[2]) / 3.0
-                qy = (s1 * UY[0] + s2 * UY[1] + s3 * UY[2]) / 3.0
-                disc = s * s / 36.0 - (qx * qx + qy * qy)
-                if disc < 0.0:
-                    continue
-                root = math.sqrt(disc)
-                c_all = 0
-                ok_all = True
-                for sg in range(2):
-                    m2 = s / 6.0 + root if sg == 0 else s / 6.0 - root
-                    if m2 <= 0.0:
+    nu = D.shape[0]
+    nv = D.shape[1]
+    # phi range per branch (+phi, -phi) as tests on c = cos phi: phi = acos c in [0, pi]
+    # lies in [lo, hi] iff c <= cos(lo) (when lo > 0) and c >= cos(hi) (when hi < pi)
+    blo = np.array([philo, -phihi])
+    bhi = np.array([phihi, -philo])
+    clo_on = np.zeros(2, dtype=np.bool_)
+    chi_on = np.zeros(2, dtype=np.bool_)
+    never = np.zeros(2, dtype=np.bool_)
+    clo = np.zeros(2)
+    chi = np.zeros(2)
+    for b in range(2):
+        if blo[b] > math.pi or bhi[b] < 0.0 or blo[b] > bhi[b]:
+            never[b] = True
+        if blo[b] > 0.0:
+            clo_on[b] = True
+            clo[b] = math.cos(blo[b])
+        if bhi[b] < math.pi:
+            chi_on[b] = True
+            chi[b] = math.cos(bhi[b])
+    n0 = 0
+    n1 = 0
+    n2 = 0
+    nflag = 0
+    for ij in prange(n * n):
+        i = ij // n
+        j = ij - i * n
+        s12 = sq[i] + sq[j]
+        qx12 = sq[i] * UX[0] + sq[j] * UX[1]
+        qy12 = sq[i] * UY[0] + sq[j] * UY[1]
+        for k in range(n):
+            s = s12 + sq[k]
+            qx = (qx12 + tx[k]) / 3.0
+            qy = (qy12 + ty[k]) / 3.0
+            S6 = s / 6.0
+            Sq = s * s / 36.0
+            qq = qx * qx + qy * qy
+            disc = Sq - qq
+            e_disc = TOL * (Sq + qq)
+            if disc < -e_disc:
+                state[i, j, k] = 0
+                n0 += 1
+                continue
+            if disc <= e_disc:
+                state[i, j, k] = 2
+                nflag += 1
+                continue
+            root = math.sqrt(disc)
+            e_root = e_disc / root + TOL * root
+            e_m2 = TOL * S6 + e_root
+            e_q = TOL * s
+            qa = abs(qx) + abs(qy)
+            flag = False
+            nasp = 0
+            ok = True
+            for sg in range(2):
+                m2 = S6 + root if sg == 0 else S6 - root
+                c = (th2r2 - m2) * inv2tr
+                e_c = (TOL * (th2r2 + abs(m2)) + e_m2) * inv2tr + TOL
+                ac = abs(c)
+                if ac - 1.0 > e_c:
+                    continue  # no real phi
+                if 1.0 - ac <= 4.0 * e_c or m2 <= m2min:
+                    flag = True
+                    break
+                mc = e_c + TOL
+                sinphi = math.sqrt(1.0 - c * c)
+                for ps in range(2):
+                    if never[ps]:
                         continue
-                    c = (th2r2 - m2) / (2.0 * theta * r)
-                    if abs(c) > 1.0:
+                    if clo_on[ps]:
+                        if c >= clo[ps] + mc:
+                            continue
+                        if c > clo[ps] - mc:
+                            flag = True
+                            break
+                    if chi_on[ps]:
+                        if c <= chi[ps] - mc:
+                            continue
+                        if c < chi[ps] + mc:
+                            flag = True
+                            break
+                    sp = sinphi if ps == 0 else -sinphi
+                    m00 = r * c - theta
+                    m01 = -r * sp
+                    x = (m00 * qx + m01 * qy) / m2
+                    y = (-m01 * qx + m00 * qy) / m2
+                    e_s = 2.0 * e_c / sinphi + TOL
+                    axy = abs(x) + abs(y)
+                    e_xy = (
+                        qa * (r * (e_c + e_s) + TOL * (2.0 * r + theta))
+                        + 2.0 * (abs(m00) + r * sinphi) * e_q
+                        + 2.0 * TOL * (abs(m00) + r) * qa
+                    ) / m2 + axy * (e_m2 / m2 + TOL)
+                    pp = x * x + y * y
+                    G = theta * theta - tr2 * c + r * r - pp
+                    e_G = tr2 * (e_c + TOL) + 2.0 * axy * e_xy + 2.0 * e_xy * e_xy + 2.0 * TOL * (th2r2 + tr2 + pp)
+                    J = K * sp * G
+                    e_J = K * ((e_s + TOL) * abs(G) + sinphi * e_G) + TOL * abs(J)
+                    aJ = aspect * J
+                    if aJ < -e_J:
+                        continue  # the other aspect
+                    if aJ <= e_J:
+                        flag = True
+                        break
+                    nasp += 1
+                    if not ok:
                         continue
-                    bphi = math.acos(c)
-                    bsin = math.sqrt(1.0 - c * c)
-                    for ps in range(2):
-                        phi = bphi if ps == 0 else -bphi
-                        if phi < philo or phi > phihi:
+                    if aJ - jmin < -e_J:
+                        ok = False
+                        continue
+                    if aJ - jmin <= e_J:
+                        flag = True
+                        break
+                    # rod lengths by IK of this pose stay within the reference's tolerance
+                    e_pose = 2.0 * e_xy + r * (2.0 * e_c / sinphi + TOL)
+                    if 2.0 * e_pose + 10.0 * TOL * (1.0 + theta + r) >= rod_tol:
+                        flag = True
+                        break
+                    if has_wp:
+                        mR = 2.0 * e_xy + TOL * (R + 1.0)
+                        iu = int(math.floor((x - x0) / dxp + 0.5)) + pad
+                        iv = int(math.floor((y - y0) / dyp + 0.5)) + pad
+                        if iu < 0 or iv < 0 or iu >= nu or iv >= nv:
+                            continue  # far outside the workpiece's extent
+                        d0 = D[iu, iv]
+                        if d0 - slack > R + mR:
                             continue
-                        cp = c
-                        sp = bsin if ps == 0 else -bsin
-                        x = ((r * cp - theta) * qx + (-r * sp) * qy) / m2
-                        y = ((r * sp) * qx + (r * cp - theta) * qy) / m2
-                        J = 12.0 * SQRT3 * theta * r * sp * (
-                            theta * theta - 2.0 * theta * r * cp + r * r - x * x - y * y
-                        )
-                        if not aspect * J > 0.0:
+                        if d0 + slack < R - mR:
+                            ok = False
                             continue
-                        c_all += 1
-                        if ok_all:
-                            if aspect * J < jmin:
-                                ok_all = False
-                            elif has_wp and _blocked(x, y, A, x0, x1, y0, y1, R, D, pad, slack):
-                                ok_all = False
-                count[i, j, k] = min(c_all, 255)
-                if c_all > 0 and ok_all:
-                    free[i, j, k] = 1
-    return free, count
+                        res = _scan_window(x, y, A, x0, x1, y0, y1, R, mR)
+                        if res == 1:
+                            ok = False
+                        elif res == 2:
+                            flag = True
+                            break
+                if flag:
+                    break
+            if flag:
+                state[i, j, k] = 2
+                nflag += 1
+                continue
+            if nasp == 0:
+                n0 += 1
+            elif nasp == 1:
+                n1 += 1
+            else:
+                n2 += 1
+            state[i, j, k] = 1 if (nasp > 0 and ok) else 0
+    return state, np.array([n0, n1, n2, nflag], dtype=np.int64)
+
+
+@njit(cache=True)
+def cells_with(state, value, count):
+    """Flat indices of the first ``count`` cells equal to ``value``."""
+    flat = state.ravel()
+    out = np.empty(count, dtype=np.int64)
+    t = 0
+    for f in range(flat.shape[0]):
+        if flat[f] == value:
+            if t < count:
+                out[t] = f
+            t += 1
+    return out[: min(t, count)]
 
 
 @njit(cache=True)
