@@ -99,6 +99,11 @@ SEEDERS = Registry(
         "genetic": "seeders.genetic:GeneticSeeder",
         "swarm": "seeders.swarm:SwarmSeeder",
         "decomposition": "seeders.decomposition:DecompositionSeeder",
+        # OMPL's optimal planners as peers (issue 6); they return raw, off-grid paths
+        "ompl_rrtstar": "seeders.ompl_peers:RRTstarSeeder",
+        "ompl_bitstar": "seeders.ompl_peers:BITstarSeeder",
+        "ompl_aorrtc": "seeders.ompl_peers:AORRTCSeeder",
+        "ompl_prmstar": "seeders.ompl_peers:PRMstarSeeder",
     },
 )
 
