@@ -89,7 +89,7 @@ class CasadiRefiner(Refiner):
         margin: float | None = None,
         jacobian_margin: float | None = None,
         max_iter: int = 500,
-        tol: float = 1e-8,
+        tol: float = 1e-6,
         verbose: bool = False,
         eps: float = 1e-3,
         repair: bool = True,
