@@ -23,11 +23,12 @@ import weakref
 from collections.abc import Callable, Iterable
 
 import numpy as np
+from numba import njit
 
 from framework.problem import Problem, nearest_free_cell
-from framework.safety import path_safety, segments_safe
+from framework.safety import path_safety, points_safe, segments_safe
 from framework.trajectory import Trajectory
-from framework.wavefront import distance_field, neighbour_steps
+from framework.wavefront import neighbour_steps
 
 _REACH: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
@@ -41,25 +42,50 @@ def reach_mask(problem: Problem) -> np.ndarray:
     return mask
 
 
-def descend_field(dist: np.ndarray, start: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """A random steepest descent of a wavefront ``dist`` from ``start`` to its source.
+@njit(cache=True)
+def _bfs_until(free_pad, offsets, source, target):
+    """Breadth-first distance from ``source`` over a padded flat mask, stopped as soon as
+    ``target`` is labelled: every layer below the target's is complete by then, which is
+    all a descent from the target needs. -1 marks unlabelled cells."""
+    dist = np.full(free_pad.shape[0], -1, dtype=np.int32)
+    dist[source] = 0
+    if source == target:
+        return dist
+    queue = np.empty(free_pad.shape[0], dtype=np.int64)
+    head, tail = 0, 1
+    queue[0] = source
+    while head < tail:
+        c = queue[head]
+        head += 1
+        dc = dist[c] + 1
+        for o in offsets:
+            nb = c + o
+            if free_pad[nb] and dist[nb] < 0:
+                dist[nb] = dc
+                if nb == target:
+                    return dist
+                queue[tail] = nb
+                tail += 1
+    return dist
 
-    Each step picks uniformly among the neighbours one step closer, so the path is a
-    shortest unit-step path (``dist[start] + 1`` cells).
-    """
-    steps = neighbour_steps(dist.ndim)
-    shape = np.array(dist.shape)
-    cur = np.asarray(start, dtype=np.int64)
-    d = int(dist[tuple(cur)])
-    if d < 0:
-        raise ValueError("start is not connected to the source of the field")
-    path = np.empty((d + 1, dist.ndim), dtype=np.int64)
-    path[0] = cur
+
+@njit(cache=True)
+def _descend(dist, offsets, start, u):
+    """Steepest descent of ``dist`` from ``start``; step k picks candidate ``floor(u[k] n)``
+    among the n neighbours one layer closer (uniform, driven by the caller's generator)."""
+    d = dist[start]
+    path = np.empty(d + 1, dtype=np.int64)
+    path[0] = start
+    cur = start
+    cand = np.empty(offsets.shape[0], dtype=np.int64)
     for k in range(1, d + 1):
-        nb = cur + steps
-        nb = nb[np.all((nb >= 0) & (nb < shape), axis=1)]
-        cand = nb[dist[tuple(nb.T)] == d - k]
-        cur = cand[rng.integers(len(cand))]
+        nc = 0
+        for o in offsets:
+            nb = cur + o
+            if dist[nb] == d - k:
+                cand[nc] = nb
+                nc += 1
+        cur = cand[min(int(u[k - 1] * nc), nc - 1)]
         path[k] = cur
     return path
 
@@ -71,35 +97,44 @@ def connect(
     rng: np.random.Generator,
     margin: int = 3,
     extra: np.ndarray | None = None,
+    max_margin: int | None = None,
 ) -> np.ndarray | None:
     """A random shortest unit-step path ``a -> b`` over allowed cells (both ends included).
 
     The wavefront is run from ``b`` inside the bounding box of ``a``, ``b`` (and the cells
-    ``extra``) widened by ``margin``; the margin doubles until the box holds a path, up to
-    the whole grid. ``None`` only if ``a`` and ``b`` are in different components.
+    ``extra``) widened by ``margin`` and stopped when it reaches ``a``; the margin doubles
+    until the box holds a path, up to the whole grid (or up to ``max_margin``, a cap that
+    keeps a repair local and cheap). The descent from ``a`` picks uniformly at random among
+    the neighbours one step closer. ``None`` if ``a`` and ``b`` are in different components
+    (or not joined within the cap).
     """
     a = np.asarray(a, dtype=np.int64)
     b = np.asarray(b, dtype=np.int64)
     if np.array_equal(a, b):
         return a[None].copy()
-    pts = np.vstack([a, b] if extra is None else [a[None], b[None], np.asarray(extra, dtype=np.int64).reshape(-1, a.size)])
+    m = a.size
+    pts = np.vstack([a, b] if extra is None else [a[None], b[None], np.asarray(extra, dtype=np.int64).reshape(-1, m)])
     shape = np.array(problem.free.shape)
     lo0, hi0 = pts.min(axis=0), pts.max(axis=0)
+    steps = neighbour_steps(m)
     r = max(int(margin), 1)
     while True:
         lo = np.maximum(lo0 - r, 0)
         hi = np.minimum(hi0 + r, shape - 1)
         whole = bool(np.all(lo == 0) and np.all(hi == shape - 1))
-        if whole and tuple(b) == tuple(problem.goal):
-            dist = problem.dist
-        else:
-            sl = tuple(slice(int(x), int(y) + 1) for x, y in zip(lo, hi, strict=True))
-            dist = distance_field(problem.free[sl], b - lo)
-        if dist[tuple(a - lo)] >= 0:
-            return descend_field(dist, a - lo, rng) + lo
-        if whole:
+        sl = tuple(slice(int(x), int(y) + 1) for x, y in zip(lo, hi, strict=True))
+        pad = np.pad(problem.free[sl], 1, constant_values=False)
+        strides = np.array(pad.strides, dtype=np.int64) // pad.itemsize
+        offsets = steps @ strides
+        src = int((b - lo + 1) @ strides)
+        tgt = int((a - lo + 1) @ strides)
+        dist = _bfs_until(pad.ravel().view(np.uint8), offsets, src, tgt)
+        if dist[tgt] >= 0:
+            flat = _descend(dist, offsets, tgt, rng.random(int(dist[tgt])))
+            return np.stack(np.unravel_index(flat, pad.shape), axis=1).astype(np.int64) - 1 + lo
+        if whole or (max_margin is not None and r >= max_margin):
             return None
-        r *= 2
+        r = 2 * r if max_margin is None else min(2 * r, max_margin)
 
 
 def shortcut(free: np.ndarray, path: np.ndarray) -> np.ndarray:
@@ -205,11 +240,12 @@ def full_path(problem: Problem, inner: np.ndarray) -> np.ndarray:
 
 
 def repair(problem: Problem, path: np.ndarray, rng: np.random.Generator, margin: int = 3,
-           limit: int | None = None) -> np.ndarray:
+           limit: int | None = None, max_margin: int | None = None) -> np.ndarray | None:
     """Replace unsafe segments of a waypoint sequence (cells of the goal's component) by
     shortcut ``connect`` paths. ``limit`` repairs only that many (the first ones).
 
-    With ``limit=None`` the result is point-safe and segment-safe.
+    With ``limit=None`` and ``max_margin=None`` the result is point-safe and segment-safe;
+    with a ``max_margin`` cap, ``None`` when some segment cannot be reconnected locally.
     """
     path = dedupe(path)
     ok = segments_safe(problem.free, path[:-1], path[1:])
@@ -222,7 +258,9 @@ def repair(problem: Problem, path: np.ndarray, rng: np.random.Generator, margin:
     prev = 0
     for s in bad:
         parts.append(path[prev:s])
-        det = connect(problem, path[s], path[s + 1], rng, margin)
+        det = connect(problem, path[s], path[s + 1], rng, margin, max_margin=max_margin)
+        if det is None and max_margin is not None:
+            return None
         if det is None:  # cannot happen inside one component; keep the caller's contract
             raise RuntimeError(f"cells {path[s].tolist()} and {path[s + 1].tolist()} are not connected")
         parts.append(shortcut(problem.free, det)[:-1])
@@ -244,8 +282,10 @@ def batch_objective(problem: Problem, paths: list[np.ndarray], penalty: float) -
     """Objective with penalty of many cell paths, all segments in one ``segments_safe`` call.
 
     Returns ``(F_penalised, n_unsafe)`` per path. Each unsafe segment costs
-    ``penalty * (1 + its Chebyshev length / L)`` drive ranges, so shorter violations rank
-    better and a safe path always beats an unsafe one of similar length.
+    ``penalty * (1 + 2 * blocked / L)`` drive ranges, where ``blocked`` counts the forbidden
+    cells met at unit spacing along it: the penalty is graded (a segment that only clips an
+    obstacle ranks better than one that runs through it), and a safe path always beats an
+    unsafe one of similar length.
     """
     counts = np.array([len(p) - 1 for p in paths])
     a = np.concatenate([p[:-1] for p in paths])
@@ -256,7 +296,16 @@ def batch_objective(problem: Problem, paths: list[np.ndarray], penalty: float) -
     h, L = problem.grid.h, problem.grid.L
     seg_f = cheb * h + problem.alpha * np.sqrt((d**2).sum(axis=1)) * h
     span = L * h
-    seg_f = seg_f + np.where(ok, 0.0, penalty * span * (1.0 + cheb / L))
+    bad = np.flatnonzero(~ok)
+    if len(bad):
+        k = np.maximum(cheb[bad], 1)
+        reps = k + 1
+        seg = np.repeat(np.arange(len(bad)), reps)
+        first = np.cumsum(reps) - reps
+        t = (np.arange(int(reps.sum())) - first[seg]) / k[seg]
+        pts = a[bad][seg] + t[:, None] * (b - a)[bad][seg]
+        blocked = np.add.reduceat((~points_safe(problem.free, pts)).astype(np.int64), first)
+        seg_f[bad] += penalty * span * (1.0 + 2.0 * blocked / L)
     starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
     F = np.add.reduceat(seg_f, starts)
     unsafe = np.add.reduceat((~ok).astype(np.int64), starts)

@@ -49,6 +49,8 @@ class GeneticSeeder(Seeder):
     tournament: tournament size for parent selection.
     elite: best individuals copied unchanged into the next generation.
     penalty: cost of an unsafe segment, in drive ranges (Lmax - Lmin).
+    repair_box: the search box of that repair is capped at this fraction of L around the
+        segment (a repair that needs more is skipped; the final repair has no cap).
     """
 
     name = "genetic"
@@ -69,6 +71,7 @@ class GeneticSeeder(Seeder):
         tournament: int = 3,
         elite: int = 4,
         penalty: float = 1.0,
+        repair_box: float = 0.25,
     ) -> None:
         if population < 2 or generations < 0:
             raise ValueError(f"population must be >= 2 and generations >= 0 (got {population}, {generations})")
@@ -91,6 +94,7 @@ class GeneticSeeder(Seeder):
         self.tournament = max(1, int(tournament))
         self.elite = max(0, min(int(elite), self.population))
         self.penalty = float(penalty)
+        self.repair_box = float(repair_box)
 
     # --- initial population ---------------------------------------------------------------
 
@@ -171,6 +175,7 @@ class GeneticSeeder(Seeder):
         pop = [self._clean(problem, w, rng) for w in pop]
         pool = Pool(problem)
         repairs = 0
+        local = index_scale(problem, self.repair_box)
 
         def evaluate(pop: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
             paths = [full_path(problem, w) for w in pop]
@@ -185,8 +190,9 @@ class GeneticSeeder(Seeder):
             # Lamarckian repair of some unsafe individuals
             fixed = [int(i) for i in np.flatnonzero(bad > 0) if rng.random() < self.repair_rate]
             for i in fixed:
-                path = repair(problem, full_path(problem, pop[i]), rng, limit=1)
-                pop[i] = self._clean(problem, path[1:-1], rng)
+                path = repair(problem, full_path(problem, pop[i]), rng, limit=1, max_margin=local)
+                if path is not None:
+                    pop[i] = self._clean(problem, path[1:-1], rng)
             if fixed:
                 repairs += len(fixed)
                 F[fixed], bad[fixed] = evaluate([pop[i] for i in fixed])

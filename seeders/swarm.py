@@ -23,6 +23,7 @@ from seeders._common import (
     dedupe,
     fill,
     full_path,
+    index_scale,
     reach_mask,
     repair,
     shortfall_reason,
@@ -50,6 +51,11 @@ class SwarmSeeder(Seeder):
         or "global".
     penalty: cost of an unsafe segment (or a waypoint outside the goal's component), in
         drive ranges (Lmax - Lmin).
+    repair_rate: per iteration, probability that an unsafe personal best is repaired
+        (unsafe segments reconnected through B) and resampled to K waypoints; it replaces the
+        personal best when it scores better (a memetic step; 0 gives plain PSO).
+    repair_box: the search box of that repair is capped at this fraction of L around the
+        segment (a repair that needs more is skipped; the final repair has no cap).
     """
 
     name = "swarm"
@@ -67,13 +73,16 @@ class SwarmSeeder(Seeder):
         guided_fraction: float = 0.3,
         topology: str = "ring",
         penalty: float = 1.0,
+        repair_rate: float = 0.1,
+        repair_box: float = 0.25,
     ) -> None:
         if particles < 1 or iterations < 0 or waypoints < 1:
             raise ValueError(f"need particles >= 1, iterations >= 0, waypoints >= 1 (got {particles}, {iterations}, {waypoints})")
         if topology not in ("ring", "global"):
             raise ValueError(f"topology must be 'ring' or 'global' (got {topology!r})")
-        if not 0.0 <= guided_fraction <= 1.0:
-            raise ValueError(f"guided_fraction must lie in [0, 1] (got {guided_fraction})")
+        for nm, val in (("guided_fraction", guided_fraction), ("repair_rate", repair_rate)):
+            if not 0.0 <= val <= 1.0:
+                raise ValueError(f"{nm} must lie in [0, 1] (got {val})")
         self.particles = int(particles)
         self.iterations = int(iterations)
         self.waypoints = int(waypoints)
@@ -83,6 +92,8 @@ class SwarmSeeder(Seeder):
         self.guided_fraction = float(guided_fraction)
         self.topology = topology
         self.penalty = float(penalty)
+        self.repair_rate = float(repair_rate)
+        self.repair_box = float(repair_box)
 
     def _score(self, problem: Problem, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Snapped cells ``(P, K, m)``, penalised F and the number of violations per particle."""
@@ -110,6 +121,21 @@ class SwarmSeeder(Seeder):
                 x[i] = a + t * (b - a) + rng.normal(0.0, self.spread * L, size=(K, m))
         return np.clip(x, 0, L)
 
+    def _resample(self, path: np.ndarray) -> np.ndarray:
+        """K inner vertices of a cell path, picked at even fractions of its Chebyshev length."""
+        K = self.waypoints
+        inner = np.arange(1, len(path) - 1)
+        if len(inner) <= K:
+            pick = np.concatenate([inner, np.full(K - len(inner), len(path) - 1)]).astype(int)
+            return path[np.sort(pick)] if len(inner) else np.repeat(path[-1:], K, axis=0)
+        cum = np.concatenate([[0], np.cumsum(np.abs(np.diff(path, axis=0)).max(axis=1))])
+        target = cum[-1] * np.arange(1, K + 1) / (K + 1)
+        pick = np.clip(np.searchsorted(cum, target), 1, len(path) - 2)
+        for i in range(1, K):  # strictly increasing, inside the path
+            pick[i] = max(pick[i], pick[i - 1] + 1)
+        pick = np.minimum(pick, len(path) - 2)
+        return path[pick]
+
     def seed(self, problem: Problem, n: int, rng: np.random.Generator) -> SeedResult:
         """Run the swarm; archive every safe snapped particle met; return the best ``n``.
 
@@ -133,7 +159,9 @@ class SwarmSeeder(Seeder):
             return F, bad
 
         F, bad = score(x)
-        pbest, pF = x.copy(), F.copy()
+        pbest, pF, pbad = x.copy(), F.copy(), bad.copy()
+        repairs = 0
+        local = index_scale(problem, self.repair_box)
         ring = np.stack([np.roll(np.arange(P), 1), np.arange(P), np.roll(np.arange(P), -1)], axis=1)
         for _ in range(self.iterations):
             if self.topology == "ring":
@@ -147,7 +175,21 @@ class SwarmSeeder(Seeder):
             x = np.clip(x + v, 0, L)
             F, bad = score(x)
             better = F < pF
-            pbest[better], pF[better] = x[better], F[better]
+            pbest[better], pF[better], pbad[better] = x[better], F[better], bad[better]
+            # memetic step: some unsafe personal bests are repaired and resampled to K points
+            fix = [i for i in np.flatnonzero(pbad > 0) if rng.random() < self.repair_rate]
+            if fix:
+                repairs += len(fix)
+                fixed = [repair(problem, full_path(problem, snap(problem, pbest[i])), rng, max_margin=local)
+                         for i in fix]
+                fix = [i for i, f in zip(fix, fixed, strict=True) if f is not None]
+                fixed = [f for f in fixed if f is not None]
+            if fix:
+                cand = np.stack([self._resample(f) for f in fixed]).astype(float)
+                cF, cbad = score(cand)
+                for j, i in enumerate(fix):
+                    if cF[j] < pF[i]:
+                        pbest[i], pF[i], pbad[i] = cand[j], cF[j], cbad[j]
 
         tries = 0
         for xs in (pbest[np.argsort(pF, kind="stable")], x[np.argsort(F, kind="stable")]):
@@ -171,5 +213,6 @@ class SwarmSeeder(Seeder):
             attempts=P * (self.iterations + 1) + tries,
             failures=0,
             reason=shortfall_reason(self.name, len(paths), n, "the problem admits few distinct safe paths"),
-            info={"archive": len(pool), "repaired": tries, "best_objective": float(pF.min())},
+            info={"archive": len(pool), "repairs": repairs, "final_repairs": tries,
+                  "best_objective": float(pF.min())},
         )
