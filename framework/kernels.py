@@ -319,30 +319,84 @@ def blocked_points(xy, A, x0, x1, y0, y1, R, D, pad):
 def bfs_distance(free_pad, shape_pad, offsets, source):
     """Breadth-first distance (3^m - 1 neighbours) over a padded, flattened free mask.
 
-    The padding (one forbidden cell on every side) lets neighbour offsets be constants.
-    Returns int32 distances, -1 where unreachable.
+    Kept for callers of the old interface; ``distance_field`` uses ``bfs_padded``.
     """
     size = free_pad.shape[0]
     dist = np.full(size, -1, dtype=np.int32)
-    if not free_pad[source]:
-        return dist
-    queue = np.empty(size, dtype=np.int64)
-    head = 0
-    tail = 0
-    queue[tail] = source
-    tail += 1
+    for f in range(size):
+        if not free_pad[f]:
+            dist[f] = -2
+    bfs_padded(dist, offsets, source, size)
+    for f in range(size):
+        if dist[f] == -2:
+            dist[f] = -1
+    return dist
+
+
+@njit(parallel=True, cache=True)
+def pad_state(free2, row_base, size):
+    """The padded int32 field for ``bfs_padded``: -1 free, -2 forbidden (and the border).
+
+    ``free2`` is the grid as (rows, last axis); row ``t`` starts at ``row_base[t]`` in the
+    padded flat array, so no padded copy of the mask is ever made. Every padded row is
+    written once: interior rows from the mask, the others as border.
+    """
+    dist = np.empty(size, dtype=np.int32)
+    nlast = free2.shape[1]
+    w = nlast + 2
+    nrows = size // w
+    inner = np.full(nrows, -1, dtype=np.int64)
+    for t in range(free2.shape[0]):
+        inner[(row_base[t] - 1) // w] = t
+    for pr in prange(nrows):
+        b = pr * w
+        t = inner[pr]
+        if t < 0:
+            for u in range(w):
+                dist[b + u] = -2
+        else:
+            dist[b] = -2
+            dist[b + w - 1] = -2
+            for u in range(nlast):
+                dist[b + 1 + u] = np.int32(free2[t, u]) - 2
+    return dist
+
+
+@njit(cache=True)
+def bfs_padded(dist, offsets, source, nfree):
+    """Queue BFS in place: ``dist`` holds -1 (free, unvisited), -2 (forbidden), and gets the
+    step count from ``source`` in every reachable cell. Each neighbour costs one load."""
+    if dist[source] != -1:
+        return 0
+    queue = np.empty(max(nfree, 1), dtype=np.int32)
+    queue[0] = source
     dist[source] = 0
+    head = 0
+    tail = 1
+    no = offsets.shape[0]
     while head < tail:
         c = queue[head]
         head += 1
         dc = dist[c] + 1
-        for o in offsets:
-            nb = c + o
-            if free_pad[nb] and dist[nb] < 0:
+        for t in range(no):
+            nb = c + offsets[t]
+            if dist[nb] == -1:
                 dist[nb] = dc
                 queue[tail] = nb
                 tail += 1
-    return dist
+    return tail
+
+
+@njit(parallel=True, cache=True)
+def unpad_state(dist, row_base, rows, nlast):
+    """The inner cells of the padded field as (rows, nlast) int32, -1 where unreachable."""
+    out = np.empty((rows, nlast), dtype=np.int32)
+    for t in prange(rows):
+        b = row_base[t]
+        for u in range(nlast):
+            v = dist[b + u]
+            out[t, u] = v if v >= 0 else -1
+    return out
 
 
 # --- segment traversal -----------------------------------------------------------------

@@ -21,13 +21,22 @@ def distance_field(free: np.ndarray, source: tuple[int, ...] | np.ndarray) -> np
     src = tuple(int(v) for v in source)
     if len(src) != free.ndim or any(not 0 <= s < n for s, n in zip(src, free.shape, strict=True)):
         raise ValueError(f"source {src} is outside the grid {free.shape}")
-    padded = np.pad(free, 1, constant_values=False)
-    strides = np.array(padded.strides, dtype=np.int64) // padded.itemsize
-    offsets = neighbour_steps(free.ndim) @ strides
-    flat_src = int(np.dot(np.array(src) + 1, strides))
-    dist = kernels.bfs_distance(padded.ravel(), np.array(padded.shape), offsets, flat_src)
-    inner = tuple(slice(1, -1) for _ in range(free.ndim))
-    return np.ascontiguousarray(dist.reshape(padded.shape)[inner])
+    # padded flat layout: one forbidden cell on every side, so neighbour offsets are
+    # constants; built row by row straight into the int32 field (no padded mask copy)
+    pshape = np.array(free.shape, dtype=np.int64) + 2
+    pstrides = np.ones(free.ndim, dtype=np.int64)
+    for d in range(free.ndim - 2, -1, -1):
+        pstrides[d] = pstrides[d + 1] * pshape[d + 1]
+    offsets = neighbour_steps(free.ndim) @ pstrides
+    base = np.zeros((1,), dtype=np.int64) + pstrides[-1]  # +1 along the last axis
+    for d in range(free.ndim - 1):
+        base = (base[:, None] + (np.arange(free.shape[d], dtype=np.int64) + 1) * pstrides[d]).reshape(-1)
+    free2 = np.ascontiguousarray(free).reshape(-1, free.shape[-1])
+    size = int(np.prod(pshape))
+    state = kernels.pad_state(free2, base, size)
+    flat_src = int(np.dot(np.array(src) + 1, pstrides))
+    kernels.bfs_padded(state, offsets, flat_src, int(np.count_nonzero(free2)))
+    return kernels.unpad_state(state, base, free2.shape[0], free2.shape[1]).reshape(free.shape)
 
 
 def lower_bound(dist_steps: int, h: float, alpha: float, start_lengths: np.ndarray, goal_lengths: np.ndarray) -> tuple[float, float]:
