@@ -236,3 +236,48 @@ def test_common_helpers(narrow_2d):
     assert np.abs(np.diff(chain, axis=0)).max() == 1
     loop = np.array([[0, 0], [1, 0], [1, 1], [0, 0], [2, 2]])
     np.testing.assert_array_equal(erase_loops(loop), [[0, 0], [2, 2]])
+
+
+def _random_joint_scene(seed: int, m: int, L: int):
+    """Random discs in a joint-space box; start and goal in opposite corners."""
+    r = np.random.default_rng(seed)
+    k = int(r.integers(3, 9))
+    shapes = [{"disc": [*r.uniform(0.15 * L, 0.85 * L, size=m).round(2).tolist(), float(r.uniform(0.08, 0.3) * L)]}
+              for _ in range(k)]
+    return _joint_scene(f"random_{m}d_{seed}", m, L, shapes, [1.0] * m, [L - 1.0] * m)
+
+
+@pytest.mark.parametrize("m, L, seeds", [(2, 24, range(10)), (3, 12, range(5))])
+def test_random_maps_never_fail_where_a_path_exists(m, L, seeds):
+    """A seeder that finds nothing where a path exists is a defect: on random obstacle
+    fields every seeder returns safe trajectories when the goal is reachable and an empty
+    result with its reason when it is not."""
+    for seed in seeds:
+        try:
+            problem = _random_joint_scene(seed, m, L)
+        except Exception:  # an endpoint landed in an obstacle: not this test's business
+            continue
+        for name in SEEDERS_UNDER_TEST:
+            res = _run(name, problem, n=4, seed=seed)
+            if not problem.reachable:
+                assert res.trajectories == [] and res.reason
+                continue
+            assert res.trajectories, f"{name} on {problem.name}: {res.reason}"
+            assert len(res.trajectories) == 4 or res.reason
+            for t in res.trajectories:
+                ev = problem.evaluate(t, continuous=False)
+                assert ev["segment_safe"] and ev["endpoints_match"], (name, problem.name)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", SEEDERS_UNDER_TEST)
+def test_default_scene_at_L64(name):
+    """The benchmark's setting (``tests/bench_seeders.py``): N = 10 at L = 64, all safe."""
+    from framework.problem import load_problem
+
+    from .conftest import DEFAULT
+
+    problem = load_problem(DEFAULT, L=64)
+    res = _run(name, problem, n=10)
+    assert len(res.trajectories) == 10, res.reason
+    assert all(problem.evaluate(t, continuous=False)["segment_safe"] for t in res.trajectories)
