@@ -164,3 +164,36 @@ def shortcut(problem: Problem, idx: np.ndarray, window: int = 32) -> np.ndarray:
     while path[-1] != 0:
         path.append(int(prev[path[-1]]))
     return idx[path[::-1]]
+
+
+def guided_descent(problem: Problem, guide: np.ndarray) -> np.ndarray | None:
+    """A Chebyshev-optimal grid path that follows a guide polyline (index units).
+
+    Descends the wavefront distance field from C0 (every step lowers it by one, so the path
+    has the bound's length ``d`` exactly), choosing at each step the neighbour nearest to the
+    guide. Snapping a continuous solution this way keeps its shape without the cell that
+    rounding each point separately costs; ``shortcut`` then straightens the staircase.
+    """
+    dist = problem.dist
+    cur = np.asarray(problem.start, dtype=np.int64)
+    d = int(dist[tuple(cur)])
+    if d < 0:
+        return None
+    guide = np.asarray(guide, dtype=float)
+    a, ab = guide[:-1], np.diff(guide, axis=0)
+    ab2 = np.maximum((ab * ab).sum(axis=1), 1e-300)
+    steps = neighbour_steps(problem.m)
+    shape = np.array(dist.shape)
+    path = np.empty((d + 1, problem.m), dtype=np.int64)
+    path[0] = cur
+    for k in range(1, d + 1):
+        nb = cur + steps
+        nb = nb[np.all((nb >= 0) & (nb < shape), axis=1)]
+        nb = nb[dist[tuple(nb.T)] == d - k]
+        # squared distance of each candidate to every guide segment
+        rel = nb[:, None, :] - a[None]
+        t = np.clip((rel * ab[None]).sum(axis=2) / ab2, 0.0, 1.0)
+        gap = rel - t[..., None] * ab[None]
+        cur = nb[int(np.argmin((gap * gap).sum(axis=2).min(axis=1)))]
+        path[k] = cur
+    return path

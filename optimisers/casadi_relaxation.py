@@ -37,7 +37,7 @@ import numpy as np
 from framework.errors import TripodError
 from framework.problem import Problem
 from framework.trajectory import Trajectory
-from optimisers._common import repair, resample, shortcut
+from optimisers._common import guided_descent, repair, resample, shortcut
 from optimisers.base import Refiner, RefineResult
 
 
@@ -322,6 +322,14 @@ class CasadiRefiner(Refiner):
             if len(cut) < len(out):
                 out, how = cut, how + f", shortcut to {len(cut)} points"
         final = problem.evaluate(out, continuous=False)
+        # the same solution snapped by a Chebyshev-optimal descent that follows it
+        guided = guided_descent(problem, grid.index(Lsol))
+        if guided is not None:
+            g = problem.trajectory(shortcut(problem, guided) if self.shortcut else guided)
+            ev = problem.evaluate(g, continuous=False)
+            info["guided"] = ev
+            if ev["segment_safe"] and (not final["segment_safe"] or ev["objective"] < final["objective"]):
+                out, final, how = g, ev, f"snapped by guided descent, shortcut to {len(g)} points"
         info["returned"] = final
         if not final["segment_safe"]:
             return unchanged("solved, but the repaired solution is still not segment-safe; input returned unchanged", False)
