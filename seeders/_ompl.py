@@ -94,8 +94,12 @@ def objective_np(pts: np.ndarray, h: float, alpha: float) -> float:
 # --- OMPL setup (imported only inside a child) -----------------------------------------------
 
 
-def make_space_information(scene: Scene, free: np.ndarray):
-    """Space (index units, bounds [0, L]), validity checker and exact motion validator."""
+def make_space_information(scene: Scene, free: np.ndarray, exact: bool = True, resolution: float | None = None):
+    """Space (index units, bounds [0, L]), validity checker and exact motion validator.
+
+    ``exact=False`` keeps OMPL's default sampling validator (``DiscreteMotionValidator``, not
+    bound in Python) at ``resolution`` (a fraction of the space's maximum extent): for
+    diagnostics only."""
     from ompl import base as ob
 
     m = scene.m
@@ -109,8 +113,12 @@ def make_space_information(scene: Scene, free: np.ndarray):
     space.setBounds(bounds)
     si = ob.SpaceInformation(space)
     si.setStateValidityChecker(make_validity_checker(free))
-    mv = ExactMotionValidator.create(si, free)
-    si.setMotionValidator(mv)
+    mv = None
+    if exact:
+        mv = ExactMotionValidator.create(si, free)
+        si.setMotionValidator(mv)
+    elif resolution is not None:
+        si.setStateValidityCheckingResolution(float(resolution))
     si.setup()
     return space, si, mv
 
@@ -393,6 +401,8 @@ def run_job(job: dict) -> dict:
         return _roadmap_job(job)
     if job["kind"] == "peer":
         return _peer_job(job)
+    if job["kind"] == "motions":
+        return _motions_job(job)
     raise ValueError(f"unknown job kind {job['kind']!r}")
 
 
@@ -473,6 +483,26 @@ def _roadmap_job(job: dict) -> dict:
             "edges": len(E), "rounds": rounds, "timed_out": st["timed_out"],
             "motion_checks": mv.calls, "motions_rejected": mv.rejected,
             "seconds": time.monotonic() - t0}
+
+
+def _motions_job(job: dict) -> dict:
+    """Diagnostics: ``si.checkMotion`` / ``si.isValid`` through OMPL for given segments and
+    points, with the exact validator or (``discrete`` = a resolution, a fraction of the
+    space's extent) OMPL's own sampling ``DiscreteMotionValidator``."""
+    scene: Scene = job["scene"]
+    free = scene.free()
+    res = job.get("discrete")
+    space, si, _ = make_space_information(scene, free, exact=not res, resolution=res)
+
+    def state(p):
+        s = space.allocState()
+        for j in range(scene.m):
+            s[j] = float(p[j])
+        return s
+
+    motions = [bool(si.checkMotion(state(a), state(b))) for a, b in job.get("segments", [])]
+    points = [bool(si.isValid(state(p))) for p in job.get("points", [])]
+    return {"motions": motions, "points": points}
 
 
 def _peer_job(job: dict) -> dict:
