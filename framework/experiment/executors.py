@@ -5,9 +5,12 @@ hangs or runs past the time limit gives failed rows; the sweep goes on.
 
 - ``serial``: in this process, one job after another; the time limit is a ``SIGALRM`` (it
   interrupts Python code, not a C call that never returns).
-- ``processes``: each job in a forked child process (it inherits the problems built here,
-  so B is built once per scene, and a process-global RNG such as OMPL's is per job); a child
-  that passes the time limit is killed.
+- ``processes``: each job in its own child process, forked from a clean fork server (this
+  process may already run OpenMP threads, e.g. numba's, and GNU OpenMP does not survive a
+  fork); the child gets the problem built here (B is built once per scene) and a
+  process-global RNG such as OMPL's is per job. A child that passes the time limit is killed.
+  Seeders and refiners registered at run time (``SEEDERS.register``) are passed on to the
+  children (a class goes by reference, so its module must be importable).
 - ``dask``: ``Client(address)``, or a ``LocalCluster`` when no address is given; each job is
   one task (problems are built in the workers from the B cache); the time limit is enforced
   on the client side, which gives up on the task and cancels it.
@@ -79,8 +82,25 @@ def run_serial(jobs: list[Job], problem_for: ProblemFor) -> Iterator[JobOutput]:
 # --- processes -----------------------------------------------------------------------------
 
 
-def _child(job: Job, problem: Problem | None, conn) -> None:
+def _registrations() -> dict:
+    """The registries' entries, for children that did not see run-time registrations."""
+    from framework.registry import REFINERS, SEEDERS
+
+    return {"seeders": dict(SEEDERS._entries), "refiners": dict(REFINERS._entries)}
+
+
+def _adopt(entries: dict) -> None:
+    from framework.registry import REFINERS, SEEDERS
+
+    for reg, key in ((SEEDERS, "seeders"), (REFINERS, "refiners")):
+        for name, target in entries.get(key, {}).items():
+            if name not in reg._entries:
+                reg.register(name, target)
+
+
+def _child(job: Job, problem: Problem | None, conn, entries: dict | None = None) -> None:
     try:
+        _adopt(entries or {})
         out = run_guarded(job, problem)
         data = pickle.dumps(out, protocol=pickle.HIGHEST_PROTOCOL)
     except BaseException as e:  # noqa: BLE001 - the parent must always get an answer
@@ -92,9 +112,21 @@ def _child(job: Job, problem: Problem | None, conn) -> None:
         conn.close()
 
 
+_PRELOAD = ["framework.experiment.jobs", "framework.problem", "seeders.base", "optimisers.base",
+            "numpy", "pandas", "scipy.spatial"]
+
+
+def _context():
+    """A fork-server context whose server has imported the framework (but started no threads)."""
+    ctx = mp.get_context("forkserver")
+    ctx.set_forkserver_preload(_PRELOAD)
+    return ctx
+
+
 def run_processes(jobs: list[Job], problem_for: ProblemFor, workers: int) -> Iterator[JobOutput]:
-    """At most ``workers`` forked children at a time; each runs one job and is then gone."""
-    ctx = mp.get_context("fork")
+    """At most ``workers`` children at a time; each runs one job and is then gone."""
+    ctx = _context()
+    entries = _registrations()
     pending = list(jobs)
     running: dict = {}  # reader connection -> (job, process, start time)
     try:
@@ -107,7 +139,8 @@ def run_processes(jobs: list[Job], problem_for: ProblemFor, workers: int) -> Ite
                     yield JobOutput(job.job_id, failed_rows(job, "error", f"scene: {type(e).__name__}: {e}"))
                     continue
                 r, w = ctx.Pipe(duplex=False)
-                proc = ctx.Process(target=_child, args=(job, prob, w), daemon=True)
+                proc = ctx.Process(target=_child, args=(job, prob, w, entries), daemon=True)
+                # the problem is pickled to the child: its B and wavefront come with it
                 proc.start()
                 w.close()
                 running[r] = (job, proc, time.monotonic())
@@ -147,9 +180,10 @@ def run_processes(jobs: list[Job], problem_for: ProblemFor, workers: int) -> Ite
 _WORKER_PROBLEMS: dict[str, Problem] = {}
 
 
-def _dask_task(job: Job) -> JobOutput:
+def _dask_task(job: Job, entries: dict | None = None) -> JobOutput:
     """One job on a Dask worker; the worker keeps the problems it has built."""
     try:
+        _adopt(entries or {})
         prob = _WORKER_PROBLEMS.get(job.problem_key)
         if prob is None:
             prob = job.build_problem()
@@ -171,7 +205,8 @@ def run_dask(jobs: list[Job], workers: int, address: str | None = None, processe
                                dashboard_address=None, silence_logs=40)
         client = Client(cluster)
     try:
-        futures = {client.submit(_dask_task, job, pure=False, key=f"tripod-{job.job_id}-{os.getpid()}"): job
+        entries = _registrations()
+        futures = {client.submit(_dask_task, job, entries, pure=False, key=f"tripod-{job.job_id}-{os.getpid()}"): job
                    for job in jobs}
         started: dict = {}
         remaining = set(futures)

@@ -154,17 +154,11 @@ def _one_line(e: BaseException) -> str:
 
 
 def _poses(problem: Problem, traj: Trajectory) -> np.ndarray | None:
-    """One FK pose of the aspect per point (the first one), for the trajectory CSV."""
-    if not problem.mechanism.has_fk:
-        return None
+    """One FK pose of the aspect per point, for the trajectory CSV (None without FK)."""
     try:
-        poses, mask = problem.poses_along(traj.lengths)
+        return problem.path_poses(traj.lengths)
     except Exception:
         return None
-    first = np.argmax(mask, axis=1)
-    out = poses[np.arange(len(poses)), first].astype(float)
-    out[~mask.any(axis=1)] = np.nan
-    return out
 
 
 def execute_job(job: Job, problem: Problem | None = None) -> JobOutput:
@@ -248,6 +242,7 @@ def execute_job(job: Job, problem: Problem | None = None) -> JobOutput:
             out.rows.append(row)
             out.trajectories[row["row_id"]] = {
                 "lengths": traj.lengths, "idx": traj.idx, "poses": _poses(problem, traj),
+                "pose_names": problem.mechanism.pose_names,
             }
     total = time.perf_counter() - t_job
     for r in out.rows:
@@ -285,4 +280,5 @@ def write_job_trajectories(out: JobOutput, folder: Path) -> None:
     folder.mkdir(parents=True, exist_ok=True)
     for rid, t in out.trajectories.items():
         traj = Trajectory(t["lengths"], t["idx"])
-        write_csv(traj, folder / f"{rid}.csv", t.get("poses"))
+        names = t.get("pose_names") or ("x", "y", "phi")
+        write_csv(traj, folder / f"{rid}.csv", t.get("poses"), names)

@@ -170,8 +170,11 @@ class Sweep:
         return p if p.is_absolute() else (self.source.parent / p)
 
     def describe(self) -> dict:
+        """What ``sweep.json`` records (the source relative to the output folder)."""
+        import os
+
         return {
-            "name": self.name, "source": str(self.source), "output": str(self.output),
+            "name": self.name, "source": os.path.relpath(self.source.resolve(), self.output),
             "seeds": self.seeds, "scenes": [s.label for s in self.scenes],
             "seeders": [s.model_dump() for s in self.seeders],
             "pipelines": [pipeline_label(p) for p in self.pipelines], "sweep": self.sweep,
@@ -224,7 +227,7 @@ def _scene_ref(item: str | dict, where: str, source: Path) -> SceneRef:
         data = apply_overrides(data, entry.set, f"{source}: {where}.set")
     spec = _parse_scene(data, f"{path} (from {source}: {where})")
     label = entry.name or spec.name or path.stem
-    return SceneRef(label, str(path), path.parent, data, dict(entry.set))
+    return SceneRef(label, entry.file, path.parent, data, dict(entry.set))
 
 
 def _parse_scene(data: dict, source: str) -> SceneSpec:

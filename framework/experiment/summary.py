@@ -59,7 +59,7 @@ def markdown_table(df: pd.DataFrame) -> str:
         return "(no rows)\n"
     cols = list(df.columns)
     lines = ["| " + " | ".join(str(c) for c in cols) + " |",
-             "|" + "|".join("---" if df[c].dtype == object else "---:" for c in cols) + "|"]
+             "|" + "|".join("---:" if pd.api.types.is_numeric_dtype(df[c]) else "---" for c in cols) + "|"]
     for _, r in df.iterrows():
         lines.append("| " + " | ".join(_fmt(r[c]) for c in cols) + " |")
     return "\n".join(lines) + "\n"

@@ -1,0 +1,26 @@
+# tripod run experiments/paper.yaml  ->  results/paper/
+# The paper's Table 1 and Figs. 2-6, 9, 10, and every seeder x refiner pipeline on the
+# default scene (SPEC section 6). The scenes' numbers are ours: the paper gives none.
+name: paper
+output: ../results/paper
+seeds: [0, 1]
+scenes:
+  - {file: scenes/default.yaml, set: {grid.L: 64}}
+seeders:
+  - {name: wave, n: 4}
+  - {name: genetic, n: 4}
+  - {name: swarm, n: 4}
+  - {name: decomposition, n: 4}
+refiners:
+  - []
+  - [discrete_local]
+  - [discrete_local, casadi]
+executor: {kind: processes, workers: 2}
+time_limit: 120
+paper:
+  scene: scenes/default.yaml      # Figs. 2-4 (the 3-RPR workspace and the workpiece)
+  L: 64
+  table1: scenes/table1.yaml      # Table 1, Figs. 9-10 (two drives)
+  family: {name: decomposition, n: 12}
+  refiner: {name: discrete_local}
+  seed: 0
