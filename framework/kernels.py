@@ -120,8 +120,13 @@ def build_3rpr(L, lmin, lmax, theta, r, jmin, aspect, philo, phihi, A, x0, x1, y
     for t in range(n):
         lg[t] = lmin + t / L * (lmax - lmin)
     sq = lg * lg
-    tx = sq * UX[2]
-    ty = sq * UY[2]
+    # q = (1/3) sum l_i^2 u_i by parts (the bounds below cover the changed rounding)
+    t0x = sq * (UX[0] / 3.0)
+    t0y = sq * (UY[0] / 3.0)
+    t1x = sq * (UX[1] / 3.0)
+    t1y = sq * (UY[1] / 3.0)
+    t2x = sq * (UX[2] / 3.0)
+    t2y = sq * (UY[2] / 3.0)
     th2r2 = theta * theta + r * r
     tr2 = 2.0 * theta * r
     inv2tr = 1.0 / tr2
@@ -161,14 +166,14 @@ def build_3rpr(L, lmin, lmax, theta, r, jmin, aspect, philo, phihi, A, x0, x1, y
         i = ij // n
         j = ij - i * n
         s12 = sq[i] + sq[j]
-        qx12 = sq[i] * UX[0] + sq[j] * UX[1]
-        qy12 = sq[i] * UY[0] + sq[j] * UY[1]
+        qx12 = t0x[i] + t1x[j]
+        qy12 = t0y[i] + t1y[j]
         for k in range(n):
             s = s12 + sq[k]
-            qx = (qx12 + tx[k]) / 3.0
-            qy = (qy12 + ty[k]) / 3.0
-            S6 = s / 6.0
-            Sq = s * s / 36.0
+            qx = qx12 + t2x[k]
+            qy = qy12 + t2y[k]
+            S6 = s * (1.0 / 6.0)
+            Sq = S6 * S6
             qq = qx * qx + qy * qy
             disc = Sq - qq
             e_disc = TOL * (Sq + qq)
@@ -200,6 +205,7 @@ def build_3rpr(L, lmin, lmax, theta, r, jmin, aspect, philo, phihi, A, x0, x1, y
                     break
                 mc = e_c + TOL
                 sinphi = math.sqrt(1.0 - c * c)
+                inv_sin = 1.0 / sinphi
                 for ps in range(2):
                     if never[ps]:
                         continue
@@ -218,15 +224,16 @@ def build_3rpr(L, lmin, lmax, theta, r, jmin, aspect, philo, phihi, A, x0, x1, y
                     sp = sinphi if ps == 0 else -sinphi
                     m00 = r * c - theta
                     m01 = -r * sp
-                    x = (m00 * qx + m01 * qy) / m2
-                    y = (-m01 * qx + m00 * qy) / m2
-                    e_s = 2.0 * e_c / sinphi + TOL
+                    inv_m2 = 1.0 / m2
+                    x = (m00 * qx + m01 * qy) * inv_m2
+                    y = (-m01 * qx + m00 * qy) * inv_m2
+                    e_s = 2.0 * e_c * inv_sin + TOL
                     axy = abs(x) + abs(y)
                     e_xy = (
                         qa * (r * (e_c + e_s) + TOL * (2.0 * r + theta))
                         + 2.0 * (abs(m00) + r * sinphi) * e_q
                         + 2.0 * TOL * (abs(m00) + r) * qa
-                    ) / m2 + axy * (e_m2 / m2 + TOL)
+                    ) * inv_m2 + axy * (e_m2 * inv_m2 + TOL)
                     pp = x * x + y * y
                     G = theta * theta - tr2 * c + r * r - pp
                     e_G = tr2 * (e_c + TOL) + 2.0 * axy * e_xy + 2.0 * e_xy * e_xy + 2.0 * TOL * (th2r2 + tr2 + pp)
@@ -248,7 +255,7 @@ def build_3rpr(L, lmin, lmax, theta, r, jmin, aspect, philo, phihi, A, x0, x1, y
                         flag = True
                         break
                     # rod lengths by IK of this pose stay within the reference's tolerance
-                    e_pose = 2.0 * e_xy + r * (2.0 * e_c / sinphi + TOL)
+                    e_pose = 2.0 * e_xy + r * (2.0 * e_c * inv_sin + TOL)
                     if 2.0 * e_pose + 10.0 * TOL * (1.0 + theta + r) >= rod_tol:
                         flag = True
                         break
