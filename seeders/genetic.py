@@ -44,6 +44,7 @@ class GeneticSeeder(Seeder):
     crossover_rate: probability that a child is a cut-and-splice of two parents.
     move_rate, insert_rate, delete_rate: per-child probabilities of each mutation.
     move_scale: a moved waypoint shifts by up to this fraction of L per coordinate.
+    creep_rate: share of the moves that shift by at most one cell instead (fine tuning).
     repair_rate: per generation, probability that an unsafe individual gets its first
         unsafe segment reconnected (Lamarckian repair).
     tournament: tournament size for parent selection.
@@ -72,12 +73,14 @@ class GeneticSeeder(Seeder):
         elite: int = 4,
         penalty: float = 1.0,
         repair_box: float = 0.25,
+        creep_rate: float = 0.5,
     ) -> None:
         if population < 2 or generations < 0:
             raise ValueError(f"population must be >= 2 and generations >= 0 (got {population}, {generations})")
         for nm, v in (("guided_fraction", guided_fraction), ("crossover_rate", crossover_rate),
                       ("move_rate", move_rate), ("insert_rate", insert_rate),
-                      ("delete_rate", delete_rate), ("repair_rate", repair_rate)):
+                      ("delete_rate", delete_rate), ("repair_rate", repair_rate),
+                      ("creep_rate", creep_rate)):
             if not 0.0 <= v <= 1.0:
                 raise ValueError(f"{nm} must lie in [0, 1] (got {v})")
         self.population = int(population)
@@ -95,6 +98,7 @@ class GeneticSeeder(Seeder):
         self.elite = max(0, min(int(elite), self.population))
         self.penalty = float(penalty)
         self.repair_box = float(repair_box)
+        self.creep_rate = float(creep_rate)
 
     # --- initial population ---------------------------------------------------------------
 
@@ -131,7 +135,9 @@ class GeneticSeeder(Seeder):
         if len(wps) and rng.random() < self.move_rate:
             i = int(rng.integers(len(wps)))
             wps = wps.copy()
-            wps[i] = snap(problem, wps[i] + rng.integers(-s, s + 1, size=m))[0]
+            # half the moves are creep moves of one cell: fine tuning near the optimum
+            step = 1 if rng.random() < self.creep_rate else s
+            wps[i] = snap(problem, wps[i] + rng.integers(-step, step + 1, size=m))[0]
         if rng.random() < self.insert_rate and len(wps) < self.max_waypoints:
             full = full_path(problem, wps)
             i = int(rng.integers(len(full) - 1))

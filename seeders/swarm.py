@@ -7,7 +7,10 @@ that is not segment-safe (SPEC section 3) and for every waypoint outside the goa
 component. Velocities follow the standard inertia-weight update
 ``v <- w v + c1 r1 (pbest - x) + c2 r2 (lbest - x)`` with a ring (local-best) topology by
 default, which keeps the swarm diverse enough to yield several distinct trajectories.
-The best distinct snapped solutions are made safe (unsafe segments reconnected through a
+A memetic step repairs a few unsafe personal bests each iteration (unsafe segments
+reconnected through a local wavefront search of B, resampled back to K waypoints) so the
+swarm finds the safe region even without the wave-guided start. The best distinct snapped
+solutions are made safe (unsafe segments reconnected through a
 box-restricted wavefront search of B, see ``seeders._common.repair``), so only safe
 trajectories are returned.
 """
