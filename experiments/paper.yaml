@@ -21,6 +21,6 @@ paper:
   scene: scenes/default.yaml      # Figs. 2-4 (the 3-RPR workspace and the workpiece)
   L: 64
   table1: scenes/table1.yaml      # Table 1, Figs. 9-10 (two drives)
-  family: {name: decomposition, n: 12}
+  family: {name: swarm, n: 12, params: {iterations: 1, particles: 12}}   # barely optimised: random polylines
   refiner: {name: discrete_local}
   seed: 0

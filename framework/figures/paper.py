@@ -68,7 +68,7 @@ def fig2_workspace(prob: Problem, path: Path) -> Path:
     ax.set_ylabel("y")
     ax.set_zlabel("phi (deg)")
     ax.set_title("workspace in (x, y, phi)")
-    fig.colorbar(sc, ax=ax, shrink=0.6, label="phi (deg)")
+    fig.colorbar(sc, ax=ax, shrink=0.6, pad=0.15, label="phi (deg)")
     ax2 = fig.add_subplot(1, 2, 2)
     lo, hi = prob.mechanism.phi_bounds_rad
     levels = np.linspace(lo, hi, 6)[1:-1]
@@ -160,7 +160,7 @@ def fig5_equal_duration(path: Path) -> tuple[Path, list[dict]]:
         "diagonal, then l1 only": np.array([S, [4, 4], G]),
         "l1 only, then diagonal": np.array([S, [6, 0], G]),
         "zig-zag (speed changes)": np.array([S, [2, 2], [4, 1], [6, 3], [8, 2], G]),
-        "with l2 reversals": np.array([S, [3, 3], [5, 0], [7, 3], [8, 2], G]),
+        "with l2 reversals": np.array([S, [2, 2], [4, 0], [6, 2], [7, 3], G]),
         "overshoot in l2 and back": np.array([S, [5, 5], [7, 7], G]),
     }
     fig, ax = plt.subplots(figsize=(7.5, 5.0))
@@ -177,8 +177,8 @@ def fig5_equal_duration(path: Path) -> tuple[Path, list[dict]]:
                 label=f"{name}: S_inf = {cheb:g}, S_2 = {eucl:.2f}")
     ax.plot(*S, "ks", ms=8)
     ax.plot(*G, "k*", ms=12)
-    ax.annotate("C0", S, xytext=(-18, -4), textcoords="offset points")
-    ax.annotate("CK", G, xytext=(6, -4), textcoords="offset points")
+    ax.annotate("C0", S, xytext=(-8, -16), textcoords="offset points")
+    ax.annotate("CK", G, xytext=(8, -4), textcoords="offset points")
     ax.set_xticks(range(0, 11))
     ax.set_yticks(range(-1, 8))
     ax.grid(True, lw=0.4)
