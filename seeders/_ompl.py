@@ -34,7 +34,17 @@ Facts about the OMPL 2.x Python bindings (PyPI ``ompl`` 2.0.1) this module relie
   ``std::function``) and ``ProblemDefinition.setIntermediateSolutionCallback`` rejects Python
   callables. RRT*, BIT* and AORRTC expose ``bestCost()``; the best-cost progress is sampled
   from inside a Python termination condition, which those planners evaluate on the main
-  thread at every iteration.
+  thread at every iteration. AORRTC's ``bestCost()`` is the Euclidean length of its path
+  (``path->length()``): AORRTC optimises path length in the state space whatever the
+  objective, so its progress is read from the problem definition's solution path, scored
+  under the objective.
+- ``PlannerTerminationCondition(fn)`` without a period evaluates ``fn`` on the planner's
+  thread; with a period OMPL evaluates it on a helper thread, which needs the GIL.
+- ``DiscreteMotionValidator`` is not bound; it is what ``SpaceInformation`` uses when no
+  validator is set. Many methods are bound but unusable from Python: ``setCostToGoHeuristic``
+  (so informed samplers warn that the objective has no cost-to-go heuristic).
+- The compiled safety kernels are loaded before the clock starts (their first call in a
+  fresh process costs about a second, which would otherwise eat a short budget).
 """
 
 from __future__ import annotations
@@ -563,11 +573,23 @@ def _peer_job(job: dict) -> dict:
         exact = pts is not None
         iterations = planner.milestoneCount()
     else:
+        # AORRTC's bestCost() is the Euclidean length of its path in the state space (it
+        # ignores the objective), but it stores every improvement in the problem definition:
+        # score that path under the objective. RRT* and BIT* report the objective's cost.
+        from_pdef = name == "AORRTC"
+
+        def current() -> float:
+            if from_pdef:
+                if not pdef.hasExactSolution():
+                    return math.inf
+                return pdef.getSolutionPath().cost(obj).value()
+            return planner.bestCost().value()
+
         def stop() -> bool:
             st["calls"] += 1
             t = time.monotonic() - ts
             if t >= st["next"]:
-                record(t, planner.bestCost().value())
+                record(t, current())
                 st["next"] = t + interval
             return t > T
 
@@ -599,6 +621,10 @@ def run_jobs(jobs: list[dict], workers: int = 1, timeout: float | None = None) -
     gives ``{"error": ...}`` with the tail of its log."""
     workers = max(1, int(workers))
     results: list[dict | None] = [None] * len(jobs)
+    # the child imports this very checkout, whatever the caller's sys.path was
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([root, *filter(None, [env.get("PYTHONPATH")])])
     with tempfile.TemporaryDirectory(prefix="tripod-ompl-") as tmp:
         running: list[tuple[int, subprocess.Popen, float, str, str, object]] = []
         pending = list(range(len(jobs)))
@@ -613,7 +639,7 @@ def run_jobs(jobs: list[dict], workers: int = 1, timeout: float | None = None) -
                 logf = open(log, "wb")  # noqa: SIM115 (closed when the child ends)
                 proc = subprocess.Popen(
                     [sys.executable, "-c", "import seeders._ompl as m; m._child_main()", inp, out],
-                    stdin=subprocess.DEVNULL, stdout=logf, stderr=subprocess.STDOUT,
+                    stdin=subprocess.DEVNULL, stdout=logf, stderr=subprocess.STDOUT, env=env,
                 )
                 running.append((i, proc, time.monotonic(), out, log, logf))
             time.sleep(0.005)

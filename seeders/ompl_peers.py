@@ -18,6 +18,9 @@ to a segment-safe grid path like ``prm`` does.
 over time, a list of ``(seconds since solve started, F)``; and per run, ``runs``: seed, OMPL
 status, whether the solution is exact, cost, iterations, motion checks, seconds, error.
 
+AORRTC optimises the Euclidean path length in joint space (its own ``bestCost`` is that
+length, whatever the objective); its paths are still scored here by the paper's objective.
+
 PRM*: ``PRMstar.solve`` deadlocks with a Python objective (its solution thread needs the
 GIL the main thread holds). The peer therefore grows PRM*'s roadmap with
 ``constructRoadmap`` from the main thread and answers the query with Dijkstra on that
