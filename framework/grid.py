@@ -11,6 +11,7 @@ import json
 import math
 import os
 import time
+import weakref
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -22,6 +23,9 @@ from framework.workpiece import Workpiece
 
 #: bump when the builder's output could change, so no stale cache is ever served
 BUILDER_VERSION = 4
+
+#: what the last ``build_free`` call of this process did (for reports and benchmarks)
+LAST_BUILD: dict = {}
 
 
 @dataclass(frozen=True)
@@ -123,11 +127,20 @@ def build_free(
 
         A, ext, R, D, pad = _workpiece_args(workpiece, clearance)
         lo, hi = mech.phi_bounds_rad
-        state, counts = kernels.build_3rpr(
-            grid.L, grid.lmin, grid.lmax, mech.theta, mech.r, mech.jmin, float(mech.aspect),
-            lo, hi, A, *ext, R, D, pad,
-        )
+        import numba
+
+        before = numba.get_num_threads()
+        numba.set_num_threads(min(before, _threads_for(int(np.prod(grid.shape)))))
+        try:
+            state, counts = kernels.build_3rpr(
+                grid.L, grid.lmin, grid.lmax, mech.theta, mech.r, mech.jmin, float(mech.aspect),
+                lo, hi, A, *ext, R, D, pad,
+            )
+        finally:
+            numba.set_num_threads(before)
         pc = [int(c) for c in counts[:3]]
+        LAST_BUILD.clear()
+        LAST_BUILD.update(builder="build_3rpr", cells=int(state.size), reference_cells=int(counts[3]))
         if counts[3]:
             # cells too close to a threshold to certify (e.g. on the surface l_a = l_b + l_c,
             # where the FK discriminant is 0 up to rounding) are decided by the reference
@@ -140,11 +153,25 @@ def build_free(
     return _build_generic(mech, grid, workpiece, clearance)
 
 
+#: padded distance transforms per (workpiece, clearance): builds at several L reuse them
+_EDT_CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
 def _workpiece_args(workpiece: Workpiece | None, clearance: float):
     if workpiece is None or clearance <= 0 or not workpiece.A.any():
         return np.zeros((2, 2), dtype=np.bool_), (0.0, 1.0, 0.0, 1.0), 0.0, np.zeros((1, 1)), 0
-    D, pad = workpiece.padded_distance(clearance)
+    per_wp = _EDT_CACHE.setdefault(workpiece, {})
+    if float(clearance) not in per_wp:
+        per_wp[float(clearance)] = workpiece.padded_distance(clearance)
+    D, pad = per_wp[float(clearance)]
     return workpiece.A, workpiece.extent, float(clearance), D, pad
+
+
+def _threads_for(cells: int) -> int:
+    """Small grids run on one thread: waking the others costs more than it saves."""
+    import numba
+
+    return 1 if cells < (1 << 20) else numba.config.NUMBA_NUM_THREADS
 
 
 def clearance_blocked(workpiece: Workpiece | None, clearance: float, xy: np.ndarray) -> np.ndarray:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import itertools
 
+import numba
 import numpy as np
 
 from framework import kernels
@@ -33,10 +34,16 @@ def distance_field(free: np.ndarray, source: tuple[int, ...] | np.ndarray) -> np
         base = (base[:, None] + (np.arange(free.shape[d], dtype=np.int64) + 1) * pstrides[d]).reshape(-1)
     free2 = np.ascontiguousarray(free).reshape(-1, free.shape[-1])
     size = int(np.prod(pshape))
-    state = kernels.pad_state(free2, base, size)
     flat_src = int(np.dot(np.array(src) + 1, pstrides))
-    kernels.bfs_padded(state, offsets, flat_src, int(np.count_nonzero(free2)))
-    return kernels.unpad_state(state, base, free2.shape[0], free2.shape[1]).reshape(free.shape)
+    before = numba.get_num_threads()
+    if size < (1 << 20):  # small grids: waking other threads costs more than it saves
+        numba.set_num_threads(1)
+    try:
+        state = kernels.pad_state(free2, base, size)
+        kernels.bfs_padded(state, offsets, flat_src, int(np.count_nonzero(free2)))
+        return kernels.unpad_state(state, base, free2.shape[0], free2.shape[1]).reshape(free.shape)
+    finally:
+        numba.set_num_threads(before)
 
 
 def lower_bound(dist_steps: int, h: float, alpha: float, start_lengths: np.ndarray, goal_lengths: np.ndarray) -> tuple[float, float]:
