@@ -47,6 +47,8 @@ class WaveSeeder(Seeder):
         self.max_attempts_factor = int(max_attempts_factor)
 
     def seed(self, problem: Problem, n: int, rng: np.random.Generator) -> SeedResult:
+        if not problem.reachable:
+            return SeedResult([], reason=problem.unreachable_reason())
         seen: set[bytes] = set()
         out: list[Trajectory] = []
         attempts = 0
