@@ -7,10 +7,16 @@ seeds: [0, 1]
 scenes:
   - {file: scenes/default.yaml, set: {grid.L: 64}}
 seeders:
-  - {name: wave, n: 4}
-  - {name: genetic, n: 4}
-  - {name: swarm, n: 4}
-  - {name: decomposition, n: 4}
+  - {name: wave, n: 3}
+  - {name: prm, n: 3}
+  - {name: genetic, n: 3}
+  - {name: swarm, n: 3}
+  - {name: decomposition, n: 3}
+  # OMPL's optimal planners as peers (off-grid paths, wall-time budget: not deterministic)
+  - {name: ompl_rrtstar, n: 1, params: {time_limit: 0.5}}
+  - {name: ompl_bitstar, n: 1, params: {time_limit: 0.5}}
+  - {name: ompl_aorrtc, n: 1, params: {time_limit: 0.5}}
+  - {name: ompl_prmstar, n: 1, params: {time_limit: 0.5}}
 refiners:
   - []
   - [discrete_local]

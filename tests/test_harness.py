@@ -305,13 +305,13 @@ def test_plan_writes_a_trajectory_that_check_accepts(tmp_path, capsys):
 
 
 def test_plan_errors_are_one_line(tmp_path, capsys):
-    unreachable = _write(tmp_path, f"""
+    unreachable = _write(tmp_path, """
     name: walled
-    mechanism: {{kind: joint_space, m: 2, lmin: 0.0, lmax: 100.0}}
-    forbidden: {{shapes: [{{rect: [40.0, 45.0, -1.0, 101.0]}}]}}
-    grid: {{L: 50}}
-    start: {{lengths: [10.0, 20.0]}}
-    goal: {{lengths: [70.0, 35.0]}}
+    mechanism: {kind: joint_space, m: 2, lmin: 0.0, lmax: 100.0}
+    forbidden: {shapes: [{rect: [40.0, 45.0, -1.0, 101.0]}]}
+    grid: {L: 50}
+    start: {lengths: [10.0, 20.0]}
+    goal: {lengths: [70.0, 35.0]}
     """, "walled.yaml")
     assert cli(["plan", str(unreachable), "--seeder", "wave", "--out", str(tmp_path / "x.csv")]) == 2
     err = capsys.readouterr().err.strip()
