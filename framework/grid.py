@@ -96,6 +96,8 @@ class GridResult:
             "h": self.grid.h,
             "key": self.key,
         }
+        if "warmup_seconds" in self.meta and not self.cached:
+            out["warmup_seconds"] = float(self.meta["warmup_seconds"])
         if self.pose_counts is not None:
             out["poses_0"], out["poses_1"], out["poses_2plus"] = (int(c) for c in self.pose_counts)
         return out
@@ -285,6 +287,29 @@ def _faithful_blocked(wp: Workpiece, R: float, x: float, y: float) -> bool:
 # --- cache ---------------------------------------------------------------------------------
 
 
+_WARM: set[str] = set()
+
+
+def warm_up(mech: Mechanism) -> float:
+    """Pay the once-per-process costs before a build is timed; returns their seconds.
+
+    They are numba's start-up with the loading of the cached kernel (compiled only when
+    ``framework/kernels.py`` changed) and importing ``scipy.ndimage``: about 0.5-1 s in a
+    fresh process, 0 afterwards. ``build_seconds`` is then the build alone.
+    """
+    if not isinstance(mech, Planar3RPR) or mech.kind in _WARM:
+        return 0.0
+    t0 = time.perf_counter()
+    import scipy.ndimage  # noqa: F401  (the distance transform of A)
+
+    from framework import kernels
+
+    kernels.build_3rpr(2, 0.3, 1.3, 1.0, 0.4, 0.5, 1.0, 0.0, 1.0, np.zeros((2, 2), dtype=np.bool_),
+                       0.0, 1.0, 0.0, 1.0, 0.0, np.zeros((1, 1)), 0)
+    _WARM.add(mech.kind)
+    return time.perf_counter() - t0
+
+
 def cache_dir() -> Path:
     """``$TRIPOD_CACHE`` or ``~/.cache/tripod``."""
     return Path(os.environ.get("TRIPOD_CACHE", Path.home() / ".cache" / "tripod"))
@@ -331,6 +356,7 @@ def build_grid(
             return GridResult(free, grid, pc, secs, cached=True, key=key)
         except Exception:
             pass  # a damaged cache entry is rebuilt
+    warm = warm_up(mech)
     t0 = time.perf_counter()
     free, pc = build_free(mech, grid, workpiece, clearance, joint_forbidden)
     secs = time.perf_counter() - t0
@@ -343,4 +369,4 @@ def build_grid(
             os.replace(tmp, path)
         except OSError:
             pass  # a read-only cache is not an error
-    return GridResult(free, grid, pc, secs, cached=False, key=key)
+    return GridResult(free, grid, pc, secs, cached=False, key=key, meta={"warmup_seconds": warm})
