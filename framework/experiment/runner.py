@@ -82,7 +82,16 @@ def run_sweep(
     log(f"sweep {sw.name}: {len(jobs)} jobs ({total_rows} rows); {skipped} already done, "
         f"{len(todo)} to run with {kind}{'' if kind == 'serial' else f' x {n_workers}'} -> {sw.output}")
 
-    problems = ProblemCache(log)
+    holder: dict = {}
+
+    def say(msg: str) -> None:  # above the progress bar, not through it
+        bar = holder.get("bar")
+        if bar is not None:
+            bar.write(msg, file=sys.stderr)
+        else:
+            log(msg)
+
+    problems = ProblemCache(say)
     if kind == "dask":
         stream = run_dask(todo, n_workers, sw.executor.address, sw.executor.processes)
     elif kind == "processes" and n_workers > 1:
@@ -91,7 +100,7 @@ def run_sweep(
         stream = run_serial(todo, problems)
 
     failed = 0
-    bar = _bar(total_rows, sum(j.n_rows for j in jobs if j.job_id in done), progress)
+    bar = holder["bar"] = _bar(total_rows, sum(j.n_rows for j in jobs if j.job_id in done), progress)
     try:
         for out in stream:
             store.write(out)
@@ -103,6 +112,7 @@ def run_sweep(
     finally:
         if bar is not None:
             bar.close()
+        holder.pop("bar", None)
     report = finish(sw, store, jobs, log=log, figures=figures)
     report.skipped, report.ran, report.failed_rows = skipped, len(todo), failed
     report.seconds = time.perf_counter() - t0
