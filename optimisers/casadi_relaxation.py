@@ -35,9 +35,10 @@ import time
 import numpy as np
 
 from framework.errors import TripodError
+from framework.paths import best_shortcut, guided_descent
 from framework.problem import Problem
 from framework.trajectory import Trajectory
-from optimisers._common import guided_descent, repair, resample, shortcut
+from optimisers._common import repair, resample
 from optimisers.base import Refiner, RefineResult
 
 
@@ -318,14 +319,14 @@ class CasadiRefiner(Refiner):
                 return unchanged(f"solved, but the snapped solution has {info['snapped']['unsafe_segments']} unsafe segment(s) ({why}); input returned unchanged", False)
             out, how = problem.trajectory(fixed).dedupe(), f"snapped + repaired: {ndrop} forbidden point(s) dropped, {nrep} segment(s) rerouted"
         if self.shortcut:
-            cut = problem.trajectory(shortcut(problem, out.idx))
+            cut = problem.trajectory(best_shortcut(problem, out.idx))
             if len(cut) < len(out):
                 out, how = cut, how + f", shortcut to {len(cut)} points"
         final = problem.evaluate(out, continuous=False)
         # the same solution snapped by a Chebyshev-optimal descent that follows it
         guided = guided_descent(problem, grid.index(Lsol))
         if guided is not None:
-            g = problem.trajectory(shortcut(problem, guided) if self.shortcut else guided)
+            g = problem.trajectory(best_shortcut(problem, guided) if self.shortcut else guided)
             ev = problem.evaluate(g, continuous=False)
             info["guided"] = ev
             if ev["segment_safe"] and (not final["segment_safe"] or ev["objective"] < final["objective"]):

@@ -1,16 +1,13 @@
 """Helpers shared by the search-based seeders (genetic, swarm, decomposition).
 
-Everything works on grid cells in index units. The building blocks:
+Everything works on grid cells in index units. The path operations (``connect``,
+``shortcut``, ``unit_line``, ...) live in ``framework.paths``; here:
 
 - ``reach_mask``: the allowed cells of the goal's component (``problem.dist >= 0``); a
   waypoint there can always be joined to C0 and CK by unit steps.
-- ``connect``: a random shortest unit-step path between two cells through a wavefront
-  restricted to a box around them (grown until it succeeds), the repair operator of
-  SPEC section 4 ("reconnecting an unsafe segment through a local search of B").
-- ``shortcut``: greedy farthest-visible simplification with the exact segment check;
-  never lengthens a path (the triangle inequality holds for S_inf and S_2).
 - ``repair``: every unsafe segment of a waypoint sequence replaced by a shortcut
   ``connect`` path, so the result is point-safe and segment-safe.
+- ``batch_objective``: the penalised objective of a whole population in one safety call.
 - ``Pool``: distinct safe trajectories with their objective, best first.
 
 All randomness comes from the ``numpy.random.Generator`` passed in.
@@ -23,12 +20,18 @@ import weakref
 from collections.abc import Callable, Iterable
 
 import numpy as np
-from numba import njit
 
+from framework.paths import (  # noqa: F401  (re-exported for the seeders)
+    connect,
+    dedupe,
+    erase_loops,
+    merge_collinear,
+    shortcut,
+    unit_line,
+)
 from framework.problem import Problem, nearest_free_cell
 from framework.safety import path_safety, points_safe, segments_safe
 from framework.trajectory import Trajectory
-from framework.wavefront import neighbour_steps
 
 _REACH: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
@@ -40,174 +43,6 @@ def reach_mask(problem: Problem) -> np.ndarray:
         mask = problem.dist >= 0
         _REACH[problem] = mask
     return mask
-
-
-@njit(cache=True)
-def _bfs_until(free_pad, offsets, source, target):
-    """Breadth-first distance from ``source`` over a padded flat mask, stopped as soon as
-    ``target`` is labelled: every layer below the target's is complete by then, which is
-    all a descent from the target needs. -1 marks unlabelled cells."""
-    dist = np.full(free_pad.shape[0], -1, dtype=np.int32)
-    dist[source] = 0
-    if source == target:
-        return dist
-    queue = np.empty(free_pad.shape[0], dtype=np.int64)
-    head, tail = 0, 1
-    queue[0] = source
-    while head < tail:
-        c = queue[head]
-        head += 1
-        dc = dist[c] + 1
-        for o in offsets:
-            nb = c + o
-            if free_pad[nb] and dist[nb] < 0:
-                dist[nb] = dc
-                if nb == target:
-                    return dist
-                queue[tail] = nb
-                tail += 1
-    return dist
-
-
-@njit(cache=True)
-def _descend(dist, offsets, start, u):
-    """Steepest descent of ``dist`` from ``start``; step k picks candidate ``floor(u[k] n)``
-    among the n neighbours one layer closer (uniform, driven by the caller's generator)."""
-    d = dist[start]
-    path = np.empty(d + 1, dtype=np.int64)
-    path[0] = start
-    cur = start
-    cand = np.empty(offsets.shape[0], dtype=np.int64)
-    for k in range(1, d + 1):
-        nc = 0
-        for o in offsets:
-            nb = cur + o
-            if dist[nb] == d - k:
-                cand[nc] = nb
-                nc += 1
-        cur = cand[min(int(u[k - 1] * nc), nc - 1)]
-        path[k] = cur
-    return path
-
-
-def connect(
-    problem: Problem,
-    a: np.ndarray,
-    b: np.ndarray,
-    rng: np.random.Generator,
-    margin: int = 3,
-    extra: np.ndarray | None = None,
-    max_margin: int | None = None,
-) -> np.ndarray | None:
-    """A random shortest unit-step path ``a -> b`` over allowed cells (both ends included).
-
-    The wavefront is run from ``b`` inside the bounding box of ``a``, ``b`` (and the cells
-    ``extra``) widened by ``margin`` and stopped when it reaches ``a``; the margin doubles
-    until the box holds a path, up to the whole grid (or up to ``max_margin``, a cap that
-    keeps a repair local and cheap). The descent from ``a`` picks uniformly at random among
-    the neighbours one step closer. ``None`` if ``a`` and ``b`` are in different components
-    (or not joined within the cap).
-    """
-    a = np.asarray(a, dtype=np.int64)
-    b = np.asarray(b, dtype=np.int64)
-    if np.array_equal(a, b):
-        return a[None].copy()
-    m = a.size
-    pts = np.vstack([a, b] if extra is None else [a[None], b[None], np.asarray(extra, dtype=np.int64).reshape(-1, m)])
-    shape = np.array(problem.free.shape)
-    lo0, hi0 = pts.min(axis=0), pts.max(axis=0)
-    steps = neighbour_steps(m)
-    r = max(int(margin), 1)
-    while True:
-        lo = np.maximum(lo0 - r, 0)
-        hi = np.minimum(hi0 + r, shape - 1)
-        whole = bool(np.all(lo == 0) and np.all(hi == shape - 1))
-        sl = tuple(slice(int(x), int(y) + 1) for x, y in zip(lo, hi, strict=True))
-        pad = np.pad(problem.free[sl], 1, constant_values=False)
-        strides = np.array(pad.strides, dtype=np.int64) // pad.itemsize
-        offsets = steps @ strides
-        src = int((b - lo + 1) @ strides)
-        tgt = int((a - lo + 1) @ strides)
-        dist = _bfs_until(pad.ravel().view(np.uint8), offsets, src, tgt)
-        if dist[tgt] >= 0:
-            flat = _descend(dist, offsets, tgt, rng.random(int(dist[tgt])))
-            return np.stack(np.unravel_index(flat, pad.shape), axis=1).astype(np.int64) - 1 + lo
-        if whole or (max_margin is not None and r >= max_margin):
-            return None
-        r = 2 * r if max_margin is None else min(2 * r, max_margin)
-
-
-def shortcut(free: np.ndarray, path: np.ndarray) -> np.ndarray:
-    """Greedy farthest-visible simplification: from each kept point jump to the farthest
-    later point joined to it by a safe segment (exact check, one batched call per point)."""
-    path = np.asarray(path, dtype=np.int64)
-    if len(path) <= 2:
-        return path
-    out = [0]
-    i = 0
-    last = len(path) - 1
-    while i < last:
-        cand = np.arange(i + 1, last + 1)
-        ok = segments_safe(free, np.repeat(path[i][None], len(cand), axis=0), path[cand])
-        good = cand[ok]
-        # the next point is a unit step (or a safe segment) of a safe path, so good is never empty
-        i = int(good.max()) if len(good) else i + 1
-        out.append(i)
-    return path[out]
-
-
-def dedupe(path: np.ndarray) -> np.ndarray:
-    """Drop repeated consecutive points."""
-    path = np.asarray(path, dtype=np.int64)
-    if len(path) < 2:
-        return path
-    keep = np.ones(len(path), dtype=bool)
-    keep[1:] = np.any(path[1:] != path[:-1], axis=1)
-    return path[keep]
-
-
-def erase_loops(path: np.ndarray) -> np.ndarray:
-    """Cut every cycle: when a point comes back, drop what lies between its two visits."""
-    out: list[np.ndarray] = []
-    where: dict[bytes, int] = {}
-    for p in np.asarray(path, dtype=np.int64):
-        k = p.tobytes()
-        if k in where:
-            cut = where[k]
-            for q in out[cut + 1:]:
-                where.pop(q.tobytes(), None)
-            del out[cut + 1:]
-            continue
-        where[k] = len(out)
-        out.append(p)
-    return np.array(out, dtype=np.int64).reshape(-1, np.asarray(path).shape[1])
-
-
-def merge_collinear(path: np.ndarray) -> np.ndarray:
-    """Merge consecutive segments of the same direction: the joined segment passes through
-    exactly the cells of the two (their common point lies on it), so safety is unchanged."""
-    path = dedupe(path)
-    if len(path) <= 2:
-        return path
-    d = np.diff(path, axis=0)
-    g = np.gcd.reduce(np.abs(d), axis=1)[:, None]
-    u = d // g
-    keep = np.ones(len(path), dtype=bool)
-    keep[1:-1] = np.any(u[1:] != u[:-1], axis=1)
-    return path[keep]
-
-
-def unit_line(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Cells ``a .. b`` joined by unit steps along the straight line (a Bresenham in m-D:
-    ``k = max |b - a|`` steps, each coordinate rounded half up, so every step is one of the
-    3^m - 1 neighbour steps)."""
-    a = np.asarray(a, dtype=np.int64)
-    b = np.asarray(b, dtype=np.int64)
-    k = int(np.abs(b - a).max())
-    if k == 0:
-        return a[None].copy()
-    t = np.arange(k + 1)[:, None] / k
-    return np.floor(a + t * (b - a) + 0.5).astype(np.int64)
 
 
 def rasterise(fidx: np.ndarray, L: int) -> np.ndarray:

@@ -344,7 +344,7 @@ def snap_path(problem, pts: np.ndarray, rng: np.random.Generator) -> tuple[np.nd
     one inside). A segment between two cells that is safe is kept as it is; otherwise the
     cells the original segment passes through are used (a unit-step chain; safe when the
     original segment was) and any forbidden run in them is reconnected through a local
-    wavefront of B (``seeders._common.connect``). Each replaced piece is then shortcut with
+    wavefront of B (``framework.paths.connect``). Each replaced piece is then shortcut with
     the exact segment check. Returns ``(cells or None, counts)``.
     """
     from seeders._common import connect, erase_loops, shortcut, snap

@@ -5,11 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from framework.paths import best_shortcut as shortcut
+from framework.paths import unit_line as rasterise
 from framework.problem import Problem, build_problem, load_problem
 from framework.scene import parse_scene
 from framework.trajectory import Trajectory
 from framework.wavefront import distance_field, neighbour_steps
-from optimisers._common import rasterise, repair, shortcut
+from optimisers._common import repair
 from optimisers.base import run_pipeline
 from optimisers.discrete_local import DiscreteLocalRefiner
 from seeders.wave import descend
