@@ -118,7 +118,7 @@ def _methods(scene: str, L: int, n: int, quick: bool) -> list[dict]:
                 pass
         return f"best gap {100 * min(gaps):.2f} %" if gaps else ""
 
-    start_traj = None
+    seeded: dict = {}
     for name in SEEDERS.names():
         row = {"stage": f"seeder `{name}` (N={n})", "L": L}
         if quick and name.startswith("ompl_"):
@@ -137,16 +137,19 @@ def _methods(scene: str, L: int, n: int, quick: bool) -> list[dict]:
                 note += ", time_limit 1 s per run"
             g = gap_of(trajs)
             row["note"] = note + (f", {g}" if g else "") + (f"; {res.reason}" if res.reason else "")
-            if name == "wave" and trajs:
-                start_traj = trajs[0]
+            if trajs:
+                seeded[name] = trajs[0]
         except Exception as e:  # noqa: BLE001 - other developers' modules may be missing
             row["note"] = f"n/a: {type(e).__name__}: {e}"[:200]
         rows.append(row)
+    # refine a trajectory with room to improve: the first one of a non-optimal seeder
+    src = next((k for k in ("decomposition", "prm", "genetic", "swarm", "wave") if k in seeded), None)
+    start_traj = seeded.get(src)
     for name in REFINERS.names():
         row = {"stage": f"refiner `{name}`", "L": L}
         try:
             if start_traj is None:
-                raise RuntimeError("no wave trajectory to refine")
+                raise RuntimeError("no seeded trajectory to refine")
             refiner = REFINERS.make(name)
             before = float(prob.evaluate(start_traj, continuous=False)["gap"])
             t0 = time.perf_counter()
@@ -154,7 +157,7 @@ def _methods(scene: str, L: int, n: int, quick: bool) -> list[dict]:
             row["seconds"] = time.perf_counter() - t0
             after = float(prob.evaluate(res.trajectory, continuous=False)["gap"])
             row["note"] = (f"{res.status}, {res.iterations} iterations, gap {100 * before:.2f} % -> "
-                           f"{100 * after:.2f} % (input: the first wave trajectory)")
+                           f"{100 * after:.2f} % (input: the first `{src}` trajectory)")
         except Exception as e:  # noqa: BLE001
             row["note"] = f"n/a: {type(e).__name__}: {e}"[:200]
         rows.append(row)
@@ -209,7 +212,7 @@ def run_bench(scene: str = DEFAULT_SCENE, quick: bool = False, repeats: int | No
                      note="identical to the production B" if r["identical"] else "DIFFERS from the production B")
         ratio24 = f_ns / p_ns
         big = by_L.get(256) or (by_L[max(by_L)] if by_L else None)
-        note = f"per-cell ratio {ratio24:,.0f}x at L=24 (fixed costs: EDT of A, thread start)"
+        note = f"per-cell ratio {ratio24:,.0f}x at L=24 (one thread below 2^20 cells; the EDT of A is computed once per workpiece)"
         if big:
             ratio_big = f_ns / (1e9 * big["build_s"] / big["cells"])
             info["ratio"] = ratio_big
@@ -257,7 +260,7 @@ def format_table(rows: list[dict]) -> list[str]:
     for r in rows:
         out.append("| " + " | ".join([
             r["stage"], str(r.get("L", "")), f"{r['cells']:,}" if r.get("cells") else "",
-            _fmt(r.get("seconds")), _fmt(r.get("ns_cell"), ",.1f"), _fmt(r.get("allowed"), ".4f"),
+            _fmt(r.get("seconds"), ".4g"), _fmt(r.get("ns_cell"), ",.1f"), _fmt(r.get("allowed"), ".4f"),
             _fmt(r.get("peak"), ".0f"), str(r.get("note", "")).replace("|", "/"),
         ]) + " |")
     return out
