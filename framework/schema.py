@@ -41,6 +41,36 @@ def _vocabulary(model: type[BaseModel], seen: set | None = None) -> set[str]:
     return names
 
 
+def _models_in(annotation) -> list[type[BaseModel]]:
+    import typing
+
+    out, stack = [], [annotation]
+    while stack:
+        t = stack.pop()
+        if isinstance(t, type) and issubclass(t, BaseModel):
+            out.append(t)
+        else:
+            stack.extend(typing.get_args(t))
+    return out
+
+
+def _keys_at(model: type[BaseModel], loc: tuple) -> set[str]:
+    """The keys allowed where ``loc`` points (the parent of an unknown key), else empty."""
+    models = [model]
+    for part in loc:
+        if isinstance(part, int):
+            continue
+        nxt = []
+        for m in models:
+            f = m.model_fields.get(str(part))
+            if f is not None:
+                nxt.extend(_models_in(f.annotation))
+        if not nxt:
+            return set()
+        models = nxt
+    return {f.alias or n for m in models for n, f in m.model_fields.items()}
+
+
 def _loc(loc: tuple) -> str:
     parts: list[str] = []
     for p in loc:
@@ -63,12 +93,19 @@ def format_error(err: ValidationError, model: type[BaseModel], source: str) -> s
         path = _loc(loc)
         if e["type"] == "extra_forbidden":
             key = str(loc[-1]) if loc else "?"
-            msg = f"{source}: unknown key '{path}'{did_you_mean(key, vocab)}"
+            # suggest a key of the same place first, any key of the schema second
+            here = _keys_at(model, loc[:-1]) - {key}
+            msg = f"{source}: unknown key '{path}'{did_you_mean(key, here) or did_you_mean(key, vocab - {key})}"
         elif e["type"] == "missing":
             msg = f"{source}: missing required key '{path}'"
         else:
             text = e["msg"].removeprefix("Value error, ")
             msg = f"{source}: {path}: {text} (got {e.get('input')!r})"
+            if e["type"] == "literal_error" and isinstance(e.get("input"), str):
+                import re
+
+                choices = re.findall(r"'([^']*)'", str(e.get("ctx", {}).get("expected", "")))
+                msg += did_you_mean(e["input"], choices)
         if msg not in seen:
             seen.add(msg)
             lines.append(msg)

@@ -53,7 +53,7 @@ BAD = [
     ("seeders: [{name: wav, n: 2}]\n", ["seeders[0].name", "unknown seeder 'wav'", "did you mean 'wave'"]),
     ("seeders: [{name: wave, nn: 2}]\n", ["seeders[0]", "unknown key 'nn'", "did you mean 'n'"]),
     ("seeders: [{name: wave, params: {max_attempts: 3}}]\n",
-     ["seeders[0].name.params", "unknown parameter 'max_attempts'", "did you mean 'max_attempts_factor'"]),
+     ["seeders[0].params", "unknown parameter 'max_attempts'", "did you mean 'max_attempts_factor'"]),
     ("seeders: [{name: wave, n: 0}]\n", ["seeders[0]", "n:", "(got 0)"]),
     ("refiners: [[], [discrete_locl]]\n", ["refiners[1][0]", "unknown refiner 'discrete_locl'", "did you mean 'discrete_local'"]),
     ("refiners: [['discrete_local:mod=safe']]\n", ["refiners[0][0]", "unknown parameter 'mod'", "did you mean 'mode'"]),

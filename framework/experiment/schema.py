@@ -186,12 +186,12 @@ class Sweep:
 def _check_name(reg: Registry, name: str, params: dict, where: str, source: str) -> None:
     if name not in reg:
         raise TripodError(
-            f"{source}: {where}: unknown {reg.kind} '{name}'{did_you_mean(name, reg.names())}; known: {', '.join(reg.names())}"
+            f"{source}: {where}.name: unknown {reg.kind} '{name}'{did_you_mean(name, reg.names())}; known: {', '.join(reg.names())}"
         )
     try:
         cls = reg.get(name)
     except TripodError as e:
-        raise TripodError(f"{source}: {where}: {e}") from None
+        raise TripodError(f"{source}: {where}.name: {e}") from None
     try:
         check_params(cls, params, f"{reg.kind} '{name}'")
     except TripodError as e:
@@ -254,7 +254,7 @@ def load_sweep(path: str | Path) -> Sweep:
             item = SeederEntry(name=name, params=params)
         else:
             item = validate(SeederEntry, item, f"{src}: seeders[{i}]")
-        _check_name(SEEDERS, item.name, item.params, f"seeders[{i}].name", src)
+        _check_name(SEEDERS, item.name, item.params, f"seeders[{i}]", src)
         seeders.append(item)
     slabels = [s.label or s.name + ("" if not s.params else json.dumps(s.params, sort_keys=True)) for s in seeders]
     if len(set(slabels)) != len(slabels):
@@ -286,8 +286,8 @@ def load_sweep(path: str | Path) -> Sweep:
             if not p.exists():
                 raise TripodError(f"{src}: paper.{key}: scene file not found: {p}")
             parse_scene(load_yaml(p), f"{p} (from {src}: paper.{key})")
-        _check_name(SEEDERS, spec.paper.family.name, spec.paper.family.params, "paper.family.name", src)
-        _check_name(REFINERS, spec.paper.refiner.name, spec.paper.refiner.params, "paper.refiner.name", src)
+        _check_name(SEEDERS, spec.paper.family.name, spec.paper.family.params, "paper.family", src)
+        _check_name(REFINERS, spec.paper.refiner.name, spec.paper.refiner.params, "paper.refiner", src)
 
     out = Path(spec.output) if spec.output else Path("../results") / spec.name
     out = out if out.is_absolute() else path.parent / out
