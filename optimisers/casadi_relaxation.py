@@ -184,37 +184,29 @@ class CasadiRefiner(Refiner):
         opti.subject_to(opti.bounded(0, t, cap))
         opti.set_initial(t, step0)
         Lfix0, LfixK = ca.DM(L0[0]), ca.DM(L0[-1])
-        kind = "poses" if mech.has_fk else "lengths"
+        kind = "poses" if mech.has_fk and mech.has_symbolic else "lengths"
         info: dict = {"formulation": kind}
 
-        if mech.has_fk:
-            q = ca.MX.sym("q", 3)
-            th, r = mech.theta, mech.r
-            ang = [math.radians(a) for a in (210.0, 330.0, 90.0)]
-            legs = []
-            for a in ang:
-                bx = q[0] + r * ca.cos(a + q[2]) - th * math.cos(a)
-                by = q[1] + r * ca.sin(a + q[2]) - th * math.sin(a)
-                legs.append(ca.sqrt(bx**2 + by**2))
-            ik = ca.Function("ik", [q], [ca.vertcat(*legs)])  # eq. 6
-            J = 12 * math.sqrt(3) * th * r * ca.sin(q[2]) * (th**2 - 2 * th * r * ca.cos(q[2]) + r**2 - q[0] ** 2 - q[1] ** 2)
-            jac = ca.Function("aspect_jacobian", [q], [mech.aspect * J])  # eq. 7 in the aspect form
+        if mech.has_fk and mech.has_symbolic:
+            dim = mech.pose_dim
+            q = ca.MX.sym("q", dim)
+            ik = ca.Function("ik", [q], [mech.ik_sym(q)])  # eq. 6
+            jac = ca.Function("aspect_jacobian", [q], [getattr(mech, "aspect", 1) * mech.jacobian_sym(q)])  # eq. 7
             R = problem.clearance
             margin = R / 30 if self.margin is None else float(self.margin)
-            jmargin = 0.1 * mech.jmin if self.jacobian_margin is None else float(self.jacobian_margin)
+            jmargin = 0.1 * getattr(mech, "jmin", 0.0) if self.jacobian_margin is None else float(self.jacobian_margin)
             need = R + margin
             use_wp = problem.workpiece is not None and problem.workpiece.A.any() and R + margin > 0
             if use_wp:
                 sdf, lo, hi = self._workpiece_field(problem, cap=2 * need + 0.02)
-            plo, phi_hi = mech.phi_bounds_rad
             # warm start: FK along the path, keeping one branch of the aspect
-            poses0 = np.zeros((K + 1, 3))
+            poses0 = np.zeros((K + 1, dim))
             prev = None
             for n in range(K + 1):
                 p = _aspect_pose_near(problem, L0[n], prev)
                 poses0[n] = p if p is not None else prev
                 prev = poses0[n]
-            Q = opti.variable(3, K - 1)
+            Q = opti.variable(dim, K - 1)
             opti.set_initial(Q, poses0[1:-1].T)
             Lin = ik.map(K - 1)(Q)
             Lall = ca.horzcat(Lfix0, Lin, LfixK)
@@ -222,8 +214,8 @@ class CasadiRefiner(Refiner):
             constrained = [Q]
             dL = Lall[:, 1:] - Lall[:, :-1]
             for s in S:
-                Qs = opti.variable(3, K)
-                init = np.zeros((K, 3))
+                Qs = opti.variable(dim, K)
+                init = np.zeros((K, dim))
                 for n in range(K):
                     p = _aspect_pose_near(problem, L0[n] + s * (L0[n + 1] - L0[n]), 0.5 * (poses0[n] + poses0[n + 1]))
                     init[n] = p if p is not None else (1 - s) * poses0[n] + s * poses0[n + 1]
@@ -232,8 +224,9 @@ class CasadiRefiner(Refiner):
                 constrained.append(Qs)
             P = ca.horzcat(*constrained)
             npts = P.shape[1]
-            opti.subject_to(opti.bounded(plo, P[2, :].T, phi_hi))
-            opti.subject_to(jac.map(npts)(P).T >= mech.jmin + jmargin)
+            for coord, lo_b, hi_b in mech.pose_bounds():  # e.g. the phi range
+                opti.subject_to(opti.bounded(lo_b, P[coord, :].T, hi_b))
+            opti.subject_to(jac.map(npts)(P).T >= getattr(mech, "jmin", 0.0) + jmargin)
             if use_wp:
                 xy = ca.fmin(ca.fmax(P[0:2, :], ca.DM(lo)), ca.DM(hi))
                 opti.subject_to(sdf.map(npts)(xy).T >= need)

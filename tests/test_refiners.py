@@ -268,3 +268,18 @@ def test_casadi_rejects_bad_parameters():
         CasadiRefiner(n_points=2)
     with pytest.raises(TripodError, match="mode"):
         DiscreteLocalRefiner(mode="fast")
+
+
+def test_casadi_works_in_pose_space_of_any_symbolic_mechanism():
+    """The relaxation asks the mechanism for its symbolic IK/J (here the two-rod), not the 3-RPR."""
+    from framework.problem import load_problem
+    from framework.registry import REFINERS
+    from tests.conftest import SCENES
+
+    p = load_problem(SCENES / "two_rod.yaml", L=32)
+    seed = p.trajectory(descend(p, np.random.default_rng(0)))
+    res = REFINERS.make("casadi")(p, seed)
+    before, after = p.evaluate(seed), p.evaluate(res.trajectory)
+    assert res.success and res.info["formulation"] == "poses"
+    assert after["segment_safe"] and after["objective"] <= before["objective"] + 1e-12
+    assert res.info["continuous"]["min_clearance"] >= p.clearance - 1e-3

@@ -73,6 +73,26 @@ class Mechanism(ABC):
             ok &= v <= 0
         return ok
 
+    def pose_bounds(self) -> list[tuple[int, float, float]]:
+        """Box limits on pose coordinates, as ``(coordinate, lo, hi)`` (e.g. the phi range)."""
+        return []
+
+    def ik_sym(self, q):
+        """Eq. 6 for a CasADi column vector ``q`` (pose_dim): a CasADi vector of m lengths.
+
+        Optional: a continuous refiner uses it to work in pose space; without it, it works
+        on joint lengths with a smooth distance field of B.
+        """
+        raise NotImplementedError
+
+    def jacobian_sym(self, q):
+        """The Jacobian of ``jacobian`` for a CasADi vector ``q`` (optional, with ``ik_sym``)."""
+        raise NotImplementedError
+
+    @property
+    def has_symbolic(self) -> bool:
+        return type(self).ik_sym is not Mechanism.ik_sym and type(self).jacobian_sym is not Mechanism.jacobian_sym
+
     def tool_xy(self, poses: np.ndarray) -> np.ndarray:
         """The point whose clearance from the workpiece is required, ``(..., 2)``."""
         return np.asarray(poses)[..., :2]

@@ -156,6 +156,28 @@ class Planar3RPR(Mechanism):
             * (th**2 - 2 * th * r * np.cos(phi) + r**2 - x**2 - y**2)
         )
 
+    def pose_bounds(self) -> list[tuple[int, float, float]]:
+        lo, hi = self.phi_bounds_rad
+        return [(2, lo, hi)] if self.phi_range else []
+
+    def ik_sym(self, q):
+        """Eq. 6 in CasADi: l_i = |(x, y) + r (cos, sin)(a_i + phi) - theta u_i|."""
+        import casadi as ca
+
+        legs = []
+        for a, u in zip(ANGLES, U, strict=True):
+            bx = q[0] + self.r * ca.cos(a + q[2]) - self.theta * u[0]
+            by = q[1] + self.r * ca.sin(a + q[2]) - self.theta * u[1]
+            legs.append(ca.sqrt(bx**2 + by**2))
+        return ca.vertcat(*legs)
+
+    def jacobian_sym(self, q):
+        """Eq. 7 in CasADi."""
+        import casadi as ca
+
+        th, r = self.theta, self.r
+        return 12 * math.sqrt(3) * th * r * ca.sin(q[2]) * (th**2 - 2 * th * r * ca.cos(q[2]) + r**2 - q[0] ** 2 - q[1] ** 2)
+
     def in_aspect(self, poses: np.ndarray) -> np.ndarray:
         """Poses the robot can be in: the sign of J is the aspect's and phi is in range."""
         poses = np.asarray(poses, dtype=float)

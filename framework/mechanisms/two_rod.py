@@ -63,6 +63,15 @@ class TwoRod(Mechanism):
     def jacobian(self, poses: np.ndarray) -> np.ndarray:
         return self.d * np.asarray(poses, dtype=float)[..., 1]
 
+    def ik_sym(self, q):
+        import casadi as ca
+
+        d2 = self.d / 2
+        return ca.vertcat(ca.sqrt((q[0] + d2) ** 2 + q[1] ** 2), ca.sqrt((q[0] - d2) ** 2 + q[1] ** 2))
+
+    def jacobian_sym(self, q):
+        return self.d * q[1]
+
     def in_aspect(self, poses: np.ndarray) -> np.ndarray:
         return self.aspect * self.jacobian(poses) > 0
 
