@@ -189,7 +189,7 @@ class CasadiRefiner(Refiner):
 
         if mech.has_fk and mech.has_symbolic:
             dim = mech.pose_dim
-            q = ca.MX.sym("q", dim)
+            q = ca.SX.sym("q", dim)  # SX: the per-point kernels are expanded, only the interpolant stays MX
             ik = ca.Function("ik", [q], [mech.ik_sym(q)])  # eq. 6
             jac = ca.Function("aspect_jacobian", [q], [getattr(mech, "aspect", 1) * mech.jacobian_sym(q)])  # eq. 7
             R = problem.clearance
