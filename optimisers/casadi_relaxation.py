@@ -35,10 +35,10 @@ import time
 import numpy as np
 
 from framework.errors import TripodError
-from framework.paths import best_shortcut, guided_descent
+from framework.paths import best_shortcut, guided_descent, snap_to_grid
 from framework.problem import Problem
 from framework.trajectory import Trajectory
-from optimisers._common import repair, resample
+from optimisers._common import resample
 from optimisers.base import Refiner, RefineResult
 
 
@@ -74,7 +74,7 @@ class CasadiRefiner(Refiner):
     jacobian_margin: added to jmin in the aspect constraint (None = 0.1 jmin).
     max_iter, tol: IPOPT options. verbose: show IPOPT's output.
     eps: smoothing of the Euclidean term, in grid steps.
-    repair: reroute unsafe pieces of the snapped solution through local wavefront search.
+    repair: make an unsafe snapped solution segment-safe (``framework.paths.snap_to_grid``).
     shortcut: replace runs of snapped points by segment-safe chords where that lowers the
         objective (exact DP over the snapped points; removes the jitter of rounding).
     """
@@ -305,12 +305,12 @@ class CasadiRefiner(Refiner):
         info["snapped"] = problem.evaluate(snap_t, continuous=False)
         out, how = snap_t, "snapped"
         if not info["snapped"]["segment_safe"]:
-            fixed, nrep, ndrop = repair(problem, snap_t.idx) if self.repair else (None, 0, 0)
-            info["repaired_segments"], info["dropped_points"] = nrep, ndrop
+            fixed, counts = snap_to_grid(problem, grid.index(Lsol)) if self.repair else (None, {})
+            info["repair"] = counts
             if fixed is None:
                 why = "repair off" if not self.repair else "repair found no detour"
                 return unchanged(f"solved, but the snapped solution has {info['snapped']['unsafe_segments']} unsafe segment(s) ({why}); input returned unchanged", False)
-            out, how = problem.trajectory(fixed).dedupe(), f"snapped + repaired: {ndrop} forbidden point(s) dropped, {nrep} segment(s) rerouted"
+            out, how = problem.trajectory(fixed).dedupe(), f"snapped + repaired: {counts['repaired']} of {counts['segments']} segment(s) rerouted"
         if self.shortcut:
             cut = problem.trajectory(best_shortcut(problem, out.idx))
             if len(cut) < len(out):

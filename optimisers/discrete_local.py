@@ -34,6 +34,7 @@ from typing import Literal
 import numpy as np
 
 from framework.errors import TripodError
+from framework.paths import snap_to_grid
 from framework.problem import Problem
 from framework.safety import path_safety, segments_safe
 from framework.trajectory import Trajectory
@@ -68,25 +69,29 @@ def _box_points(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(lo))
 
 
-def snap_to_grid(problem: Problem, trajectory: Trajectory) -> tuple[np.ndarray | None, str]:
-    """Grid indices of a trajectory: its own, or its lengths rounded to the nearest grid points.
+def grid_indices(problem: Problem, trajectory: Trajectory) -> tuple[np.ndarray | None, str]:
+    """Grid indices of a trajectory: its own, or (off the grid, e.g. another planner's path)
+    a segment-safe grid path through the cells it passes (``framework.paths.snap_to_grid``).
 
-    Returns ``(idx, note)``; ``idx`` is None (with the reason) when the snapped path is not
-    segment-safe or does not join C0 to CK, since the optimiser must start from a safe path.
+    Returns ``(idx, note)``; ``idx`` is None (with the reason) when the input does not join
+    C0 to CK or is not segment-safe itself: the optimiser starts from a safe path and never
+    passes off an unsafe input's repair as its result.
     """
     if trajectory.idx is not None:
         return trajectory.idx.astype(np.int64), ""
     fidx = problem.grid.index(trajectory.lengths)
-    idx = np.clip(np.rint(fidx), 0, problem.grid.L).astype(np.int64)
-    moved = float(np.abs(fidx - idx).max()) if len(idx) else 0.0
-    note = f"input off the grid: snapped to the nearest grid points (largest move {moved:.3g} cells)"
-    pt_ok, seg_ok = path_safety(problem.free, idx)
+    ends = np.rint(fidx[[0, -1]]).astype(np.int64)
+    if tuple(ends[0]) != tuple(problem.start) or tuple(ends[1]) != tuple(problem.goal):
+        return None, "input off the grid does not start at C0 and end at CK"
+    pt_ok, seg_ok = path_safety(problem.free, fidx)
     if not (pt_ok.all() and seg_ok.all()):
-        return None, (f"input off the grid and its snap to the grid is not segment-safe "
-                      f"({int((~pt_ok).sum())} unsafe points, {int((~seg_ok).sum())} unsafe segments)")
-    if tuple(idx[0]) != tuple(problem.start) or tuple(idx[-1]) != tuple(problem.goal):
-        return None, "input off the grid and its snap to the grid does not join C0 to CK"
-    return idx, note
+        return None, (f"input off the grid is not segment-safe ({int((~pt_ok).sum())} unsafe points, "
+                      f"{int((~seg_ok).sum())} unsafe segments)")
+    idx, counts = snap_to_grid(problem, fidx)
+    if idx is None:
+        return None, "input off the grid and no segment-safe grid path follows it"
+    return idx, (f"input off the grid: snapped to a segment-safe grid path ({counts['kept']} of "
+                 f"{counts['segments']} segments kept, {counts['repaired']} repaired)")
 
 
 class DiscreteLocalRefiner(Refiner):
@@ -165,7 +170,7 @@ class DiscreteLocalRefiner(Refiner):
     # --- the algorithm --------------------------------------------------------------------
 
     def _run(self, problem: Problem, trajectory: Trajectory, vectorised: bool) -> RefineResult:
-        idx, note = snap_to_grid(problem, trajectory)
+        idx, note = grid_indices(problem, trajectory)
         if idx is None:
             return RefineResult(trajectory, success=False, status=f"input returned unchanged: {note}",
                                 info={"mode": self.mode})
@@ -229,4 +234,4 @@ class DiscreteLocalRefiner(Refiner):
         return self._run(problem, trajectory, vectorised=False)
 
 
-__all__ = ["DiscreteLocalRefiner", "local_objective", "snap_to_grid"]
+__all__ = ["DiscreteLocalRefiner", "grid_indices", "local_objective"]

@@ -16,7 +16,6 @@ All randomness comes from the ``numpy.random.Generator`` passed in.
 from __future__ import annotations
 
 import math
-import weakref
 from collections.abc import Callable, Iterable
 
 import numpy as np
@@ -26,46 +25,15 @@ from framework.paths import (  # noqa: F401  (re-exported for the seeders)
     dedupe,
     erase_loops,
     merge_collinear,
+    rasterise,
+    reach_mask,
     shortcut,
     unit_line,
 )
-from framework.problem import Problem, nearest_free_cell
+from framework.paths import nearest_cells as snap  # noqa: F401
+from framework.problem import Problem
 from framework.safety import path_safety, points_safe, segments_safe
 from framework.trajectory import Trajectory
-
-_REACH: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-
-
-def reach_mask(problem: Problem) -> np.ndarray:
-    """Allowed cells connected to the goal (cached per problem)."""
-    mask = _REACH.get(problem)
-    if mask is None:
-        mask = problem.dist >= 0
-        _REACH[problem] = mask
-    return mask
-
-
-def rasterise(fidx: np.ndarray, L: int) -> np.ndarray:
-    """A chain of unit steps through the cells of fractional index points ``(K, m)``
-    (clipped to the grid): consecutive cells are joined by ``unit_line``."""
-    cells = np.clip(np.floor(np.asarray(fidx, dtype=float) + 0.5), 0, L).astype(np.int64)
-    cells = dedupe(cells)
-    parts = [cells[:1]]
-    for p, q in zip(cells[:-1], cells[1:], strict=True):
-        parts.append(unit_line(p, q)[1:])
-    return np.concatenate(parts)
-
-
-def snap(problem: Problem, pts: np.ndarray) -> np.ndarray:
-    """Round points to cells and move every cell outside the goal's component to the
-    nearest cell inside it (Euclidean, index units)."""
-    reach = reach_mask(problem)
-    fidx = np.asarray(pts, dtype=float).reshape(-1, problem.m)
-    cells = np.clip(np.floor(fidx + 0.5), 0, problem.grid.L).astype(np.int64)
-    bad = ~reach[tuple(cells.T)]
-    for i in np.flatnonzero(bad):
-        cells[i] = nearest_free_cell(reach, fidx[i])
-    return cells
 
 
 def full_path(problem: Problem, inner: np.ndarray) -> np.ndarray:

@@ -18,7 +18,7 @@
   with ``os._exit`` after writing its result, so nanobind's leak report at interpreter exit
   never reaches the user; OMPL's own log goes to a file that is shown only on failure.
 - Roadmap queries (``roadmap_paths``) and snapping of off-grid paths to segment-safe grid
-  paths (``snap_path``) run in the parent with numpy / scipy.
+  paths (``framework.paths.snap_to_grid``) run in the parent with numpy / scipy.
 
 Facts about the OMPL 2.x Python bindings (PyPI ``ompl`` 2.0.1) this module relies on:
 
@@ -60,7 +60,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from framework.safety import TOL, path_safety, points_safe, segments_safe
+from framework.safety import TOL, points_safe, segments_safe
 
 # --- the payload sent to a child -------------------------------------------------------------
 
@@ -300,106 +300,6 @@ def roadmap_paths(V: np.ndarray, E: np.ndarray, s: int, g: int, h: float, alpha:
 
 
 # --- snapping off-grid paths to segment-safe grid paths ---------------------------------------
-
-
-def segment_cells(a: np.ndarray, b: np.ndarray, tol: float = TOL) -> np.ndarray:
-    """The cells whose voxels the segment ``a -> b`` (index units) passes through, in order.
-
-    As in the core's traversal: crossings of half-integers, merged when closer than ``tol``
-    (a diagonal step crosses several at once), and the cell at the midpoint of every interval.
-    Consecutive cells are neighbours (one of the 3^m - 1 unit steps)."""
-    a = np.asarray(a, dtype=float)
-    b = np.asarray(b, dtype=float)
-    d = b - a
-    ts = [0.0, 1.0]
-    for j in range(a.size):
-        if abs(d[j]) < 1e-15:
-            continue
-        lo, hi = sorted((a[j], b[j]))
-        ks = np.arange(math.ceil(lo - 0.5), math.floor(hi - 0.5) + 1) + 0.5
-        t = (ks - a[j]) / d[j]
-        ts.extend(t[(t > 0) & (t < 1)].tolist())
-    ts = np.sort(np.array(ts))
-    keep = np.concatenate([[True], np.diff(ts) > tol])
-    ts = ts[keep]
-    if ts[-1] < 1.0:
-        ts = np.append(ts, 1.0)
-    mids = 0.5 * (ts[:-1] + ts[1:])
-    cells = np.floor(a + mids[:, None] * d + 0.5).astype(np.int64)
-    return _dedupe(cells)
-
-
-def _dedupe(cells: np.ndarray) -> np.ndarray:
-    if len(cells) < 2:
-        return cells
-    keep = np.ones(len(cells), dtype=bool)
-    keep[1:] = np.any(cells[1:] != cells[:-1], axis=1)
-    return cells[keep]
-
-
-def snap_path(problem, pts: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray | None, dict]:
-    """An off-grid path (index units) -> a point- and segment-safe grid path from C0 to CK.
-
-    Each point goes to its cell (a cell outside the goal's component moves to the nearest
-    one inside). A segment between two cells that is safe is kept as it is; otherwise the
-    cells the original segment passes through are used (a unit-step chain; safe when the
-    original segment was) and any forbidden run in them is reconnected through a local
-    wavefront of B (``framework.paths.connect``). Each replaced piece is then shortcut with
-    the exact segment check. Returns ``(cells or None, counts)``.
-    """
-    from seeders._common import connect, erase_loops, shortcut, snap
-
-    free = problem.free
-    pts = np.asarray(pts, dtype=float)
-    cells = snap(problem, pts)
-    cells[0] = problem.start
-    cells[-1] = problem.goal
-    ok = segments_safe(free, cells[:-1], cells[1:])
-    counts = {"segments": int(len(ok)), "kept": int(ok.sum()), "rasterised": 0, "repaired": 0}
-    parts = [cells[:1]]
-    for i in range(len(ok)):
-        p, q = cells[i], cells[i + 1]
-        if ok[i]:
-            parts.append(q[None])
-            continue
-        chain = segment_cells(pts[i], pts[i + 1])
-        chain = np.vstack([p[None], chain, q[None]])
-        chain = _dedupe(chain)
-        # the end cells of the chain are p and q when pts lie in their voxels; bridge if not
-        good = free[tuple(chain.T)]
-        steps_ok = np.all(np.abs(np.diff(chain, axis=0)) <= 1)
-        if good.all() and steps_ok:
-            counts["rasterised"] += 1
-            piece = chain
-        else:
-            counts["repaired"] += 1
-            piece = _repair_chain(problem, chain, good, rng, connect)
-            if piece is None:
-                return None, counts
-        parts.append(shortcut(free, piece)[1:])
-    path = erase_loops(_dedupe(np.concatenate(parts)))
-    pt, seg = path_safety(free, path)
-    if not (pt.all() and seg.all()):  # cannot happen: every piece is safe; keep the contract
-        return None, counts
-    return path, counts
-
-
-def _repair_chain(problem, chain: np.ndarray, good: np.ndarray, rng, connect) -> np.ndarray | None:
-    """Keep the allowed cells of a chain and reconnect every gap (a forbidden run, or a jump
-    longer than one step) by a shortest unit-step path of a local wavefront."""
-    keep = chain[good]
-    if not len(keep) or tuple(keep[0]) != tuple(chain[0]) or tuple(keep[-1]) != tuple(chain[-1]):
-        return None
-    out = [keep[:1]]
-    for a, b in zip(keep[:-1], keep[1:], strict=True):
-        if np.abs(b - a).max() <= 1:
-            out.append(b[None])
-            continue
-        det = connect(problem, a, b, rng)
-        if det is None:
-            return None
-        out.append(det[1:])
-    return np.concatenate(out)
 
 
 # --- the planning jobs (run inside a child) ---------------------------------------------------

@@ -34,6 +34,7 @@ import math
 
 import numpy as np
 
+from framework.paths import snap_to_grid
 from framework.problem import Problem
 from framework.safety import path_safety
 from framework.trajectory import Trajectory
@@ -102,7 +103,7 @@ class OMPLPeerSeeder(Seeder):
                 unsafe += 1
                 unsafe_segments += bad
             if self.snap:
-                cells, counts = _ompl.snap_path(problem, pts, rng)
+                cells, counts = snap_to_grid(problem, pts, rng)
                 run["snap"] = counts
                 if cells is None:
                     failures += 1

@@ -9,7 +9,7 @@ so the same seed gives the same roadmap and the same trajectories.
 The query runs here: Dijkstra on the roadmap under the paper's objective (eq. 3), then
 alternative routes by the penalty method (the weight of every edge already used grows by
 ``1 + penalty``). Each roadmap path is snapped to the grid and made segment-safe
-(``seeders._ompl.snap_path``: safe segments between the snapped cells are kept, others are
+(``framework.paths.snap_to_grid``: safe segments between the snapped cells are kept, others are
 rasterised into the cells the original segment crosses and repaired through a local
 wavefront of B where needed, then shortcut with the exact check).
 """
@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from framework.paths import snap_to_grid
 from framework.problem import Problem
 from seeders import _ompl
 from seeders._common import Pool, shortfall_reason, to_trajectories
@@ -96,7 +97,7 @@ class PRMSeeder(Seeder):
                 if len(pool) >= min(target, n):
                     break
                 attempts += 1
-                cells, counts = _ompl.snap_path(problem, pts, rng)
+                cells, counts = snap_to_grid(problem, pts, rng)
                 for key, v in counts.items():
                     snap_counts[key] += v
                 if cells is None:

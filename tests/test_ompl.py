@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from framework.grid import JointGrid
+from framework.paths import segment_cells, snap_to_grid
 from framework.problem import load_problem
 from framework.registry import SEEDERS
 from framework.safety import segments_safe
@@ -144,7 +145,7 @@ def test_segment_cells_match_core_check(two_link):
     a[50:60, 0] = b[50:60, 0]  # axis-parallel
     ok = segments_safe(free, a, b)
     for i in range(len(a)):
-        cells = _ompl.segment_cells(a[i], b[i])
+        cells = segment_cells(a[i], b[i])
         assert np.all(np.abs(np.diff(cells, axis=0)) <= 1)
         assert bool(free[tuple(cells.T)].all()) == bool(ok[i]), (a[i], b[i])
 
@@ -152,7 +153,7 @@ def test_segment_cells_match_core_check(two_link):
 def test_snap_repairs_a_blocked_path(two_link):
     pts = np.array([two_link.start, two_link.goal], dtype=float)  # straight through the rect
     assert not segments_safe(two_link.free, pts[:1], pts[1:])[0]
-    cells, counts = _ompl.snap_path(two_link, pts, np.random.default_rng(0))
+    cells, counts = snap_to_grid(two_link, pts, np.random.default_rng(0))
     assert cells is not None and counts["repaired"] == 1
     ev = two_link.evaluate(two_link.trajectory(cells), continuous=False)
     assert ev["segment_safe"] and ev["endpoints_match"]

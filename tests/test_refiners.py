@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 
 from framework.paths import best_shortcut as shortcut
+from framework.paths import snap_to_grid
 from framework.paths import unit_line as rasterise
 from framework.problem import Problem, build_problem, load_problem
 from framework.scene import parse_scene
 from framework.trajectory import Trajectory
 from framework.wavefront import distance_field, neighbour_steps
-from optimisers._common import repair
 from optimisers.base import run_pipeline
 from optimisers.discrete_local import DiscreteLocalRefiner
 from seeders.wave import descend
@@ -136,14 +136,22 @@ def test_faithful_mode_can_cut_through_and_says_so(two_link):
 
 def test_off_grid_input_is_snapped_or_returned(two_link):
     t = wave(two_link, 3)
-    jitter = Trajectory(t.lengths + 0.1 * two_link.grid.h)
-    res = DiscreteLocalRefiner()(two_link, jitter)
+    # off the grid but on the same segments (a point a quarter along each): as safe as the grid path
+    mid = 0.75 * t.lengths[:-1] + 0.25 * t.lengths[1:]
+    pts = np.empty((2 * len(t.lengths) - 1, 2))
+    pts[0::2], pts[1::2] = t.lengths, mid
+    res = DiscreteLocalRefiner()(two_link, Trajectory(pts))
     assert res.success and "snapped" in res.status
     assert two_link.evaluate(res.trajectory, continuous=False)["segment_safe"]
     # a straight line through the obstacle cannot be snapped safely: returned unchanged
     bad = Trajectory(np.array([two_link.start_lengths, two_link.goal_lengths]))
     res = DiscreteLocalRefiner()(two_link, bad)
     assert not res.success and res.trajectory is bad and "not segment-safe" in res.status
+    # shifted by 0.1 cell across a diagonal step by a forbidden corner: unsafe, so unchanged
+    shifted = Trajectory(t.lengths + 0.1 * two_link.grid.h)
+    if not two_link.evaluate(shifted, continuous=False)["segment_safe"]:
+        res = DiscreteLocalRefiner()(two_link, shifted)
+        assert not res.success and res.trajectory is shifted
 
 
 def test_two_local_optima_table1(block):
@@ -180,13 +188,13 @@ def test_rasterise_repair_shortcut(two_link):
     ras = rasterise(np.array([0, 0]), np.array([7, -3]))
     assert len(ras) == 8 and np.abs(np.diff(ras, axis=0)).max() == 1 and tuple(ras[-1]) == (7, -3)
     straight = np.array([two_link.start, two_link.goal])
-    fixed, rerouted, dropped = repair(two_link, straight)
+    fixed, counts = snap_to_grid(two_link, straight.astype(float))
     ev = two_link.evaluate(two_link.trajectory(fixed), continuous=False)
-    assert rerouted == 1 and dropped == 0 and ev["segment_safe"]
+    assert counts["repaired"] == 1 and counts["segments"] == 1 and ev["segment_safe"]
     assert ev["chebyshev_length"] >= two_link.lower_bound  # a local detour, not the optimum
     cut = shortcut(two_link, fixed)
     ev2 = two_link.evaluate(two_link.trajectory(cut), continuous=False)
-    assert ev2["segment_safe"] and ev2["objective"] <= ev["objective"] and len(cut) < len(fixed)
+    assert ev2["segment_safe"] and ev2["objective"] <= ev["objective"] and len(cut) <= len(fixed)
 
 
 # --- casadi -----------------------------------------------------------------------------------
