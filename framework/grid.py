@@ -22,6 +22,9 @@ from framework.mechanisms import JointSpace, Mechanism, Planar3RPR
 from framework.workpiece import Workpiece
 
 #: bump when the builder's output could change, so no stale cache is ever served
+#: the wavefront queue holds int32 cell indices
+MAX_CELLS = 2**31 - 1
+
 BUILDER_VERSION = 4
 
 #: what the last ``build_free`` call of this process did (for reports and benchmarks)
@@ -42,6 +45,11 @@ class JointGrid:
             raise TripodError(f"grid.L: must be an integer >= 2 (got {self.L})")
         if not self.lmin < self.lmax:
             raise TripodError(f"grid: lmin must be < lmax (got {self.lmin}, {self.lmax})")
+        if (self.L + 1) ** self.m > MAX_CELLS:
+            raise TripodError(
+                f"grid.L: {self.L} gives (L+1)^{self.m} = {(self.L + 1) ** self.m:,} cells, more than the "
+                f"{MAX_CELLS:,} the wavefront's int32 indices allow; use a smaller L"
+            )
 
     @property
     def h(self) -> float:
