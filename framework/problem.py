@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -46,6 +47,8 @@ class Problem:
     grid_result: GridResult | None = None
     endpoints: dict = field(default_factory=dict)
     spec: SceneSpec | None = None
+    #: seconds the wavefront ``dist`` took (NaN until it is computed)
+    dist_seconds: float = field(default=math.nan, repr=False)
 
     @property
     def m(self) -> int:
@@ -62,7 +65,11 @@ class Problem:
     @cached_property
     def dist(self) -> np.ndarray:
         """Wavefront distance (steps) from the goal over allowed cells; -1 = unreachable."""
-        return distance_field(self.free, self.goal)
+        _warm_wavefront()
+        t0 = time.perf_counter()
+        d = distance_field(self.free, self.goal)
+        self.dist_seconds = time.perf_counter() - t0
+        return d
 
     @property
     def reachable(self) -> bool:
@@ -176,6 +183,17 @@ class Problem:
         return {"scene": self.name, "mechanism": self.mechanism.describe(), **st,
                 "start": list(self.start), "goal": list(self.goal),
                 "lower_bound": self.lower_bound, "endpoints": self.endpoints}
+
+
+_WAVEFRONT_WARM: list[bool] = []
+
+
+def _warm_wavefront() -> None:
+    """Load the BFS kernels once per process before ``dist`` is timed (numba's kernel load
+    takes about 2 s in a fresh process; ``dist_seconds`` is the wavefront alone)."""
+    if not _WAVEFRONT_WARM:
+        distance_field(np.ones((2, 2, 2), dtype=bool), (0, 0, 0))
+        _WAVEFRONT_WARM.append(True)
 
 
 # --- building ------------------------------------------------------------------------------

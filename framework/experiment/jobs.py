@@ -131,8 +131,17 @@ def _base_row(job: Job, pipe: int, index: int) -> dict:
         row[m] = math.nan
     row.update({"seed_chebyshev_length": math.nan, "seed_objective": math.nan,
                 "L": math.nan, "alpha": math.nan, "seconds_B": math.nan, "B_cached": False,
-                "seconds_seeding": math.nan, "seconds_refine": math.nan, "seconds_total": math.nan})
+                "seconds_wavefront": math.nan, "seconds_seeding": math.nan, "seconds_refine": math.nan,
+                "seconds_total": math.nan, "seeder_info": "", "cost_progress": ""})
     return row
+
+
+def _seeder_info(info: dict) -> tuple[str, list]:
+    """``SeedResult.info`` as JSON for every row of the job, without ``cost_progress``: that is
+    one list of (seconds, F) per returned trajectory, so each row gets its own (its column)."""
+    progress = info.get("cost_progress")
+    rest = {k: v for k, v in info.items() if k != "cost_progress"}
+    return json.dumps(rest, sort_keys=True, default=str), (progress if isinstance(progress, list) else [])
 
 
 def failed_rows(job: Job, status: str, error: str, seconds: float = math.nan) -> list[dict]:
@@ -167,6 +176,7 @@ def execute_job(job: Job, problem: Problem | None = None) -> JobOutput:
     try:
         if problem is None:
             problem = job.build_problem()
+            _ = problem.dist  # the wavefront is timed on its own, not inside the seeder
         seeder = SEEDERS.make(job.seeder, **job.seeder_params)
         rng = np.random.default_rng(job.seed)
         res = seeder(problem, job.n, rng)
@@ -177,8 +187,11 @@ def execute_job(job: Job, problem: Problem | None = None) -> JobOutput:
         "L": problem.grid.L, "alpha": problem.alpha,
         "seconds_B": float(gr.build_seconds) if gr is not None else math.nan,
         "B_cached": bool(gr.cached) if gr is not None else False,
+        "seconds_wavefront": float(problem.dist_seconds),
         "seconds_seeding": res.seconds, "deterministic": bool(res.deterministic),
     }
+    info_json, progress = _seeder_info(res.info or {})
+    common["seeder_info"] = info_json
     trajs = list(res.trajectories)[: job.n]
     out = JobOutput(job.job_id, [])
     # pipelines that share a prefix reuse it: [discrete_local] and [discrete_local, casadi]
@@ -195,6 +208,8 @@ def execute_job(job: Job, problem: Problem | None = None) -> JobOutput:
         for p, stages in enumerate(job.pipelines):
             row = _base_row(job, p, i)
             row.update(common)
+            if i < len(progress):
+                row["cost_progress"] = json.dumps(progress[i])
             if seed_traj is None:
                 row.update(status="no_trajectory",
                            error=res.reason or f"the seeder returned {len(trajs)} of {job.n} trajectories")

@@ -22,7 +22,9 @@ from framework.experiment.jobs import METRICS, Job, JobOutput, write_job_traject
 LEAD = ["row_id", "sweep", "scene", "scene_file"]
 MIDDLE = ["seeder", "pipeline", "seed", "index", "status", "error", "deterministic"]
 TAIL = ["seed_chebyshev_length", "seed_objective", "L", "alpha", "B_cached", "seconds_B",
-        "seconds_seeding"]
+        "seconds_wavefront", "seconds_seeding"]
+#: JSON columns at the end: the seeder's info and the row's best-cost progress (OMPL peers)
+INFO = ["seeder_info", "cost_progress"]
 
 
 class ResultStore:
@@ -103,17 +105,18 @@ def order_columns(df: pd.DataFrame) -> pd.DataFrame:
     """The DESIGN.md order: identity, swept values, method, status, metrics, timings."""
     fixed = set(LEAD + MIDDLE + METRICS + TAIL) | {"job_id", "order", "seeder_name", "seeder_params",
                                                     "pipeline_index", "seconds_refine", "seconds_total",
-                                                    "refine_status", "refine_iterations"}
+                                                    "refine_status", "refine_iterations", *INFO}
     swept = [c for c in df.columns if c not in fixed and not c.startswith("seconds_")]
     stage_secs = sorted(c for c in df.columns if c.startswith("seconds_") and c not in
-                        {"seconds_B", "seconds_seeding", "seconds_refine", "seconds_per_trajectory", "seconds_total"})
+                        {"seconds_B", "seconds_wavefront", "seconds_seeding", "seconds_refine", "seconds_per_trajectory", "seconds_total"})
     cols = (LEAD + swept + MIDDLE + METRICS + TAIL + stage_secs
             + ["seconds_refine", "seconds_per_trajectory", "seconds_total", "refine_status", "refine_iterations",
-               "seeder_name", "seeder_params", "pipeline_index", "job_id", "order"])
+               "seeder_name", "seeder_params", "pipeline_index", "job_id", "order"] + INFO)
     cols = [c for c in cols if c in df.columns]
     return df[cols]
 
 
 def timing_columns(df: pd.DataFrame) -> list[str]:
-    """Columns that legitimately differ between two runs of the same sweep."""
-    return [c for c in df.columns if c.startswith("seconds_") or c in ("B_cached",)]
+    """Columns that legitimately differ between two runs of the same sweep (the seeder's info
+    holds the OMPL runs' seconds)."""
+    return [c for c in df.columns if c.startswith("seconds_") or c in ("B_cached", *INFO)]
