@@ -379,11 +379,17 @@ def write_report(folder: str | Path) -> list[Path]:
         workers = json.loads(meta.read_text()).get("executor", {}).get("workers", "?")
     unsafe_peer = int(methods.loc[methods["kind"] == "peer", "unsafe"].sum())
     unsafe_ours = int(methods.loc[methods["kind"] == "ours", "unsafe"].sum())
+    kinds = np.where(df["seeder_name" if "seeder_name" in df else "seeder"].isin(OURS), "ours", "peer")
+    counts = df.groupby([kinds, df["status"]]).size().unstack(fill_value=0)
+    status_md = "| rows | " + " | ".join(counts.columns) + " |\n|---|" + "---:|" * len(counts.columns) + "\n" + "\n".join(
+        f"| {k} | " + " | ".join(str(int(v)) for v in counts.loc[k]) + " |" for k in counts.index) + "\n"
     text = [INTRO.format(rows=len(df), runs=len(runs), workers=workers), RATIO_TEXT + ratio_markdown(ratio),
             "## Key rows\n\nThe peers' raw paths at each budget, wave + discrete_local and the method of the ratio.\n\n"
             + methods_markdown(key_rows(methods, ratio)),
             f"## Safety\n\nUnsafe trajectories: {unsafe_peer} of the peers' rows, {unsafe_ours} of ours "
-            "(per method in the table below, column `unsafe / trajectories`).\n",
+            "(per method in the table below, column `unsafe / trajectories`). Rows by status (every "
+            "pipeline; `refiner_gave_up` on a peer's row: our refiner kept the peer's off-grid path "
+            "unchanged, e.g. when its snap to the grid is not segment-safe):\n\n" + status_md,
             "## Figures\n\n![objective gap against wall time](figures/peers_gap_vs_time.png)\n\n"
             "![peers' best cost over time](figures/peers_cost_progress.png)\n",
             "## Every method\n\n" + methods_markdown(methods)]
