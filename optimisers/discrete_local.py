@@ -220,6 +220,15 @@ class DiscreteLocalRefiner(Refiner):
             success = False
             parts.append("result not segment-safe; input returned unchanged")
             out = trajectory
+        elif trajectory.idx is None:
+            # an off-grid input can be better than any grid path (its snap costs a little):
+            # a refiner never returns something worse than what it was given
+            given = problem.evaluate(trajectory, continuous=False)["objective"]
+            info["objective_input"] = given
+            if after["objective"] > given:
+                parts.append(f"the grid result's objective {after['objective']:.6g} exceeds the off-grid "
+                             f"input's {given:.6g}; input returned unchanged")
+                out = trajectory
         if changed:
             parts.append(f"stopped at max_passes={self.max_passes} before a pass without changes")
         status = "; ".join(parts) if parts else "ok"

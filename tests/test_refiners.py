@@ -291,3 +291,17 @@ def test_casadi_works_in_pose_space_of_any_symbolic_mechanism():
     assert res.success and res.info["formulation"] == "poses"
     assert after["segment_safe"] and after["objective"] <= before["objective"] + 1e-12
     assert res.info["continuous"]["min_clearance"] >= p.clearance - 1e-3
+
+
+def test_off_grid_input_better_than_any_grid_path_is_kept(two_link):
+    """A refiner never returns something worse than its input, off the grid too."""
+    t = wave(two_link, 1)
+    # a safe off-grid path: the wave path's chords, nudged slightly inside each step
+    res0 = DiscreteLocalRefiner()(two_link, t)
+    pts = res0.trajectory.lengths.copy()
+    off = Trajectory(pts + np.r_[0.0, 1e-3].reshape(1, 2) * np.r_[0, *np.ones(len(pts) - 2), 0][:, None])
+    before = two_link.evaluate(off, continuous=False)
+    res = DiscreteLocalRefiner()(two_link, off)
+    after = two_link.evaluate(res.trajectory, continuous=False)
+    assert after["segment_safe"] or not before["segment_safe"]
+    assert after["objective"] <= before["objective"] + 1e-12
