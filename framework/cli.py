@@ -145,6 +145,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("tripod: interrupted", file=sys.stderr)
         code = 130
+    except BrokenPipeError:  # output piped into e.g. `head`, which stopped reading
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        code = 0
     if "ompl" in sys.modules and os.environ.get("TRIPOD_KEEP_EXIT") != "1":
         # nanobind prints leak warnings at interpreter exit once OMPL is loaded: users
         # should not see them, so leave without the interpreter's teardown

@@ -70,10 +70,8 @@ def cmd_run(args) -> int:
 
 
 def cmd_plan(args) -> int:
-    from framework.cli import check_report, emit, format_report
     from framework.problem import load_problem
     from framework.registry import SEEDERS, parse_spec
-    from optimisers.base import run_pipeline
 
     name, params = parse_spec(args.seeder)
     seeder = SEEDERS.make(name, **params)
@@ -84,21 +82,13 @@ def cmd_plan(args) -> int:
     res = seeder(prob, 1, np.random.default_rng(args.seed))
     if not res.trajectories:
         raise TripodError(f"seeder '{name}' found no trajectory from C0 to CK" + (f": {res.reason}" if res.reason else ""))
-    traj, results = run_pipeline(prob, res.trajectories[0], refiners)
-    path, sched = _write(prob, traj, args.out)
-    ev = check_report(prob, traj)
-    lines = [f"{name}: 1 trajectory in {res.seconds:.3f} s (seed {args.seed})"]
-    lines += _refine_lines([(r.name, x) for r, x in zip(refiners, results, strict=True)])
-    lines += format_report(ev) + [f"wrote {path} and {sched}"]
-    emit(ev, args.json, lines)
-    return 0
+    header = f"{name}: 1 trajectory in {res.seconds:.3f} s (seed {args.seed})"
+    return _refine_and_report(prob, res.trajectories[0], refiners, args, header)
 
 
 def cmd_refine(args) -> int:
-    from framework.cli import check_report, emit, format_report
     from framework.problem import load_problem
     from framework.trajectory import read_csv
-    from optimisers.base import run_pipeline
 
     refiners = _make_refiners(args.refine)
     if not refiners:
@@ -108,12 +98,20 @@ def cmd_refine(args) -> int:
     if traj.m != prob.m:
         raise TripodError(f"trajectory {args.traj}: {traj.m} drives, the scene has {prob.m}")
     before = prob.evaluate(traj, continuous=False)
+    header = (f"input: objective {before['objective']:.6g}, Chebyshev {before['chebyshev_length']:.6g}, "
+              f"segment-safe {before['segment_safe']}")
+    return _refine_and_report(prob, traj, refiners, args, header)
+
+
+def _refine_and_report(prob, traj, refiners, args, header: str) -> int:
+    """Apply the pipeline, write the trajectory and its schedule, print what ``check`` prints."""
+    from framework.cli import check_report, emit, format_report
+    from optimisers.base import run_pipeline
+
     out, results = run_pipeline(prob, traj, refiners)
     path, sched = _write(prob, out, args.out)
     ev = check_report(prob, out)
-    lines = [f"input: objective {before['objective']:.6g}, Chebyshev {before['chebyshev_length']:.6g}, "
-             f"segment-safe {before['segment_safe']}"]
-    lines += _refine_lines([(r.name, x) for r, x in zip(refiners, results, strict=True)])
+    lines = [header, *_refine_lines([(r.name, x) for r, x in zip(refiners, results, strict=True)])]
     lines += format_report(ev) + [f"wrote {path} and {sched}"]
     emit(ev, args.json, lines)
     return 0
