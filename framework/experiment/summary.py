@@ -9,7 +9,7 @@ import pandas as pd
 
 IDENT = {"row_id", "sweep", "scene_file", "seeder", "pipeline", "seed", "index", "status", "error",
          "deterministic", "job_id", "order", "seeder_name", "seeder_params", "pipeline_index",
-         "refine_status", "refine_iterations", "L", "alpha", "B_cached", "seeder_info", "cost_progress"}
+         "refine_status", "refine_iterations", "B_cached", "seeder_info", "cost_progress"}
 
 
 def group_columns(df: pd.DataFrame) -> list[str]:
@@ -17,6 +17,8 @@ def group_columns(df: pd.DataFrame) -> list[str]:
     from framework.experiment.jobs import METRICS
 
     extra = [c for c in df.columns if c not in IDENT and c not in METRICS and not c.startswith(("seconds_", "seed_"))]
+    if "grid.L" in extra:
+        extra.remove("L")  # the same values, once as the swept key
     keep = [c for c in extra if df[c].nunique(dropna=False) > 1]
     return keep + ["seeder", "pipeline"]
 
