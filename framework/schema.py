@@ -113,6 +113,8 @@ def format_error(err: ValidationError, model: type[BaseModel], source: str) -> s
 
 
 def validate(model: type[BaseModel], data: Any, source: str):
+    if data is None:
+        raise TripodError(f"{source}: the file is empty (expected a mapping of keys)")
     if not isinstance(data, dict):
         raise TripodError(f"{source}: expected a mapping of keys at the top level (got {type(data).__name__})")
     try:
