@@ -10,8 +10,12 @@ from framework.wavefront import neighbour_steps
 from seeders.base import Seeder, SeedResult
 
 
-def descend(problem: Problem, rng: np.random.Generator, dist: np.ndarray | None = None) -> np.ndarray:
+def descend(problem: Problem, rng: np.random.Generator, dist: np.ndarray | None = None,
+            start: tuple[int, ...] | None = None) -> np.ndarray:
     """One random steepest descent of the distance field from C0 to CK, ``(d + 1, m)`` indices.
+
+    ``dist`` (default: the wavefront from CK) and ``start`` (default: C0) give a random
+    shortest path from any cell to the source of any distance field.
 
     At each step one neighbour whose distance is one less is chosen uniformly at random,
     so the path has exactly ``d`` unit steps: Chebyshev-optimal on the grid.
@@ -19,7 +23,7 @@ def descend(problem: Problem, rng: np.random.Generator, dist: np.ndarray | None 
     dist = problem.dist if dist is None else dist
     steps = neighbour_steps(problem.m)
     shape = np.array(dist.shape)
-    cur = np.array(problem.start, dtype=np.int64)
+    cur = np.array(problem.start if start is None else start, dtype=np.int64)
     d = int(dist[tuple(cur)])
     path = np.empty((d + 1, problem.m), dtype=np.int64)
     path[0] = cur

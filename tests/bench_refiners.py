@@ -24,25 +24,12 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from framework.problem import load_problem  # noqa: E402
-from framework.wavefront import distance_field, neighbour_steps  # noqa: E402
+from framework.wavefront import distance_field  # noqa: E402
 from optimisers.casadi_relaxation import CasadiRefiner  # noqa: E402
 from optimisers.discrete_local import DiscreteLocalRefiner  # noqa: E402
 from seeders.wave import descend  # noqa: E402
 
 SCENE = ROOT / "experiments" / "scenes" / "default.yaml"
-
-
-def _descent(dist: np.ndarray, a, rng) -> np.ndarray:
-    steps = neighbour_steps(dist.ndim)
-    cur, d = np.array(a), int(dist[tuple(a)])
-    out = [cur]
-    for k in range(1, d + 1):
-        nb = cur + steps
-        nb = nb[np.all((nb >= 0) & (nb < dist.shape), axis=1)]
-        nb = nb[dist[tuple(nb.T)] == d - k]
-        cur = nb[rng.integers(len(nb))]
-        out.append(cur)
-    return np.array(out)
 
 
 def long_path(problem, n_points: int, rng) -> np.ndarray:
@@ -51,7 +38,7 @@ def long_path(problem, n_points: int, rng) -> np.ndarray:
     total = np.where((ds >= 0) & (dg >= 0), ds + dg, -1)
     cells = np.argwhere(total == n_points - 1)
     v = tuple(cells[rng.integers(len(cells))])
-    return np.concatenate([_descent(ds, v, rng)[::-1], _descent(dg, v, rng)[1:]])
+    return np.concatenate([descend(problem, rng, ds, v)[::-1], descend(problem, rng, dg, v)[1:]])
 
 
 def md(rows: list[dict], cols: list[str]) -> str:

@@ -11,7 +11,7 @@ from framework.paths import unit_line as rasterise
 from framework.problem import Problem, build_problem, load_problem
 from framework.scene import parse_scene
 from framework.trajectory import Trajectory
-from framework.wavefront import distance_field, neighbour_steps
+from framework.wavefront import distance_field
 from optimisers.base import run_pipeline
 from optimisers.discrete_local import DiscreteLocalRefiner
 from seeders.wave import descend
@@ -55,26 +55,11 @@ def wave(problem: Problem, seed: int) -> Trajectory:
     return problem.trajectory(descend(problem, np.random.default_rng(seed)))
 
 
-def _greedy(free: np.ndarray, a, b, rng) -> np.ndarray:
-    """A random Chebyshev-shortest grid path a -> b (random descent of the wavefront from b)."""
-    dist = distance_field(free, b)
-    steps = neighbour_steps(free.ndim)
-    cur, d = np.array(a), int(dist[tuple(a)])
-    out = [cur]
-    for k in range(1, d + 1):
-        nb = cur + steps
-        nb = nb[np.all((nb >= 0) & (nb < free.shape), axis=1)]
-        nb = nb[dist[tuple(nb.T)] == d - k]
-        cur = nb[rng.integers(len(nb))]
-        out.append(cur)
-    return np.array(out)
-
-
 def via(problem: Problem, point, seed: int = 0) -> Trajectory:
     """A wave path C0 -> point -> CK (a seed forced to one side of an obstacle)."""
     rng = np.random.default_rng(seed)
-    first = _greedy(problem.free, problem.start, tuple(point), rng)
-    second = _greedy(problem.free, tuple(point), problem.goal, rng)
+    first = descend(problem, rng, distance_field(problem.free, tuple(point)))
+    second = descend(problem, rng, start=tuple(point))
     return problem.trajectory(np.concatenate([first, second[1:]]))
 
 
