@@ -146,7 +146,7 @@ class Problem:
             pts.append(a + s * (b - a))
         samples = np.concatenate(pts)
         poses, mask = self.poses_along(samples)
-        J = self.mechanism.aspect * self.mechanism.jacobian(np.nan_to_num(poses)) if hasattr(self.mechanism, "aspect") else self.mechanism.jacobian(np.nan_to_num(poses))
+        J = self.mechanism.aspect * self.mechanism.jacobian(np.nan_to_num(poses))
         min_j = float(np.where(mask, J, np.inf).min(axis=1).clip(max=np.inf).min()) if mask.any() else -math.inf
         if not mask.any(axis=1).all():
             min_j = -math.inf  # some sample has no pose of the aspect at all

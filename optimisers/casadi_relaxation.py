@@ -191,10 +191,10 @@ class CasadiRefiner(Refiner):
             dim = mech.pose_dim
             q = ca.SX.sym("q", dim)  # SX: the per-point kernels are expanded, only the interpolant stays MX
             ik = ca.Function("ik", [q], [mech.ik_sym(q)])  # eq. 6
-            jac = ca.Function("aspect_jacobian", [q], [getattr(mech, "aspect", 1) * mech.jacobian_sym(q)])  # eq. 7
+            jac = ca.Function("aspect_jacobian", [q], [mech.aspect * mech.jacobian_sym(q)])  # eq. 7
             R = problem.clearance
             margin = R / 30 if self.margin is None else float(self.margin)
-            jmargin = 0.1 * getattr(mech, "jmin", 0.0) if self.jacobian_margin is None else float(self.jacobian_margin)
+            jmargin = 0.1 * mech.jmin if self.jacobian_margin is None else float(self.jacobian_margin)
             need = R + margin
             use_wp = problem.workpiece is not None and problem.workpiece.A.any() and R + margin > 0
             if use_wp:
@@ -226,7 +226,7 @@ class CasadiRefiner(Refiner):
             npts = P.shape[1]
             for coord, lo_b, hi_b in mech.pose_bounds():  # e.g. the phi range
                 opti.subject_to(opti.bounded(lo_b, P[coord, :].T, hi_b))
-            opti.subject_to(jac.map(npts)(P).T >= getattr(mech, "jmin", 0.0) + jmargin)
+            opti.subject_to(jac.map(npts)(P).T >= mech.jmin + jmargin)
             if use_wp:
                 xy = ca.fmin(ca.fmax(P[0:2, :], ca.DM(lo)), ca.DM(hi))
                 opti.subject_to(sdf.map(npts)(xy).T >= need)

@@ -21,6 +21,9 @@ class Mechanism(ABC):
     lmax: float
     #: names of the pose coordinates (e.g. ("x", "y", "phi")), empty without FK
     pose_names: tuple[str, ...] = ()
+    #: the sign of the Jacobian the robot keeps and the margin ``aspect * J >= jmin``
+    aspect: int = 1
+    jmin: float = 0.0
 
     @property
     def pose_dim(self) -> int:
