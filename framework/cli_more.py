@@ -32,11 +32,12 @@ def _schedule_path(out: Path) -> Path:
 
 
 def _write(prob, traj, out: str) -> tuple[Path, Path]:
+    from framework.problem import write_trajectory
     from framework.trajectory import drive_schedule
 
     path = Path(out)
     path.parent.mkdir(parents=True, exist_ok=True)
-    prob.write_trajectory(traj, path)
+    write_trajectory(prob, traj, path)
     sched = _schedule_path(path)
     drive_schedule(traj.lengths, prob.vmax).to_csv(sched, index=False, float_format="%.10g")
     return path, sched

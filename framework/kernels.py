@@ -322,24 +322,6 @@ def blocked_points(xy, A, x0, x1, y0, y1, R, D, pad):
 # --- wavefront -------------------------------------------------------------------------
 
 
-@njit(cache=True)
-def bfs_distance(free_pad, shape_pad, offsets, source):
-    """Breadth-first distance (3^m - 1 neighbours) over a padded, flattened free mask.
-
-    Kept for callers of the old interface; ``distance_field`` uses ``bfs_padded``.
-    """
-    size = free_pad.shape[0]
-    dist = np.full(size, -1, dtype=np.int32)
-    for f in range(size):
-        if not free_pad[f]:
-            dist[f] = -2
-    bfs_padded(dist, offsets, source, size)
-    for f in range(size):
-        if dist[f] == -2:
-            dist[f] = -1
-    return dist
-
-
 @njit(parallel=True, cache=True)
 def pad_state(free2, row_base, size):
     """The padded int32 field for ``bfs_padded``: -1 free, -2 forbidden (and the border).

@@ -194,10 +194,11 @@ def shortcut(free: np.ndarray, path: np.ndarray) -> np.ndarray:
 
 
 def best_shortcut(problem: Problem, idx: np.ndarray, window: int = 32) -> np.ndarray:
-    """The best sub-sequence of a segment-safe grid trajectory (objective eq. 3, exact DP).
+    """The best sub-sequence of a segment-safe grid trajectory (exact DP on the objective).
 
     A chord ``i -> j`` (``j - i <= window``) may replace the points between them when it is
-    segment-safe; dynamic programming picks the chords of least ``S_inf + alpha S_2``. Every
+    segment-safe; dynamic programming picks the chords of least total cost
+    (``problem.objective``, additive). Every
     consecutive step is a candidate, so the result is never worse than the input; rounding
     jitter of a snapped continuous solution (steps of 0 and 2 cells that no longer line up)
     is what this removes. All chords are checked in one batched traversal.
@@ -215,8 +216,9 @@ def best_shortcut(problem: Problem, idx: np.ndarray, window: int = 32) -> np.nda
     ok = segments_safe(problem.free, idx[ii], idx[jj])
     ok[jj - ii == 1] = True  # consecutive steps of a safe input
     ii, jj = ii[ok], jj[ok]
-    dv = idx[jj] - idx[ii]
-    cost = np.abs(dv).max(axis=1) + problem.alpha * np.sqrt((dv * dv).sum(axis=1).astype(float))
+    obj = problem.objective
+    # only compared: in index units when the objective allows (exact ties of integer steps)
+    cost = obj.grid_segment_costs(idx[jj] - idx[ii], 1.0 if obj.homogeneous else problem.grid.h)
     order = np.lexsort((ii, jj))  # by target, then source
     ii, jj, cost = ii[order], jj[order], cost[order]
     best = np.full(n, np.inf)

@@ -1,7 +1,13 @@
-"""The ``Problem``: everything a seeder or refiner needs, built once per scene."""
+"""The ``Problem``: a space, the endpoints C0 and CK and the objective, built once, frozen.
+
+Plug-ins read ``problem.mechanism, .grid, .free, .start, .goal, .dist, .lower_bound,
+.workpiece, .clearance, .objective, .m`` and call ``problem.evaluate(traj)`` and
+``problem.trajectory(idx)``. The lower bound is derived in docs/method.md (section "bound").
+"""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -11,48 +17,79 @@ from pathlib import Path
 import numpy as np
 
 from framework.errors import TripodError
-from framework.grid import GridResult, JointGrid, build_grid, clearance_blocked
+from framework.grid import GridResult, JointGrid, clearance_blocked
 from framework.mechanisms import Mechanism
-from framework.safety import path_safety
-from framework.scene import (
-    EndpointSpec,
-    SceneSpec,
-    build_workpiece,
-    joint_forbidden_mask,
-    load_scene,
-)
+from framework.objective import Objective, PaperObjective
+from framework.scene import EndpointSpec, SceneSpec, load_scene
+from framework.space import Space, build_space
 from framework.trajectory import Trajectory, metrics
 from framework.wavefront import distance_field
 from framework.workpiece import Workpiece
 
 
-@dataclass(eq=False)
+@dataclass(frozen=True, eq=False)
 class Problem:
-    """One planning problem: mechanism, joint grid and B, endpoints C0 and CK, objective.
+    """One planning problem: a ``Space``, the endpoint cells C0 and CK, the objective.
 
-    ``start`` and ``goal`` are grid indices of allowed cells. ``dist`` (the wavefront from
-    the goal) is computed on first use.
+    ``start`` and ``goal`` are grid indices of allowed cells; ``start_request`` and
+    ``goal_request`` are the joint lengths the scene asked for (from a pose through IK, or
+    given as lengths; None for an index endpoint) before snapping to the grid. ``dist`` (the
+    wavefront from the goal) is computed on first use.
     """
 
     name: str
-    mechanism: Mechanism
-    grid: JointGrid
-    free: np.ndarray
+    space: Space
     start: tuple[int, ...]
     goal: tuple[int, ...]
-    alpha: float = 0.001
+    objective: Objective = field(default_factory=PaperObjective)
     vmax: float = 0.05
-    workpiece: Workpiece | None = None
-    clearance: float = 0.0
-    grid_result: GridResult | None = None
+    start_request: np.ndarray | None = None
+    goal_request: np.ndarray | None = None
     endpoints: dict = field(default_factory=dict)
     spec: SceneSpec | None = None
-    #: seconds the wavefront ``dist`` took (NaN until it is computed)
-    dist_seconds: float = field(default=math.nan, repr=False)
+
+    def __post_init__(self) -> None:
+        for end in ("start", "goal"):
+            cell = tuple(int(v) for v in getattr(self, end))
+            if len(cell) != self.space.m or not self.space.free[cell]:
+                raise TripodError(f"{end} {list(cell)} is not an allowed cell of the grid")
+            object.__setattr__(self, end, cell)
+
+    # --- read access of the space ------------------------------------------------------------
+
+    @property
+    def mechanism(self) -> Mechanism:
+        return self.space.mechanism
+
+    @property
+    def grid(self) -> JointGrid:
+        return self.space.grid
+
+    @property
+    def free(self) -> np.ndarray:
+        return self.space.free
+
+    @property
+    def workpiece(self) -> Workpiece | None:
+        return self.space.workpiece
+
+    @property
+    def clearance(self) -> float:
+        return self.space.clearance
+
+    @property
+    def grid_result(self) -> GridResult | None:
+        return self.space.grid_result
 
     @property
     def m(self) -> int:
         return self.grid.m
+
+    @property
+    def alpha(self) -> float:
+        """The paper objective's alpha (the scene's, for another objective)."""
+        a = getattr(self.objective, "alpha", None)
+        return float(a) if a is not None else (self.spec.alpha if self.spec is not None else math.nan)
 
     @property
     def start_lengths(self) -> np.ndarray:
@@ -62,14 +99,28 @@ class Problem:
     def goal_lengths(self) -> np.ndarray:
         return self.grid.lengths(np.array(self.goal))
 
+    def with_free(self, free: np.ndarray) -> Problem:
+        """The same problem on other allowed cells (its own wavefront)."""
+        return dataclasses.replace(self, space=self.space.with_free(free))
+
+    # --- the wavefront and the bound ----------------------------------------------------------
+
     @cached_property
-    def dist(self) -> np.ndarray:
-        """Wavefront distance (steps) from the goal over allowed cells; -1 = unreachable."""
-        _warm_wavefront()
+    def _wavefront(self) -> tuple[np.ndarray, float]:
+        warm_wavefront()
         t0 = time.perf_counter()
         d = distance_field(self.free, self.goal)
-        self.dist_seconds = time.perf_counter() - t0
-        return d
+        return d, time.perf_counter() - t0
+
+    @property
+    def dist(self) -> np.ndarray:
+        """Wavefront distance (steps) from the goal over allowed cells; -1 = unreachable."""
+        return self._wavefront[0]
+
+    @property
+    def dist_seconds(self) -> float:
+        """Seconds the wavefront took (NaN until it is computed; compilation excluded)."""
+        return self._wavefront[1] if "_wavefront" in self.__dict__ else math.nan
 
     @property
     def reachable(self) -> bool:
@@ -88,7 +139,8 @@ class Problem:
 
     @property
     def objective_bound(self) -> float:
-        return self.lower_bound + self.alpha * float(np.linalg.norm(self.goal_lengths - self.start_lengths))
+        """The objective's certified bound (``Objective.bound``)."""
+        return self.objective.bound(self)
 
     def unreachable_reason(self) -> str:
         comp = int((self.dist >= 0).sum())
@@ -105,63 +157,22 @@ class Problem:
     def trajectory(self, idx: np.ndarray) -> Trajectory:
         return Trajectory.from_indices(idx, self.grid)
 
-    # --- evaluation ----------------------------------------------------------------------
+    # --- evaluation ----------------------------------------------------------------------------
 
     def poses_along(self, lengths: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """FK poses of the aspect for lengths ``(K, m)``: ``poses (K, S, d)``, ``mask (K, S)``."""
-        poses, valid = self.mechanism.fk_all(lengths)
-        return poses, valid & self.mechanism.in_aspect(np.nan_to_num(poses))
+        return self.space.poses_along(lengths)
 
     def path_poses(self, lengths: np.ndarray) -> np.ndarray | None:
-        """One pose per point (the aspect pose nearest the previous one), None without FK."""
-        if not self.mechanism.has_fk:
-            return None
-        poses, mask = self.poses_along(np.asarray(lengths, dtype=float))
-        out = np.full((len(poses), self.mechanism.pose_dim), np.nan)
-        prev = None
-        for k in range(len(poses)):
-            cand = poses[k][mask[k]]
-            if len(cand) == 0:
-                continue
-            j = 0 if prev is None else int(np.argmin(np.abs(cand - prev).sum(axis=1)))
-            out[k] = prev = cand[j]
-        return out
-
-    def write_trajectory(self, traj: Trajectory, path: str | Path) -> None:
-        """The trajectory CSV: ``l1..lm``, ``i1..im`` on the grid, and the poses where FK exists."""
-        from framework.trajectory import write_csv
-
-        write_csv(traj, path, self.path_poses(traj.lengths), self.mechanism.pose_names)
+        return self.space.path_poses(lengths)
 
     def continuous_check(self, traj: Trajectory, per_cell: int = 4) -> dict:
-        """Smallest clearance and aspect*J along the whole path, from dense samples of every
-        segment through FK (every aspect pose counts, as in B). NaN without FK."""
-        if not self.mechanism.has_fk:
-            return {"min_clearance": math.nan, "min_jacobian": math.nan}
-        L = traj.lengths
-        pts = [L[:1]]
-        for a, b in zip(L[:-1], L[1:], strict=True):
-            steps = max(1, int(math.ceil(np.abs(b - a).max() / self.grid.h * per_cell)))
-            s = np.arange(1, steps + 1)[:, None] / steps
-            pts.append(a + s * (b - a))
-        samples = np.concatenate(pts)
-        poses, mask = self.poses_along(samples)
-        J = self.mechanism.aspect * self.mechanism.jacobian(np.nan_to_num(poses))
-        min_j = float(np.where(mask, J, np.inf).min(axis=1).clip(max=np.inf).min()) if mask.any() else -math.inf
-        if not mask.any(axis=1).all():
-            min_j = -math.inf  # some sample has no pose of the aspect at all
-        if self.workpiece is not None and self.workpiece.A.any():
-            d = self.workpiece.clearance(self.mechanism.tool_xy(np.nan_to_num(poses)))
-            min_c = float(np.where(mask, d, np.inf).min())
-        else:
-            min_c = math.inf
-        return {"min_clearance": min_c, "min_jacobian": min_j}
+        return self.space.continuous_check(traj.lengths, per_cell)
 
     def evaluate(self, traj: Trajectory, continuous: bool = True) -> dict:
         """Metrics, safety, bound and gap of a trajectory (one result row's numbers)."""
-        out = metrics(traj.lengths, self.alpha, self.vmax, traj.idx, self.grid.h)
+        out = metrics(traj.lengths, self.objective, self.vmax, traj.idx, self.grid.h)
         idx = traj.index_coords(self.grid)
-        pt_ok, seg_ok = path_safety(self.free, idx)
+        pt_ok, seg_ok = self.space.path_safety(idx)
         lb = self.lower_bound
         ends = np.allclose(idx[0], self.start, atol=1e-6) and np.allclose(idx[-1], self.goal, atol=1e-6)
         out.update(
@@ -178,17 +189,18 @@ class Problem:
             out.update(self.continuous_check(traj))
         return out
 
-    def describe(self) -> dict:
-        st = self.grid_result.stats() if self.grid_result else {}
-        return {"scene": self.name, "mechanism": self.mechanism.describe(), **st,
-                "start": list(self.start), "goal": list(self.goal),
-                "lower_bound": self.lower_bound, "endpoints": self.endpoints}
+
+def write_trajectory(problem: Problem, traj: Trajectory, path: str | Path) -> None:
+    """The trajectory CSV: ``l1..lm``, ``i1..im`` on the grid, and the poses where FK exists."""
+    from framework.trajectory import write_csv
+
+    write_csv(traj, path, problem.path_poses(traj.lengths), problem.mechanism.pose_names)
 
 
 _WAVEFRONT_WARM: list[bool] = []
 
 
-def _warm_wavefront() -> None:
+def warm_wavefront() -> None:
     """Load the BFS kernels once per process before ``dist`` is timed (numba's kernel load
     takes about 2 s in a fresh process; ``dist_seconds`` is the wavefront alone)."""
     if not _WAVEFRONT_WARM:
@@ -199,26 +211,22 @@ def _warm_wavefront() -> None:
 # --- building ------------------------------------------------------------------------------
 
 
+def objective_of_scene(spec: SceneSpec) -> Objective:
+    """The scene's objective (eq. 3 with the scene's alpha and vmax)."""
+    return PaperObjective(spec.alpha, spec.vmax)
+
+
 def build_problem(spec: SceneSpec, base: Path | str = ".", name: str | None = None, L: int | None = None,
-                  use_cache: bool = True) -> Problem:
+                  use_cache: bool = True, objective: Objective | None = None) -> Problem:
     """Scene spec -> Problem: builds (or loads) B, resolves and snaps the endpoints."""
-    base = Path(base)
-    mech = spec.mechanism.build()
-    L = int(L or spec.grid.L)
-    workpiece = build_workpiece(spec.workpiece, base) if spec.workpiece is not None else None
-    forbidden = joint_forbidden_mask(spec.forbidden, mech, L, base) if mech.kind == "joint_space" else None
-    gr = build_grid(mech, L, workpiece, spec.clearance, forbidden, use_cache=use_cache)
-    prob = Problem(
-        name=name or spec.name or "scene", mechanism=mech, grid=gr.grid, free=gr.free,
-        start=(0,) * mech.m, goal=(0,) * mech.m, alpha=spec.alpha, vmax=spec.vmax,
-        workpiece=workpiece, clearance=spec.clearance, grid_result=gr, spec=spec,
+    space = build_space(spec, base, L, use_cache)
+    ends = {end: resolve_endpoint(space, getattr(spec, end), end, spec) for end in ("start", "goal")}
+    return Problem(
+        name=name or spec.name or "scene", space=space, start=ends["start"][0], goal=ends["goal"][0],
+        objective=objective or objective_of_scene(spec), vmax=spec.vmax,
+        start_request=ends["start"][2], goal_request=ends["goal"][2],
+        endpoints={end: v[1] for end, v in ends.items()}, spec=spec,
     )
-    info = {}
-    for end in ("start", "goal"):
-        cell, info[end] = _resolve_endpoint(prob, getattr(spec, end), end, forbidden_shapes=spec.forbidden)
-        setattr(prob, end, cell)
-    prob.endpoints = info
-    return prob
 
 
 def load_problem(path: str | Path, L: int | None = None, use_cache: bool = True, overrides: dict | None = None) -> Problem:
@@ -230,71 +238,89 @@ def _fmt(v: float) -> str:
     return f"{v:.4g}"
 
 
-def _resolve_endpoint(prob: Problem, ep: EndpointSpec, end: str, forbidden_shapes=None) -> tuple[tuple[int, ...], dict]:
-    mech, grid = prob.mechanism, prob.grid
+def resolve_endpoint(space: Space, ep: EndpointSpec, end: str,
+                     spec: SceneSpec | None = None) -> tuple[tuple[int, ...], dict, np.ndarray | None]:
+    """An endpoint -> ``(cell, info, requested lengths)``; the cell is the allowed cell
+    nearest the requested lengths (None for an ``index`` endpoint: the cell itself)."""
     if ep.index is not None:
-        idx = np.asarray(ep.index)
-        if idx.shape != (mech.m,):
-            raise TripodError(f"{end}.index: need {mech.m} integers (got {ep.index})")
-        if np.any(idx < 0) or np.any(idx > grid.L):
-            raise TripodError(f"{end}.index {ep.index} is outside the grid 0..{grid.L}")
-        if not prob.free[tuple(idx)]:
-            raise TripodError(f"{end}.index {ep.index} is a forbidden cell of B")
-        return tuple(int(i) for i in idx), {"given": "index", "moved_cells": 0.0, "moved_length": 0.0}
+        return _index_endpoint(space, ep, end), {"given": "index", "moved_cells": 0.0, "moved_length": 0.0}, None
     if ep.pose is not None:
-        if not mech.has_fk:
-            raise TripodError(f"{end}.pose: mechanism '{mech.kind}' has no poses; use 'lengths' or 'index'")
-        if len(ep.pose) != mech.pose_dim:
-            raise TripodError(f"{end}.pose: need {mech.pose_dim} numbers {list(mech.pose_names)} (got {ep.pose})")
-        pose = np.array(ep.pose, dtype=float)
-        pose[2:3] = np.radians(pose[2:3])  # phi is given in degrees
-        _check_pose(prob, pose, f"{end}.pose {ep.pose}")
-        lengths = mech.ik(pose)
-        given = "pose"
+        lengths, given = _pose_endpoint(space, ep, end), "pose"
     else:
-        lengths = np.asarray(ep.lengths, dtype=float)
-        if lengths.shape != (mech.m,):
-            raise TripodError(f"{end}.lengths: need {mech.m} numbers (got {ep.lengths})")
-        given = "lengths"
-        lo, hi = mech.joint_limits()
-        for j in range(mech.m):
-            if not lo[j] <= lengths[j] <= hi[j]:
-                over = lo[j] - lengths[j] if lengths[j] < lo[j] else lengths[j] - hi[j]
-                raise TripodError(
-                    f"{end}.lengths {ep.lengths}: drive {j + 1} length {_fmt(lengths[j])} is outside "
-                    f"[{_fmt(lo[j])}, {_fmt(hi[j])}] by {_fmt(over)}"
-                )
-        if mech.has_fk:
-            poses, mask = prob.poses_along(lengths[None])
-            if not mask.any():
-                raise TripodError(f"{end}.lengths {ep.lengths}: no forward-kinematics pose in the chosen aspect")
-            for p in poses[0][mask[0]]:
-                _check_pose(prob, p, f"{end}.lengths {ep.lengths}")
-        elif forbidden_shapes is not None and forbidden_shapes.shapes:
-            from framework.workpiece import shapes_mask
-
-            if shapes_mask(forbidden_shapes.shapes, lengths[None], "forbidden.shapes")[0]:
-                raise TripodError(f"{end}.lengths {ep.lengths} lies inside a forbidden shape")
-    fidx = grid.index(lengths)
-    cell = nearest_free_cell(prob.free, fidx)
+        lengths, given = _lengths_endpoint(space, ep, end, spec), "lengths"
+    fidx = space.grid.index(lengths)
+    cell = nearest_free_cell(space.free, fidx)
     if cell is None:
         raise TripodError(f"{end}: the grid has no allowed cell at all")
     moved = float(np.linalg.norm(np.array(cell) - fidx))
-    return cell, {"given": given, "lengths": lengths.tolist(), "moved_cells": moved, "moved_length": moved * grid.h}
+    info = {"given": given, "lengths": lengths.tolist(), "moved_cells": moved, "moved_length": moved * space.grid.h}
+    return cell, info, lengths
 
 
-def _check_pose(prob: Problem, pose: np.ndarray, what: str) -> None:
+def _index_endpoint(space: Space, ep: EndpointSpec, end: str) -> tuple[int, ...]:
+    idx = np.asarray(ep.index)
+    if idx.shape != (space.m,):
+        raise TripodError(f"{end}.index: need {space.m} integers (got {ep.index})")
+    if np.any(idx < 0) or np.any(idx > space.grid.L):
+        raise TripodError(f"{end}.index {ep.index} is outside the grid 0..{space.grid.L}")
+    if not space.free[tuple(idx)]:
+        raise TripodError(f"{end}.index {ep.index} is a forbidden cell of B")
+    return tuple(int(i) for i in idx)
+
+
+def _pose_endpoint(space: Space, ep: EndpointSpec, end: str) -> np.ndarray:
+    mech = space.mechanism
+    if not mech.has_fk:
+        raise TripodError(f"{end}.pose: mechanism '{mech.kind}' has no poses; use 'lengths' or 'index'")
+    if len(ep.pose) != mech.pose_dim:
+        raise TripodError(f"{end}.pose: need {mech.pose_dim} numbers {list(mech.pose_names)} (got {ep.pose})")
+    pose = np.array(ep.pose, dtype=float)
+    pose[2:3] = np.radians(pose[2:3])  # phi is given in degrees
+    check_pose(space, pose, f"{end}.pose {ep.pose}")
+    return np.asarray(mech.ik(pose), dtype=float)
+
+
+def _lengths_endpoint(space: Space, ep: EndpointSpec, end: str, spec: SceneSpec | None) -> np.ndarray:
+    mech = space.mechanism
+    lengths = np.asarray(ep.lengths, dtype=float)
+    if lengths.shape != (mech.m,):
+        raise TripodError(f"{end}.lengths: need {mech.m} numbers (got {ep.lengths})")
+    lo, hi = mech.joint_limits()
+    for j in range(mech.m):
+        if not lo[j] <= lengths[j] <= hi[j]:
+            over = lo[j] - lengths[j] if lengths[j] < lo[j] else lengths[j] - hi[j]
+            raise TripodError(
+                f"{end}.lengths {ep.lengths}: drive {j + 1} length {_fmt(lengths[j])} is outside "
+                f"[{_fmt(lo[j])}, {_fmt(hi[j])}] by {_fmt(over)}"
+            )
+    forbidden = spec.forbidden if spec is not None else None
+    if mech.has_fk:
+        poses, mask = space.poses_along(lengths[None])
+        if not mask.any():
+            raise TripodError(f"{end}.lengths {ep.lengths}: no forward-kinematics pose in the chosen aspect")
+        for p in poses[0][mask[0]]:
+            check_pose(space, p, f"{end}.lengths {ep.lengths}")
+    elif forbidden is not None and forbidden.shapes:
+        from framework.workpiece import shapes_mask
+
+        if shapes_mask(forbidden.shapes, lengths[None], "forbidden.shapes")[0]:
+            raise TripodError(f"{end}.lengths {ep.lengths} lies inside a forbidden shape")
+    return lengths
+
+
+def check_pose(space: Space, pose: np.ndarray, what: str) -> None:
     """A pose must satisfy every constraint itself; say which fails and by how much."""
-    mech = prob.mechanism
+    mech = space.mechanism
     failed = [f"{cname} fails by {_fmt(float(v))}" for cname, v in mech.workspace_violations(pose).items() if float(v) > 0]
     if failed:
         raise TripodError(f"{what} is outside the workspace: " + "; ".join(failed))
-    if prob.workpiece is not None and prob.clearance > 0:
+    if space.workpiece is not None and space.clearance > 0:
         xy = mech.tool_xy(pose)
-        if clearance_blocked(prob.workpiece, prob.clearance, xy)[0]:
-            d = float(prob.workpiece.clearance(xy))
+        if clearance_blocked(space.workpiece, space.clearance, xy)[0]:
+            d = float(space.workpiece.clearance(xy))
             raise TripodError(
-                f"{what} is too close to the workpiece: clearance {_fmt(d)} < required {_fmt(prob.clearance)} (short by {_fmt(prob.clearance - d)})"
+                f"{what} is too close to the workpiece: clearance {_fmt(d)} < required "
+                f"{_fmt(space.clearance)} (short by {_fmt(space.clearance - d)})"
             )
 
 

@@ -8,11 +8,12 @@ and ``tripod.refiners``.
 from __future__ import annotations
 
 import importlib
-import inspect
 from importlib.metadata import entry_points
 from typing import Any
 
 from framework.errors import TripodError, did_you_mean
+from framework.params import Params, check_params, params_model
+from framework.schema import parse_scalar
 
 
 class Registry:
@@ -57,37 +58,31 @@ class Registry:
             self._entries[name] = target
         return target
 
-    def make(self, name: str, **params: Any):
-        """An instance of ``name`` with constructor parameters; bad parameters are named."""
+    def params_model(self, name: str) -> type:
+        """The pydantic ``Params`` model of ``name`` (made from its constructor if it has none)."""
         cls = self.get(name)
-        check_params(cls, params, f"{self.kind} '{name}'")
+        model = getattr(cls, "Params", None)
+        return model if isinstance(model, type) and issubclass(model, Params) else params_model(cls)
+
+    def check(self, name: str, params: dict, where: str | None = None) -> dict:
+        """Checked parameters of ``name`` (``TripodError`` naming ``where``, the key and the type)."""
+        return check_params(self.params_model(name), params, where or f"{self.kind} '{name}': params")
+
+    def make(self, name: str, where: str | None = None, **params: Any):
+        """An instance of ``name`` with checked constructor parameters; bad ones are named."""
+        cls = self.get(name)
+        where = where or f"{self.kind} '{name}': params"
+        checked = self.check(name, params, where)
         try:
-            return cls(**params)
-        except TripodError:
-            raise
+            return cls(**checked)
+        except TripodError as e:
+            raise TripodError(f"{where}: {e}") from None
         except (TypeError, ValueError) as e:
-            raise TripodError(f"{self.kind} '{name}': bad parameters {params}: {e}") from None
+            raise TripodError(f"{where}: bad parameters {params}: {e}") from None
 
     def parameters(self, name: str) -> dict[str, Any]:
-        """Constructor parameters and their defaults (for ``tripod list``)."""
-        sig = inspect.signature(self.get(name).__init__)
-        return {
-            p.name: (None if p.default is inspect.Parameter.empty else p.default)
-            for p in sig.parameters.values()
-            if p.name != "self" and p.kind not in (p.VAR_POSITIONAL, p.VAR_KEYWORD)
-        }
-
-
-def check_params(cls: type, params: dict, what: str) -> None:
-    sig = inspect.signature(cls.__init__)
-    if any(p.kind == p.VAR_KEYWORD for p in sig.parameters.values()):
-        return
-    known = [p for p in sig.parameters if p != "self"]
-    for key in params:
-        if key not in known:
-            raise TripodError(
-                f"{what}: unknown parameter '{key}'{did_you_mean(key, known)}; known: {', '.join(known) or '(none)'}"
-            )
+        """Parameters and their defaults (for ``tripod list``)."""
+        return {k: (None if f.is_required() else f.default) for k, f in self.params_model(name).model_fields.items()}
 
 
 SEEDERS = Registry(
@@ -99,7 +94,7 @@ SEEDERS = Registry(
         "genetic": "seeders.genetic:GeneticSeeder",
         "swarm": "seeders.swarm:SwarmSeeder",
         "decomposition": "seeders.decomposition:DecompositionSeeder",
-        # OMPL's optimal planners as peers (issue 6); they return raw, off-grid paths
+        # OMPL's optimal planners as peers; they return raw, off-grid paths
         "ompl_rrtstar": "seeders.ompl_peers:RRTstarSeeder",
         "ompl_bitstar": "seeders.ompl_peers:BITstarSeeder",
         "ompl_aorrtc": "seeders.ompl_peers:AORRTCSeeder",
@@ -118,17 +113,13 @@ REFINERS = Registry(
 
 
 def parse_spec(text: str) -> tuple[str, dict]:
-    """``NAME:key=value:key=value`` -> (name, params); values parsed as YAML scalars."""
-    import yaml
-
+    """``NAME:key=value:key=value`` -> (name, params); values parsed as YAML 1.2 scalars
+    (``1e-3`` is a number)."""
     name, *pairs = text.split(":")
     params: dict[str, Any] = {}
     for pair in pairs:
         if "=" not in pair:
             raise TripodError(f"'{text}': expected NAME:key=value[:key=value...], got '{pair}'")
         k, v = pair.split("=", 1)
-        try:
-            params[k.strip()] = yaml.safe_load(v)
-        except yaml.YAMLError:
-            params[k.strip()] = v
+        params[k.strip()] = parse_scalar(v)
     return name.strip(), params

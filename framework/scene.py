@@ -142,10 +142,6 @@ class SceneSpec(Strict):
         return self
 
 
-def load_scene_dict(path: str | Path) -> dict:
-    return load_yaml(path)
-
-
 def parse_scene(data: dict, source: str = "scene") -> SceneSpec:
     return validate(SceneSpec, data, source)
 

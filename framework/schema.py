@@ -6,6 +6,7 @@ for misspelt keys.
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Any
 
@@ -13,6 +14,38 @@ import yaml
 from pydantic import BaseModel, ConfigDict, ValidationError
 
 from framework.errors import TripodError, did_you_mean
+
+
+class Loader(yaml.SafeLoader):
+    """PyYAML's SafeLoader with YAML 1.2 floats: ``1e-3``, ``1E5``, ``.5`` and ``+2.0e+1`` are
+    numbers (YAML 1.1, PyYAML's default, needs a dot and a signed exponent: ``1.0e-3``)."""
+
+
+Loader.yaml_implicit_resolvers = {k: list(v) for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()}
+for _first in list(Loader.yaml_implicit_resolvers):
+    Loader.yaml_implicit_resolvers[_first] = [
+        (tag, rx) for tag, rx in Loader.yaml_implicit_resolvers[_first] if tag != "tag:yaml.org,2002:float"
+    ]
+Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"""^(?:[-+]?(?:\.[0-9]+|[0-9][0-9_]*(?:\.[0-9_]*)?)(?:[eE][-+]?[0-9]+)?
+                |[-+]?\.(?:inf|Inf|INF)
+                |\.(?:nan|NaN|NAN))$""", re.X),
+    list("-+0123456789."),
+)
+
+
+def yaml_load(text_or_stream: Any) -> Any:
+    """``yaml.load`` with YAML 1.2 numbers (``Loader``)."""
+    return yaml.load(text_or_stream, Loader=Loader)  # noqa: S506 - a SafeLoader subclass
+
+
+def parse_scalar(text: str) -> Any:
+    """One ``key=value`` value as YAML 1.2 (a number, bool, null, list ...); else the text."""
+    try:
+        return yaml_load(text)
+    except yaml.YAMLError:
+        return text
 
 
 class Strict(BaseModel):
@@ -129,7 +162,7 @@ def load_yaml(path: str | Path) -> Any:
         raise TripodError(f"file not found: {path}")
     try:
         with open(path) as f:
-            return yaml.safe_load(f)
+            return yaml_load(f)
     except yaml.YAMLError as e:
         mark = getattr(e, "problem_mark", None)
         where = f" line {mark.line + 1}, column {mark.column + 1}" if mark else ""

@@ -1,4 +1,4 @@
-"""Trajectories in joint space, their CSV format and their metrics (SPEC section 3)."""
+"""Trajectories in joint space, their CSV format and their metrics (docs/method.md, "kinematics")."""
 
 from __future__ import annotations
 
@@ -9,6 +9,7 @@ import numpy as np
 import pandas as pd
 
 from framework.errors import TripodError
+from framework.objective import Objective, PaperObjective, grid_sums, sums
 
 
 @dataclass(eq=False)
@@ -64,19 +65,17 @@ class Trajectory:
 
 def chebyshev_length(lengths: np.ndarray) -> float:
     """S_inf = sum_n max_j |L_{n+1,j} - L_{n,j}| (the duration times vmax)."""
-    d = np.abs(np.diff(np.asarray(lengths, dtype=float), axis=0))
-    return float(d.max(axis=1).sum()) if len(d) else 0.0
+    return sums(lengths)[0]
 
 
 def euclidean_length(lengths: np.ndarray) -> float:
     """S_2 = sum_n ||L_{n+1} - L_n||_2."""
-    d = np.diff(np.asarray(lengths, dtype=float), axis=0)
-    return float(np.linalg.norm(d, axis=1).sum()) if len(d) else 0.0
+    return sums(lengths)[1]
 
 
 def objective(lengths: np.ndarray, alpha: float) -> float:
-    """Paper eq. 3: F = S_inf + alpha S_2."""
-    return chebyshev_length(lengths) + alpha * euclidean_length(lengths)
+    """Paper eq. 3 (``PaperObjective(alpha).path_cost``)."""
+    return PaperObjective(alpha).path_cost(lengths)
 
 
 def duration(lengths: np.ndarray, vmax: float) -> float:
@@ -95,19 +94,22 @@ def reversals(lengths: np.ndarray, tol: float = 1e-12) -> int:
     return total
 
 
-def metrics(lengths: np.ndarray, alpha: float, vmax: float, idx: np.ndarray | None = None, h: float | None = None) -> dict:
-    """All trajectory metrics. With grid indices ``idx`` and step ``h`` the lengths are
-    computed from the integer steps, so a grid path's Chebyshev length is exactly k h."""
+def metrics(lengths: np.ndarray, objective: Objective | float, vmax: float, idx: np.ndarray | None = None,
+            h: float | None = None) -> dict:
+    """All trajectory metrics; ``objective`` is an ``Objective`` (a number is the paper's alpha).
+    With grid indices ``idx`` and step ``h`` the lengths are computed from the integer steps,
+    so a grid path's Chebyshev length is exactly k h."""
+    obj = objective if isinstance(objective, Objective) else PaperObjective(float(objective), vmax)
     if idx is not None and h is not None:
-        d = np.abs(np.diff(np.asarray(idx, dtype=np.int64), axis=0))
-        cheb = int(d.max(axis=1).sum()) * h if len(d) else 0.0
-        eucl = float(np.sqrt((d**2).sum(axis=1)).sum()) * h if len(d) else 0.0
+        cheb, eucl = grid_sums(idx, h)
+        F = obj.grid_path_cost(idx, h)
     else:
         cheb, eucl = chebyshev_length(lengths), euclidean_length(lengths)
+        F = obj.path_cost(lengths)
     return {
         "chebyshev_length": cheb,
         "euclidean_length": eucl,
-        "objective": cheb + alpha * eucl,
+        "objective": F,
         "duration": cheb / vmax,
         "n_points": int(len(lengths)),
         "reversals": reversals(lengths),

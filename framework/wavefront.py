@@ -1,4 +1,4 @@
-"""The wavefront distance field over allowed cells and the certified lower bound (SPEC s. 3)."""
+"""The wavefront distance field over allowed cells (docs/method.md, section "bound")."""
 
 from __future__ import annotations
 
@@ -45,8 +45,3 @@ def distance_field(free: np.ndarray, source: tuple[int, ...] | np.ndarray) -> np
     finally:
         numba.set_num_threads(before)
 
-
-def lower_bound(dist_steps: int, h: float, alpha: float, start_lengths: np.ndarray, goal_lengths: np.ndarray) -> tuple[float, float]:
-    """Certified bounds: S_inf >= d h, and F >= d h + alpha ||L_K - L_0||_2 (SPEC section 3)."""
-    cheb = dist_steps * h
-    return cheb, cheb + alpha * float(np.linalg.norm(np.asarray(goal_lengths) - np.asarray(start_lengths)))

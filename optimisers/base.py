@@ -6,7 +6,9 @@ import time
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 
+from framework.params import Plugin
 from framework.problem import Problem
+from framework.status import Status
 from framework.trajectory import Trajectory
 
 
@@ -14,21 +16,32 @@ from framework.trajectory import Trajectory
 class RefineResult:
     """Like scipy's ``OptimizeResult``: the new trajectory and how it was obtained.
 
-    ``success`` is False when the refiner gave up; ``trajectory`` is then its input
-    unchanged (a refiner never returns an unsafe trajectory as a success).
+    ``status`` is a ``Status`` code and ``message`` says what happened in words. Unless the
+    status is ``ok``, ``trajectory`` is the input unchanged (a refiner never returns an unsafe
+    trajectory, nor one worse than its input, as a success).
     """
 
     trajectory: Trajectory
-    success: bool = True
-    status: str = "ok"
+    status: Status = Status.ok
+    message: str = ""
+    info: dict = field(default_factory=dict)
     iterations: int = 0
     seconds: float = 0.0
-    info: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.status = Status(self.status)
+
+    @property
+    def success(self) -> bool:
+        """True for ``ok`` and ``not_improved`` (the refiner ran and its answer stands)."""
+        return self.status.success
 
 
-class Refiner(ABC):
-    """One documented method, ``refine``; parameters are constructor arguments."""
+class Refiner(Plugin, ABC):
+    """One documented method, ``refine``; parameters are constructor arguments, typed by the
+    ``Params`` model. A bad parameter is a ``framework.errors.TripodError``."""
 
+    kind = "refiner"
     name: str = "abstract"
 
     @abstractmethod

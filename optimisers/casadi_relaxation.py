@@ -37,6 +37,7 @@ import numpy as np
 from framework.errors import TripodError
 from framework.paths import best_shortcut, guided_descent, snap_to_grid
 from framework.problem import Problem
+from framework.status import Status
 from framework.trajectory import Trajectory
 from optimisers._common import resample
 from optimisers.base import Refiner, RefineResult
@@ -250,7 +251,7 @@ class CasadiRefiner(Refiner):
         opti.subject_to(ca.vec(dL + T) >= 0)
         eps = self.eps * h
         eucl = ca.sum2(ca.sqrt(ca.sum1(dL**2) + eps**2))
-        opti.minimize(ca.sum1(t) + problem.alpha * eucl)
+        opti.minimize(problem.objective.combine(ca.sum1(t), eucl))  # eq. 3, relaxed
         opts = {"expand": False, "print_time": self.verbose}  # expand=True fails with bspline
         ipopt = {"max_iter": self.max_iter, "tol": self.tol, "print_level": 5 if self.verbose else 0, "sb": "yes"}
         opti.solver("ipopt", opts, ipopt)
@@ -281,13 +282,16 @@ class CasadiRefiner(Refiner):
         before = problem.evaluate(trajectory, continuous=False)
         info: dict = {"input": before}
 
-        def unchanged(status: str, success: bool) -> RefineResult:
-            return RefineResult(trajectory, success=success, status=status, iterations=info.get("solver_iterations", 0), info=info)
+        def unchanged(status: Status, message: str) -> RefineResult:
+            return RefineResult(trajectory, status, message, info=info, iterations=info.get("solver_iterations", 0))
 
+        if not hasattr(problem.objective, "combine"):
+            return unchanged(Status.gave_up, f"the relaxation models eq. 3 only, not the objective "
+                                             f"'{problem.objective.name}'; input returned unchanged")
         if inp.n_points < 3:
-            return unchanged("nothing to optimise: fewer than 3 distinct points", True)
+            return unchanged(Status.not_improved, "nothing to optimise: fewer than 3 distinct points")
         if not before["segment_safe"]:
-            return unchanged("input is not segment-safe; returned unchanged", False)
+            return unchanged(Status.input_unsafe, "input is not segment-safe; returned unchanged")
         L0 = inp.lengths
         if self.n_points is not None and len(L0) > self.n_points:
             L0 = grid.lengths(resample(grid.index(L0), self.n_points))
@@ -296,7 +300,7 @@ class CasadiRefiner(Refiner):
         Lsol = sol.pop("lengths")
         info.update(sol)
         if Lsol is None or not sol["solver_success"]:
-            return unchanged(f"IPOPT did not solve ({sol['solver_status']}); input returned unchanged", False)
+            return unchanged(Status.solver_failed, f"IPOPT did not solve ({sol['solver_status']}); input returned unchanged")
         cont = Trajectory(Lsol)
         info["continuous"] = problem.evaluate(cont)
         snapped = np.clip(np.rint(grid.index(Lsol)), 0, grid.L).astype(np.int64)
@@ -309,7 +313,8 @@ class CasadiRefiner(Refiner):
             info["repair"] = counts
             if fixed is None:
                 why = "repair off" if not self.repair else "repair found no detour"
-                return unchanged(f"solved, but the snapped solution has {info['snapped']['unsafe_segments']} unsafe segment(s) ({why}); input returned unchanged", False)
+                return unchanged(Status.gave_up, f"solved, but the snapped solution has {info['snapped']['unsafe_segments']} "
+                                                 f"unsafe segment(s) ({why}); input returned unchanged")
             out, how = problem.trajectory(fixed).dedupe(), f"snapped + repaired: {counts['repaired']} of {counts['segments']} segment(s) rerouted"
         if self.shortcut:
             cut = problem.trajectory(best_shortcut(problem, out.idx))
@@ -326,9 +331,9 @@ class CasadiRefiner(Refiner):
                 out, final, how = g, ev, f"snapped by guided descent, shortcut to {len(g)} points"
         info["returned"] = final
         if not final["segment_safe"]:
-            return unchanged("solved, but the repaired solution is still not segment-safe; input returned unchanged", False)
+            return unchanged(Status.gave_up, "solved, but the repaired solution is still not segment-safe; input returned unchanged")
         if final["objective"] > before["objective"]:
-            return unchanged(
-                f"solved ({how}); its objective {final['objective']:.6g} exceeds the input's "
-                f"{before['objective']:.6g}: input returned unchanged", True)
-        return RefineResult(out, success=True, status=f"solved ({how})", iterations=sol["solver_iterations"], info=info)
+            return unchanged(Status.not_improved,
+                             f"solved ({how}); its objective {final['objective']:.6g} exceeds the input's "
+                             f"{before['objective']:.6g}: input returned unchanged")
+        return RefineResult(out, Status.ok, f"solved ({how})", info=info, iterations=sol["solver_iterations"])

@@ -20,41 +20,45 @@ acceptable ones if that ``M1`` is below the starting ``M``, and stays put otherw
 vectorised scan computes exactly that with one stable sort; ``refine_reference`` keeps the
 plain loop as the reference of the tests.
 
-``M`` is computed in index units (``M / h``: integer Chebyshev steps plus ``alpha`` times the
-square roots of integer sums of squares), so both versions compare bit-identical numbers.
+``M`` is the problem's objective of the two segments (``Objective.local_costs``; for eq. 3
+``M / h``: integer Chebyshev steps plus ``alpha`` times the square roots of integer sums of
+squares), computed per candidate, so both versions compare bit-identical numbers.
 Each accepted move lowers ``M`` and ``M`` is exactly the part of the objective (eq. 3) that
 depends on ``C_{n+1}``, so the objective never increases.
 """
 
 from __future__ import annotations
 
+import functools
 import itertools
+from collections.abc import Callable
 from typing import Literal
 
 import numpy as np
 
 from framework.errors import TripodError
+from framework.objective import Objective
 from framework.paths import snap_to_grid
 from framework.problem import Problem
 from framework.safety import path_safety, segments_safe
+from framework.status import Status
 from framework.trajectory import Trajectory
 from optimisers.base import Refiner, RefineResult
 
 Mode = Literal["safe", "faithful"]
 MODES = ("safe", "faithful")
+NO_SNAP = "input off the grid and no segment-safe grid path follows it"
+#: the local objective of one step, ``cost(a, c, b)`` for candidates ``c``
+Cost = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
 
 
-def local_objective(a: np.ndarray, c: np.ndarray, b: np.ndarray, alpha: float) -> np.ndarray:
-    """Eq. 12 divided by the grid step ``h``, for candidates ``c (..., m)`` between ``a`` and ``b``.
-
-    Integer index arithmetic up to the two square roots, so the value of one candidate does
-    not depend on how many others are computed with it.
+def local_objective(objective: Objective, h: float, a: np.ndarray, c: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Eq. 12 for candidates ``c (..., m)`` between ``a`` and ``b``: the cost of the two
+    segments ``a -> c -> b`` (``Objective.local_costs``, computed per candidate, so the value
+    of one candidate does not depend on how many others are computed with it).
     """
-    da = np.asarray(a, dtype=np.int64) - c
-    db = np.asarray(b, dtype=np.int64) - c
-    cheb = np.abs(da).max(axis=-1) + np.abs(db).max(axis=-1)
-    eucl = np.sqrt((da * da).sum(axis=-1).astype(float)) + np.sqrt((db * db).sum(axis=-1).astype(float))
-    return cheb + alpha * eucl
+    c = np.asarray(c, dtype=np.int64)
+    return objective.local_costs(c - np.asarray(a, dtype=np.int64), np.asarray(b, dtype=np.int64) - c, h)
 
 
 def _box(a: np.ndarray, c: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -89,7 +93,7 @@ def grid_indices(problem: Problem, trajectory: Trajectory) -> tuple[np.ndarray |
                       f"{int((~seg_ok).sum())} unsafe segments)")
     idx, counts = snap_to_grid(problem, fidx)
     if idx is None:
-        return None, "input off the grid and no segment-safe grid path follows it"
+        return None, NO_SNAP
     return idx, (f"input off the grid: snapped to a segment-safe grid path ({counts['kept']} of "
                  f"{counts['segments']} segments kept, {counts['repaired']} repaired)")
 
@@ -125,15 +129,15 @@ class DiscreteLocalRefiner(Refiner):
 
     # --- one step, two ways ---------------------------------------------------------------
 
-    def _step_vectorised(self, free: np.ndarray, a: np.ndarray, c: np.ndarray, b: np.ndarray, alpha: float) -> np.ndarray | None:
+    def _step_vectorised(self, free: np.ndarray, a: np.ndarray, c: np.ndarray, b: np.ndarray, cost: Cost) -> np.ndarray | None:
         """The new ``C_{n+1}`` of one step (eqs. 12-15) or None; all candidates at once."""
         lo, hi = _box(a, c, b)
         cand = _box_points(lo, hi)
         cand = cand[free[tuple(cand.T)]]  # eq. 15
         if len(cand) == 0:
             return None
-        m1 = local_objective(a, cand, b, alpha)
-        better = m1 < local_objective(a, c, b, alpha)
+        m1 = cost(a, cand, b)
+        better = m1 < cost(a, c, b)
         if not better.any():
             return None
         cand, m1 = cand[better], m1[better]
@@ -149,16 +153,16 @@ class DiscreteLocalRefiner(Refiner):
             return cand[int(np.argmax(ok))]
         return cand[0]
 
-    def _step_loop(self, free: np.ndarray, a: np.ndarray, c: np.ndarray, b: np.ndarray, alpha: float) -> np.ndarray | None:
+    def _step_loop(self, free: np.ndarray, a: np.ndarray, c: np.ndarray, b: np.ndarray, cost: Cost) -> np.ndarray | None:
         """The published loop, one candidate at a time (the tests' reference)."""
         lo, hi = _box(a, c, b)
-        M = float(local_objective(a, c, b, alpha))
+        M = float(cost(a, c, b))
         best = None
         for p in itertools.product(*(range(int(lo_j), int(hi_j) + 1) for lo_j, hi_j in zip(lo, hi, strict=True))):
             c1 = np.array(p, dtype=np.int64)
             if not free[p]:  # eq. 15
                 continue
-            m1 = float(local_objective(a, c1, b, alpha))
+            m1 = float(cost(a, c1, b))
             if not m1 < M:
                 continue
             if self.mode == "safe":
@@ -172,10 +176,49 @@ class DiscreteLocalRefiner(Refiner):
     def _run(self, problem: Problem, trajectory: Trajectory, vectorised: bool) -> RefineResult:
         idx, note = grid_indices(problem, trajectory)
         if idx is None:
-            return RefineResult(trajectory, success=False, status=f"input returned unchanged: {note}",
-                                info={"mode": self.mode})
+            status = Status.gave_up if note.startswith(NO_SNAP) else Status.input_unsafe
+            return RefineResult(trajectory, status, f"input returned unchanged: {note}", info={"mode": self.mode})
+        C, counts = self._passes(problem, idx, vectorised)
+        out = problem.trajectory(C)
+        before, after = problem.evaluate(problem.trajectory(idx), continuous=False), problem.evaluate(out, continuous=False)
+        info = {
+            "mode": self.mode, **counts,
+            "objective_before": before["objective"],
+            "objective_after": after["objective"],
+            "point_safe": after["point_safe"],
+            "segment_safe": after["segment_safe"],
+            "unsafe_segments": after["unsafe_segments"],
+        }
+        parts = [] if not note else [note]
+        status = Status.ok
+        if self.mode == "faithful":
+            parts.insert(0, "faithful (point check only)")
+            if not after["segment_safe"]:
+                parts.append(f"{after['unsafe_segments']} segment(s) cross forbidden cells")
+        elif not after["segment_safe"]:  # cannot happen from a safe input; never pass it on as a success
+            status = Status.gave_up
+            parts.append("result not segment-safe; input returned unchanged")
+            out = trajectory
+        elif trajectory.idx is None:
+            # an off-grid input can be better than any grid path (its snap costs a little):
+            # a refiner never returns something worse than what it was given
+            given = problem.evaluate(trajectory, continuous=False)["objective"]
+            info["objective_input"] = given
+            if after["objective"] > given:
+                status = Status.not_improved
+                parts.append(f"the grid result's objective {after['objective']:.6g} exceeds the off-grid "
+                             f"input's {given:.6g}; input returned unchanged")
+                out = trajectory
+        if not counts["converged"]:
+            parts.append(f"stopped at max_passes={self.max_passes} before a pass without changes")
+        return RefineResult(out, status, "; ".join(parts), info=info, iterations=counts["passes"])
+
+    def _passes(self, problem: Problem, idx: np.ndarray, vectorised: bool) -> tuple[np.ndarray, dict]:
+        """Passes until one changes nothing (eq. 16), then drop repeated points; again while
+        that removal lets the points move (``repeat``)."""
         step = self._step_vectorised if vectorised else self._step_loop
-        free, alpha = problem.free, problem.alpha
+        free = problem.free
+        cost = functools.partial(local_objective, problem.objective, problem.grid.h)
         C = idx.copy()
         passes = moves = runs = 0
         while True:
@@ -185,7 +228,7 @@ class DiscreteLocalRefiner(Refiner):
                 changed = False
                 passes += 1
                 for n in range(len(C) - 2):
-                    new = step(free, C[n], C[n + 1], C[n + 2], alpha)
+                    new = step(free, C[n], C[n + 1], C[n + 2], cost)
                     if new is not None:
                         C[n + 1] = new
                         run_moves += 1
@@ -196,43 +239,7 @@ class DiscreteLocalRefiner(Refiner):
             C = C[keep]
             if not self.repeat or changed or run_moves == 0 or keep.all():
                 break
-        out = problem.trajectory(C)
-        before, after = problem.evaluate(problem.trajectory(idx), continuous=False), problem.evaluate(out, continuous=False)
-        info = {
-            "mode": self.mode,
-            "passes": passes,
-            "runs": runs,
-            "moves": moves,
-            "converged": not changed,
-            "objective_before": before["objective"],
-            "objective_after": after["objective"],
-            "point_safe": after["point_safe"],
-            "segment_safe": after["segment_safe"],
-            "unsafe_segments": after["unsafe_segments"],
-        }
-        parts = [] if not note else [note]
-        success = True
-        if self.mode == "faithful":
-            parts.insert(0, "faithful (point check only)")
-            if not after["segment_safe"]:
-                parts.append(f"{after['unsafe_segments']} segment(s) cross forbidden cells")
-        elif not after["segment_safe"]:  # cannot happen from a safe input; never pass it on as a success
-            success = False
-            parts.append("result not segment-safe; input returned unchanged")
-            out = trajectory
-        elif trajectory.idx is None:
-            # an off-grid input can be better than any grid path (its snap costs a little):
-            # a refiner never returns something worse than what it was given
-            given = problem.evaluate(trajectory, continuous=False)["objective"]
-            info["objective_input"] = given
-            if after["objective"] > given:
-                parts.append(f"the grid result's objective {after['objective']:.6g} exceeds the off-grid "
-                             f"input's {given:.6g}; input returned unchanged")
-                out = trajectory
-        if changed:
-            parts.append(f"stopped at max_passes={self.max_passes} before a pass without changes")
-        status = "; ".join(parts) if parts else "ok"
-        return RefineResult(out, success=success, status=status, iterations=passes, info=info)
+        return C, {"passes": passes, "runs": runs, "moves": moves, "converged": not changed}
 
     def refine(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
         """Run passes of the vectorised scan until one changes nothing (Fig. 8)."""

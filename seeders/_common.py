@@ -7,7 +7,8 @@ Everything works on grid cells in index units. The path operations (``connect``,
   waypoint there can always be joined to C0 and CK by unit steps.
 - ``repair``: every unsafe segment of a waypoint sequence replaced by a shortcut
   ``connect`` path, so the result is point-safe and segment-safe.
-- ``batch_objective``: the penalised objective of a whole population in one safety call.
+- ``batch_objective``: the penalised objective (``problem.objective``) of a whole population
+  in one safety call.
 - ``Pool``: distinct safe trajectories with their objective, best first.
 
 All randomness comes from the ``numpy.random.Generator`` passed in.
@@ -73,12 +74,8 @@ def repair(problem: Problem, path: np.ndarray, rng: np.random.Generator, margin:
 
 
 def objective_of(problem: Problem, path: np.ndarray) -> float:
-    """F = S_inf + alpha S_2 of a cell path, in length units (paper eq. 3)."""
-    d = np.abs(np.diff(np.asarray(path, dtype=np.int64), axis=0))
-    if not len(d):
-        return 0.0
-    h = problem.grid.h
-    return float(d.max(axis=1).sum() * h + problem.alpha * np.sqrt((d**2).sum(axis=1)).sum() * h)
+    """The problem's objective of a cell path (``Objective.grid_path_cost``)."""
+    return problem.objective.grid_path_cost(np.asarray(path, dtype=np.int64), problem.grid.h)
 
 
 def batch_objective(problem: Problem, paths: list[np.ndarray], penalty: float) -> tuple[np.ndarray, np.ndarray]:
@@ -94,10 +91,9 @@ def batch_objective(problem: Problem, paths: list[np.ndarray], penalty: float) -
     a = np.concatenate([p[:-1] for p in paths])
     b = np.concatenate([p[1:] for p in paths])
     ok = segments_safe(problem.free, a, b)
-    d = np.abs(b - a)
-    cheb = d.max(axis=1)
+    cheb = np.abs(b - a).max(axis=1)
     h, L = problem.grid.h, problem.grid.L
-    seg_f = cheb * h + problem.alpha * np.sqrt((d**2).sum(axis=1)) * h
+    seg_f = problem.objective.grid_segment_costs(b - a, h)
     span = L * h
     bad = np.flatnonzero(~ok)
     if len(bad):

@@ -9,7 +9,7 @@
   against B's cells with ``framework.safety.segments_safe``. OMPL's discrete checker samples
   at a resolution that is a fraction of the space's extent and, even at h/2, lets a segment
   clip a forbidden cell's corner.
-- ``ChebyshevObjective``: F = S_inf + alpha S_2 (paper eq. 3) in length units, with the
+- ``ChebyshevObjective``: the problem's ``Objective`` (eq. 3 by default) in its units, with the
   straight-line cost as ``motionCostHeuristic`` (admissible: the straight segment is the
   cheapest path between two points for any norm).
 - ``run_jobs``: each planning job runs in a fresh ``python`` subprocess. OMPL's RNG is
@@ -60,6 +60,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from framework.objective import Objective
 from framework.safety import TOL, points_safe, segments_safe
 
 # --- the payload sent to a child -------------------------------------------------------------
@@ -75,14 +76,14 @@ class Scene:
     goal: tuple[int, ...]
     L: int
     h: float
-    alpha: float
+    objective: Objective
 
     @classmethod
     def of(cls, problem) -> Scene:
         free = np.ascontiguousarray(problem.free, dtype=bool)
         return cls(np.packbits(free.ravel()), free.shape, tuple(map(int, problem.start)),
                    tuple(map(int, problem.goal)), int(problem.grid.L), float(problem.grid.h),
-                   float(problem.alpha))
+                   problem.objective)
 
     def free(self) -> np.ndarray:
         n = int(np.prod(self.shape))
@@ -93,12 +94,9 @@ class Scene:
         return len(self.shape)
 
 
-def objective_np(pts: np.ndarray, h: float, alpha: float) -> float:
-    """F = S_inf + alpha S_2 of points in index units, in length units (eq. 3)."""
-    d = np.abs(np.diff(np.asarray(pts, dtype=float), axis=0)) * h
-    if not len(d):
-        return 0.0
-    return float(d.max(axis=1).sum() + alpha * np.sqrt((d**2).sum(axis=1)).sum())
+def objective_np(pts: np.ndarray, h: float, objective: Objective) -> float:
+    """The objective of points in index units (``Objective.path_cost`` of their lengths)."""
+    return objective.path_cost(np.asarray(pts, dtype=float) * h)
 
 
 # --- OMPL setup (imported only inside a child) -----------------------------------------------
@@ -196,10 +194,10 @@ def make_objective(si, scene: Scene):
     """The paper's objective as a Python ``ob.OptimizationObjective`` (length units)."""
     from ompl import base as ob
 
-    m, h, alpha = scene.m, scene.h, scene.alpha
+    m, h, objective = scene.m, scene.h, scene.objective
 
     class ChebyshevObjective(ob.OptimizationObjective):
-        """Cost of a motion = h (max_j |d_j| + alpha ||d||_2), d in index units (eq. 3)."""
+        """Cost of a motion = the objective's cost of the segment ``h d``, d in index units."""
 
         def __init__(self, si) -> None:
             super().__init__(si)
@@ -208,13 +206,7 @@ def make_objective(si, scene: Scene):
             return ob.Cost(0.0)
 
         def motionCost(self, s1, s2):  # noqa: N802
-            mx = 0.0
-            sq = 0.0
-            for j in range(m):
-                d = abs(s1[j] - s2[j])
-                mx = d if d > mx else mx
-                sq += d * d
-            return ob.Cost(h * (mx + alpha * math.sqrt(sq)))
+            return ob.Cost(objective.segment_cost([h * (s1[j] - s2[j]) for j in range(m)]))
 
         def motionCostHeuristic(self, s1, s2):  # noqa: N802
             return self.motionCost(s1, s2)
@@ -256,9 +248,9 @@ def planner_graph(planner, si, m: int) -> tuple[np.ndarray, np.ndarray, int, int
 # --- roadmap queries (numpy / scipy, parent or child) ----------------------------------------
 
 
-def edge_weights(V: np.ndarray, E: np.ndarray, h: float, alpha: float) -> np.ndarray:
-    d = np.abs(V[E[:, 0]] - V[E[:, 1]]) * h
-    return d.max(axis=1) + alpha * np.sqrt((d**2).sum(axis=1))
+def edge_weights(V: np.ndarray, E: np.ndarray, h: float, objective: Objective) -> np.ndarray:
+    """The objective's cost of each roadmap edge (vertices in index units)."""
+    return objective.segment_costs((V[E[:, 1]] - V[E[:, 0]]) * h)
 
 
 def shortest_path(n: int, E: np.ndarray, w: np.ndarray, s: int, g: int) -> list[int] | None:
@@ -280,12 +272,12 @@ def shortest_path(n: int, E: np.ndarray, w: np.ndarray, s: int, g: int) -> list[
     return out[::-1]
 
 
-def roadmap_paths(V: np.ndarray, E: np.ndarray, s: int, g: int, h: float, alpha: float, k: int,
+def roadmap_paths(V: np.ndarray, E: np.ndarray, s: int, g: int, h: float, objective: Objective, k: int,
                   penalty: float = 0.25) -> list[np.ndarray]:
     """Up to ``k`` roadmap paths ``s -> g``: the shortest, then alternatives found by raising
     the weight of every edge already used by ``1 + penalty`` per use (the penalty method).
     Paths are returned as point arrays in index units; they may repeat."""
-    w = edge_weights(V, E, h, alpha)
+    w = edge_weights(V, E, h, objective)
     key = {(int(a), int(b)): i for i, (a, b) in enumerate(E)}
     out = []
     for _ in range(k):
@@ -449,10 +441,10 @@ def _peer_job(job: dict) -> dict:
 
         def roadmap_best() -> tuple[float, np.ndarray | None]:
             V, E, s, g = planner_graph(planner, si, scene.m)
-            p = shortest_path(len(V), E, edge_weights(V, E, scene.h, scene.alpha), s, g)
+            p = shortest_path(len(V), E, edge_weights(V, E, scene.h, scene.objective), s, g)
             if p is None:
                 return math.inf, None
-            return objective_np(V[p], scene.h, scene.alpha), V[p]
+            return objective_np(V[p], scene.h, scene.objective), V[p]
 
         def stop() -> bool:
             st["calls"] += 1
@@ -500,10 +492,10 @@ def _peer_job(job: dict) -> dict:
         if pdef.hasSolution():
             path = pdef.getSolutionPath()
             pts = np.array([state_array(s, scene.m) for s in path.getStates()])
-            record(solve_s, objective_np(pts, scene.h, scene.alpha))
+            record(solve_s, objective_np(pts, scene.h, scene.objective))
         iterations = int(planner.numIterations()) if hasattr(planner, "numIterations") else None
     return {"points": pts, "exact": exact, "status": status, "cost_progress": progress,
-            "cost": objective_np(pts, scene.h, scene.alpha) if pts is not None else math.inf,
+            "cost": objective_np(pts, scene.h, scene.objective) if pts is not None else math.inf,
             "iterations": iterations, "motion_checks": mv.calls, "motions_rejected": mv.rejected,
             "setup_seconds": setup_s, "solve_seconds": solve_s, "seconds": time.monotonic() - t0}
 

@@ -8,16 +8,29 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from framework.params import Plugin
 from framework.problem import Problem
 from framework.trajectory import Trajectory
+
+
+@dataclass(frozen=True)
+class SeederSpecs:
+    """What a seeder promises, as OMPL's PlannerSpecs: its trajectories lie on the grid
+    (``on_grid``), the same seed gives the same result (``deterministic``), and it keeps
+    improving with more time (``anytime``)."""
+
+    on_grid: bool = True
+    deterministic: bool = True
+    anytime: bool = False
 
 
 @dataclass
 class SeedResult:
     """What a seeder produced and what happened on the way.
 
-    ``trajectories`` are point-safe and segment-safe grid trajectories from
-    ``problem.start`` to ``problem.goal``; fewer than asked only with a ``reason``.
+    ``trajectories`` are point-safe and segment-safe trajectories from ``problem.start`` to
+    ``problem.goal`` (grid trajectories when ``specs.on_grid``); fewer than asked only with a
+    ``reason``.
     """
 
     trajectories: list[Trajectory]
@@ -29,15 +42,22 @@ class SeedResult:
     info: dict = field(default_factory=dict)
 
 
-class Seeder(ABC):
-    """One documented method, ``seed``; parameters are constructor arguments.
+class Seeder(Plugin, ABC):
+    """One documented method, ``seed``; parameters are constructor arguments, typed by the
+    ``Params`` model (made from the constructor's signature unless the class declares one).
 
     All randomness comes from the ``numpy.random.Generator`` passed in, so a seeder is
-    reproducible from its seed (``deterministic = False`` says where it is not).
+    reproducible from its seed (``specs.deterministic = False`` says where it is not). A bad
+    parameter is a ``framework.errors.TripodError``.
     """
 
+    kind = "seeder"
     name: str = "abstract"
-    deterministic: bool = True
+    specs: SeederSpecs = SeederSpecs()
+
+    @property
+    def deterministic(self) -> bool:
+        return self.specs.deterministic
 
     @abstractmethod
     def seed(self, problem: Problem, n: int, rng: np.random.Generator) -> SeedResult:

@@ -26,6 +26,7 @@ import math
 
 import numpy as np
 
+from framework.errors import TripodError
 from framework.problem import Problem
 from seeders._common import (
     Pool,
@@ -38,7 +39,7 @@ from seeders._common import (
     to_trajectories,
     unit_line,
 )
-from seeders.base import Seeder, SeedResult
+from seeders.base import Seeder, SeederSpecs, SeedResult
 
 POSE = "linear/angular"
 PER_DRIVE = "per-drive"
@@ -63,6 +64,7 @@ class DecompositionSeeder(Seeder):
     """
 
     name = "decomposition"
+    specs = SeederSpecs(on_grid=True, deterministic=True, anytime=False)
 
     def __init__(
         self,
@@ -75,9 +77,9 @@ class DecompositionSeeder(Seeder):
         max_attempts_factor: int = 20,
     ) -> None:
         if max_levels < 1:
-            raise ValueError(f"max_levels must be >= 1 (got {max_levels})")
+            raise TripodError(f"max_levels must be >= 1 (got {max_levels})")
         if samples_per_cell < 1:
-            raise ValueError(f"samples_per_cell must be >= 1 (got {samples_per_cell})")
+            raise TripodError(f"samples_per_cell must be >= 1 (got {samples_per_cell})")
         self.max_levels = int(max_levels)
         self.phi_spread = math.radians(float(phi_spread_deg))
         self.xy_spread = float(xy_spread)

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from framework.errors import TripodError
 from framework.problem import Problem
 from seeders._common import (
     Pool,
@@ -25,7 +26,7 @@ from seeders._common import (
     snap,
     to_trajectories,
 )
-from seeders.base import Seeder, SeedResult
+from seeders.base import Seeder, SeederSpecs, SeedResult
 from seeders.wave import descend
 
 
@@ -55,6 +56,7 @@ class GeneticSeeder(Seeder):
     """
 
     name = "genetic"
+    specs = SeederSpecs(on_grid=True, deterministic=True, anytime=False)
 
     def __init__(
         self,
@@ -76,13 +78,13 @@ class GeneticSeeder(Seeder):
         creep_rate: float = 0.5,
     ) -> None:
         if population < 2 or generations < 0:
-            raise ValueError(f"population must be >= 2 and generations >= 0 (got {population}, {generations})")
+            raise TripodError(f"population must be >= 2 and generations >= 0 (got {population}, {generations})")
         for nm, v in (("guided_fraction", guided_fraction), ("crossover_rate", crossover_rate),
                       ("move_rate", move_rate), ("insert_rate", insert_rate),
                       ("delete_rate", delete_rate), ("repair_rate", repair_rate),
                       ("creep_rate", creep_rate)):
             if not 0.0 <= v <= 1.0:
-                raise ValueError(f"{nm} must lie in [0, 1] (got {v})")
+                raise TripodError(f"{nm} must lie in [0, 1] (got {v})")
         self.population = int(population)
         self.generations = int(generations)
         self.init_waypoints = max(1, int(init_waypoints))

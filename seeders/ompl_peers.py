@@ -34,12 +34,13 @@ import math
 
 import numpy as np
 
+from framework.errors import TripodError
 from framework.paths import snap_to_grid
 from framework.problem import Problem
 from framework.safety import path_safety
 from framework.trajectory import Trajectory
 from seeders import _ompl
-from seeders.base import Seeder, SeedResult
+from seeders.base import Seeder, SeederSpecs, SeedResult
 
 
 class OMPLPeerSeeder(Seeder):
@@ -55,14 +56,16 @@ class OMPLPeerSeeder(Seeder):
 
     name = "ompl_peer"
     planner = ""
-    deterministic = False
+    specs = SeederSpecs(on_grid=False, deterministic=False, anytime=True)
 
     def __init__(self, time_limit: float = 1.0, snap: bool = False, workers: int = 1,
                  progress_interval: float = 0.05) -> None:
         if not time_limit > 0:
-            raise ValueError(f"time_limit must be > 0 seconds (got {time_limit})")
+            raise TripodError(f"time_limit must be > 0 seconds (got {time_limit})")
         self.time_limit = float(time_limit)
         self.snap = bool(snap)
+        if self.snap:
+            self.specs = SeederSpecs(on_grid=True, deterministic=False, anytime=True)
         self.workers = int(workers)
         self.progress_interval = float(progress_interval)
 

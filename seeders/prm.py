@@ -18,11 +18,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from framework.errors import TripodError
 from framework.paths import snap_to_grid
 from framework.problem import Problem
 from seeders import _ompl
 from seeders._common import Pool, shortfall_reason, to_trajectories
-from seeders.base import Seeder, SeedResult
+from seeders.base import Seeder, SeederSpecs, SeedResult
 
 
 class PRMSeeder(Seeder):
@@ -44,15 +45,16 @@ class PRMSeeder(Seeder):
     """
 
     name = "prm"
+    specs = SeederSpecs(on_grid=True, deterministic=True, anytime=False)
 
     def __init__(self, milestones: int = 300, max_milestones: int = 20000, chunk: int = 50,
                  max_nearest: int = 10, mode: str = "alternatives", penalty: float = 0.25,
                  attempts_factor: int = 4, time_limit: float | None = None,
                  workers: int | None = None) -> None:
         if mode not in ("alternatives", "independent"):
-            raise ValueError(f"mode must be 'alternatives' or 'independent' (got {mode!r})")
+            raise TripodError(f"mode must be 'alternatives' or 'independent' (got {mode!r})")
         if int(milestones) < 2 or int(max_milestones) < int(milestones):
-            raise ValueError(f"need 2 <= milestones <= max_milestones (got {milestones}, {max_milestones})")
+            raise TripodError(f"need 2 <= milestones <= max_milestones (got {milestones}, {max_milestones})")
         self.milestones = int(milestones)
         self.max_milestones = int(max_milestones)
         self.chunk = int(chunk)
@@ -62,7 +64,8 @@ class PRMSeeder(Seeder):
         self.attempts_factor = int(attempts_factor)
         self.time_limit = None if time_limit is None else float(time_limit)
         self.workers = workers
-        self.deterministic = self.time_limit is None
+        # a wall-clock cap makes the result depend on the machine's speed
+        self.specs = SeederSpecs(on_grid=True, deterministic=self.time_limit is None, anytime=False)
 
     def _job(self, scene: _ompl.Scene, seed: int) -> dict:
         return {"kind": "roadmap", "scene": scene, "seed": seed, "milestones": self.milestones,
@@ -92,7 +95,7 @@ class PRMSeeder(Seeder):
                 continue
             target = len(pool) + (n - len(pool) if self.mode == "alternatives" else 1)
             routes = _ompl.roadmap_paths(res["V"], res["E"], res["start"], res["goal"],
-                                         problem.grid.h, problem.alpha, per_roadmap, self.penalty)
+                                         problem.grid.h, problem.objective, per_roadmap, self.penalty)
             for pts in routes:
                 if len(pool) >= min(target, n):
                     break

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from framework.errors import TripodError
 from framework.problem import Problem
 from seeders._common import (
     Pool,
@@ -33,7 +34,7 @@ from seeders._common import (
     snap,
     to_trajectories,
 )
-from seeders.base import Seeder, SeedResult
+from seeders.base import Seeder, SeederSpecs, SeedResult
 from seeders.wave import descend
 
 
@@ -62,6 +63,7 @@ class SwarmSeeder(Seeder):
     """
 
     name = "swarm"
+    specs = SeederSpecs(on_grid=True, deterministic=True, anytime=False)
 
     def __init__(
         self,
@@ -80,12 +82,12 @@ class SwarmSeeder(Seeder):
         repair_box: float = 0.25,
     ) -> None:
         if particles < 1 or iterations < 0 or waypoints < 1:
-            raise ValueError(f"need particles >= 1, iterations >= 0, waypoints >= 1 (got {particles}, {iterations}, {waypoints})")
+            raise TripodError(f"need particles >= 1, iterations >= 0, waypoints >= 1 (got {particles}, {iterations}, {waypoints})")
         if topology not in ("ring", "global"):
-            raise ValueError(f"topology must be 'ring' or 'global' (got {topology!r})")
+            raise TripodError(f"topology must be 'ring' or 'global' (got {topology!r})")
         for nm, val in (("guided_fraction", guided_fraction), ("repair_rate", repair_rate)):
             if not 0.0 <= val <= 1.0:
-                raise ValueError(f"{nm} must lie in [0, 1] (got {val})")
+                raise TripodError(f"{nm} must lie in [0, 1] (got {val})")
         self.particles = int(particles)
         self.iterations = int(iterations)
         self.waypoints = int(waypoints)

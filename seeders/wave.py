@@ -7,7 +7,7 @@ import numpy as np
 from framework.problem import Problem
 from framework.trajectory import Trajectory
 from framework.wavefront import neighbour_steps
-from seeders.base import Seeder, SeedResult
+from seeders.base import Seeder, SeederSpecs, SeedResult
 
 
 def descend(problem: Problem, rng: np.random.Generator, dist: np.ndarray | None = None,
@@ -46,6 +46,7 @@ class WaveSeeder(Seeder):
     """
 
     name = "wave"
+    specs = SeederSpecs(on_grid=True, deterministic=True, anytime=False)
 
     def __init__(self, max_attempts_factor: int = 20) -> None:
         self.max_attempts_factor = int(max_attempts_factor)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from types import SimpleNamespace
 
@@ -10,6 +9,7 @@ import numpy as np
 import pytest
 
 from framework.grid import JointGrid
+from framework.objective import PaperObjective
 from framework.paths import segment_cells, snap_to_grid
 from framework.problem import load_problem
 from framework.registry import SEEDERS
@@ -84,7 +84,7 @@ def test_unreachable_goal_gives_empty_result(two_link):
     lo, hi = np.maximum(g - 1, 0), g + 2
     free[lo[0]:hi[0], lo[1]:hi[1]] = False
     free[tuple(g)] = True  # the goal itself stays allowed but walled in
-    walled = dataclasses.replace(two_link, free=free)
+    walled = two_link.with_free(free)
     assert not walled.reachable
     for name in ["prm", "ompl_rrtstar"]:
         res = SEEDERS.make(name)(walled, 3, np.random.default_rng(0))
@@ -117,7 +117,8 @@ def test_peer_snap_gives_safe_grid_path(two_link):
 def test_motion_validator_rejects_corner_clip():
     free = np.ones((6, 6), bool)
     free[2, 2] = False  # voxel (1.5, 2.5)^2
-    prob = SimpleNamespace(free=free, start=(0, 3), goal=(3, 0), grid=JointGrid(2, 0.0, 5.0, 5), alpha=0.001)
+    prob = SimpleNamespace(free=free, start=(0, 3), goal=(3, 0), grid=JointGrid(2, 0.0, 5.0, 5),
+                           objective=PaperObjective(0.001))
     scene = _ompl.Scene.of(prob)
     clip = ((0.0, 3.0), (3.2, 0.0))   # cuts a sliver off the corner (1.5, 1.5)
     touch = ((0.0, 3.0), (3.0, 0.0))  # meets the voxel only at its corner point: safe

@@ -5,11 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from framework.paths import best_shortcut as shortcut
-from framework.paths import snap_to_grid
-from framework.paths import unit_line as rasterise
+from framework.paths import best_shortcut, snap_to_grid, unit_line
 from framework.problem import Problem, build_problem, load_problem
 from framework.scene import parse_scene
+from framework.status import Status
 from framework.trajectory import Trajectory
 from framework.wavefront import distance_field
 from optimisers.base import run_pipeline
@@ -99,7 +98,7 @@ def test_vectorised_equals_plain_loop(mode, tripod24, two_link, block):
             t = wave(prob, 100 + seed)
             a, b = ref.refine(prob, t), ref.refine_reference(prob, t)
             assert np.array_equal(a.trajectory.idx, b.trajectory.idx)
-            assert a.info == b.info and a.status == b.status
+            assert a.info == b.info and a.status == b.status and a.message == b.message
 
 
 def test_faithful_mode_can_cut_through_and_says_so(two_link):
@@ -109,10 +108,10 @@ def test_faithful_mode_can_cut_through_and_says_so(two_link):
     res = DiscreteLocalRefiner(mode="faithful")(two_link, t)
     ev = two_link.evaluate(res.trajectory, continuous=False)
     assert res.info["mode"] == "faithful"
-    assert res.status.startswith("faithful (point check only)")
+    assert res.status is Status.ok and res.message.startswith("faithful (point check only)")
     assert ev["point_safe"] and not ev["segment_safe"]
     assert res.info["segment_safe"] is False and res.info["unsafe_segments"] == ev["unsafe_segments"] > 0
-    assert "cross forbidden cells" in res.status
+    assert "cross forbidden cells" in res.message
     # it "beats" the certified bound only by cutting through the obstacle
     assert ev["chebyshev_length"] < two_link.lower_bound
     safe = DiscreteLocalRefiner(mode="safe")(two_link, t)
@@ -126,17 +125,17 @@ def test_off_grid_input_is_snapped_or_returned(two_link):
     pts = np.empty((2 * len(t.lengths) - 1, 2))
     pts[0::2], pts[1::2] = t.lengths, mid
     res = DiscreteLocalRefiner()(two_link, Trajectory(pts))
-    assert res.success and "snapped" in res.status
+    assert res.status is Status.ok and "snapped" in res.message
     assert two_link.evaluate(res.trajectory, continuous=False)["segment_safe"]
     # a straight line through the obstacle cannot be snapped safely: returned unchanged
     bad = Trajectory(np.array([two_link.start_lengths, two_link.goal_lengths]))
     res = DiscreteLocalRefiner()(two_link, bad)
-    assert not res.success and res.trajectory is bad and "not segment-safe" in res.status
+    assert res.status is Status.input_unsafe and res.trajectory is bad and "not segment-safe" in res.message
     # shifted by 0.1 cell across a diagonal step by a forbidden corner: unsafe, so unchanged
     shifted = Trajectory(t.lengths + 0.1 * two_link.grid.h)
     if not two_link.evaluate(shifted, continuous=False)["segment_safe"]:
         res = DiscreteLocalRefiner()(two_link, shifted)
-        assert not res.success and res.trajectory is shifted
+        assert res.status is Status.input_unsafe and res.trajectory is shifted
 
 
 def test_two_local_optima_table1(block):
@@ -169,15 +168,15 @@ def test_two_local_optima_table1(block):
 # --- helpers ----------------------------------------------------------------------------------
 
 
-def test_rasterise_repair_shortcut(two_link):
-    ras = rasterise(np.array([0, 0]), np.array([7, -3]))
+def test_unit_line_repair_best_shortcut(two_link):
+    ras = unit_line(np.array([0, 0]), np.array([7, -3]))
     assert len(ras) == 8 and np.abs(np.diff(ras, axis=0)).max() == 1 and tuple(ras[-1]) == (7, -3)
     straight = np.array([two_link.start, two_link.goal])
     fixed, counts = snap_to_grid(two_link, straight.astype(float))
     ev = two_link.evaluate(two_link.trajectory(fixed), continuous=False)
     assert counts["repaired"] == 1 and counts["segments"] == 1 and ev["segment_safe"]
     assert ev["chebyshev_length"] >= two_link.lower_bound  # a local detour, not the optimum
-    cut = shortcut(two_link, fixed)
+    cut = best_shortcut(two_link, fixed)
     ev2 = two_link.evaluate(two_link.trajectory(cut), continuous=False)
     assert ev2["segment_safe"] and ev2["objective"] <= ev["objective"] and len(cut) <= len(fixed)
 
@@ -231,7 +230,8 @@ def test_casadi_does_not_jump_across_the_workpiece(tripod):
 def test_casadi_returns_unsafe_input_unchanged(two_link):
     bad = Trajectory(np.vstack([two_link.start_lengths, 0.5 * (two_link.start_lengths + two_link.goal_lengths), two_link.goal_lengths]))
     res = CasadiRefiner()(two_link, bad)
-    assert not res.success and res.trajectory is bad and "not segment-safe" in res.status
+    assert res.status is Status.input_unsafe and not res.success and res.trajectory is bad
+    assert "not segment-safe" in res.message
 
 
 def test_casadi_never_worse_than_input(two_link):
@@ -243,7 +243,7 @@ def test_casadi_never_worse_than_input(two_link):
     ev = two_link.evaluate(res.trajectory, continuous=False)
     assert ev["segment_safe"] and ev["objective"] <= ev0["objective"] + 1e-12
     if res.trajectory is t:
-        assert "input returned unchanged" in res.status
+        assert res.status is Status.not_improved and "input returned unchanged" in res.message
 
 
 def test_pipeline_discrete_then_casadi(two_link):

@@ -225,7 +225,7 @@ def execute_job(job: Job, problem: Problem | None = None) -> JobOutput:
                 key = f"seconds_{st['name']}"
                 secs[key] = secs.get(key, 0.0) + st["seconds"]
                 if not st["success"]:
-                    gave_up.append(f"{st['name']}: {st['status']}")
+                    gave_up.append(f"{st['name']}: {st['status']}" + (f" ({st['message']})" if st["message"] else ""))
             row.update(secs)
             row["seconds_refine"] = float(sum(st["seconds"] for st in stage_info))
             row["seconds_per_trajectory"] = res.seconds / max(len(trajs), 1) + row["seconds_refine"]
@@ -279,11 +279,11 @@ def _run_stages(problem: Problem, stages: tuple[Stage, ...], cache: dict) -> tup
         refiner = st.make()
         r = refiner(problem, prev_traj)
         info = {"name": st.name, "seconds": float(r.seconds), "success": bool(r.success),
-                "status": str(r.status), "iterations": int(r.iterations or 0)}
+                "status": str(r.status), "message": r.message, "iterations": int(r.iterations or 0)}
         cache[stages] = (r.trajectory, prev_info + [info], None)
     except Exception as e:
         info = {"name": st.name, "seconds": time.perf_counter() - t0, "success": False,
-                "status": "exception", "iterations": 0}
+                "status": "exception", "message": _one_line(e), "iterations": 0}
         cache[stages] = (prev_traj, prev_info + [info], f"{st.name}: {_one_line(e)}")
     return cache[stages]
 

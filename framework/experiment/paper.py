@@ -15,7 +15,7 @@ from framework.experiment.summary import markdown_table, summarise
 
 def make_paper(sw: Sweep, folder: Path, df: pd.DataFrame, log=print, figures: bool = True) -> dict:
     """Write everything the paper block asks for into ``folder``; returns files, notes, lines."""
-    from framework.problem import load_problem
+    from framework.problem import load_problem, write_trajectory
 
     pp = sw.paper
     assert pp is not None
@@ -41,7 +41,7 @@ def make_paper(sw: Sweep, folder: Path, df: pd.DataFrame, log=print, figures: bo
         (folder / "table1.md").write_text(head + md)
         for r, name in ((res.red, "red"), (res.green, "green")):
             if r is not None:
-                prob2.write_trajectory(r.refined, folder / f"table1_{name}.csv")
+                write_trajectory(prob2, r.refined, folder / f"table1_{name}.csv")
                 files.append(f"table1_{name}.csv")
         files += ["table1.csv", "table1.md"]
         notes += res.notes

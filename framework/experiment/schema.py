@@ -17,7 +17,7 @@ from typing import Any, Literal
 from pydantic import Field, field_validator, model_validator
 
 from framework.errors import TripodError, did_you_mean
-from framework.registry import REFINERS, SEEDERS, Registry, check_params, parse_spec
+from framework.registry import REFINERS, SEEDERS, Registry, parse_spec
 from framework.scene import SceneSpec, apply_overrides, parse_scene
 from framework.schema import Strict, load_yaml, validate
 
@@ -183,19 +183,20 @@ class Sweep:
         }
 
 
-def _check_name(reg: Registry, name: str, params: dict, where: str, source: str) -> None:
+def _check_name(reg: Registry, name: str, params: dict, where: str, source: str) -> dict:
+    """The name is registered and its parameters have the right names, types and values (the
+    plug-in is made once, so a constructor's own checks run before anything else)."""
     if name not in reg:
         raise TripodError(
             f"{source}: {where}.name: unknown {reg.kind} '{name}'{did_you_mean(name, reg.names())}; known: {', '.join(reg.names())}"
         )
     try:
-        cls = reg.get(name)
+        reg.get(name)
     except TripodError as e:
         raise TripodError(f"{source}: {where}.name: {e}") from None
-    try:
-        check_params(cls, params, f"{reg.kind} '{name}'")
-    except TripodError as e:
-        raise TripodError(f"{source}: {where}.params: {e}") from None
+    checked = reg.check(name, params, f"{source}: {where}.params")
+    reg.make(name, where=f"{source}: {where}.params", **checked)
+    return checked
 
 
 def _stage(item: str | dict, where: str, source: str) -> Stage:

@@ -11,7 +11,6 @@ paper.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -79,7 +78,7 @@ def side_problems(problem: Problem, obstacle: np.ndarray) -> dict[str, Problem]:
             free[col, : rows.min()] = False
         else:
             free[col, rows.max() + 1:] = False
-        p = dataclasses.replace(problem, free=free)
+        p = problem.with_free(free)
         if not p.reachable:
             raise TripodError(f"Table 1: no route passes {side} the obstacle")
         out[side] = p
