@@ -1,4 +1,4 @@
-"""``tripod bench``: the performance report of issue 6, measured in one run.
+"""``tripod bench``: the performance report, measured in one run.
 
 One table: the constraint grid B at L = 64, 128, 256, 512 (best of ``repeats`` builds in a
 fresh process each, so the peak RSS is that build's own), the faithful Fig. 7 reference at
@@ -18,11 +18,10 @@ import subprocess
 import sys
 import time
 from datetime import UTC, datetime
-from pathlib import Path
 
 DEFAULT_SCENE = "experiments/scenes/default.yaml"
 
-#: goals from issues 2 and 6
+#: the performance goals the report checks
 GOAL_BUILD_256 = 0.75
 GOAL_RATIO = 1000.0
 GOAL_BFS_256 = 0.3
@@ -99,65 +98,63 @@ def _run_child(scene: str, L: int, repeats: int, what: str, timeout: float = 180
 
 
 def _methods(scene: str, L: int, n: int, quick: bool) -> list[dict]:
-    """Each registered seeder (n trajectories) and refiner, in this process."""
-    import numpy as np
-
+    """Each registered seeder (n trajectories) and refiner, in this process (``framework.plan``)."""
     from framework.problem import load_problem
-    from framework.registry import REFINERS, SEEDERS
+    from framework.registry import SEEDERS
 
-    rows: list[dict] = []
     prob = load_problem(scene, L=L, use_cache=True)
     _ = prob.dist
-
-    def gap_of(trajs) -> str:
-        gaps = []
-        for t in trajs:
-            try:
-                gaps.append(float(prob.evaluate(t, continuous=False)["gap"]))
-            except Exception:  # noqa: BLE001 - a report row, not a crash
-                pass
-        return f"best gap {100 * min(gaps):.2f} %" if gaps else ""
-
+    rows: list[dict] = []
     seeded: dict = {}
     for name in SEEDERS.names():
         row = {"stage": f"seeder `{name}` (N={n})", "L": L}
         if quick and name.startswith("ompl_"):
             row["note"] = "skipped in --quick"
-            rows.append(row)
-            continue
-        try:
-            params = {"time_limit": 1.0} if name.startswith("ompl_") else {}
-            seeder = SEEDERS.make(name, **params)
-            t0 = time.perf_counter()
-            res = seeder(prob, n, np.random.default_rng(0))
-            row["seconds"] = time.perf_counter() - t0
-            trajs = res.trajectories
-            note = f"{len(trajs)} trajectories"
-            if params:
-                note += ", time_limit 1 s per run"
-            g = gap_of(trajs)
-            row["note"] = note + (f", {g}" if g else "") + (f"; {res.reason}" if res.reason else "")
-            if trajs:
-                seeded[name] = trajs[0]
-        except Exception as e:  # noqa: BLE001 - other developers' modules may be missing
-            row["note"] = f"n/a: {type(e).__name__}: {e}"[:200]
+        else:
+            _seeder_row(prob, name, n, row, seeded)
         rows.append(row)
     # refine a trajectory with room to improve: the first one of a non-optimal seeder
     src = next((k for k in ("decomposition", "prm", "genetic", "swarm", "wave") if k in seeded), None)
-    start_traj = seeded.get(src)
+    return rows + _refiner_rows(prob, L, seeded.get(src), src)
+
+
+def _seeder_row(prob, name: str, n: int, row: dict, seeded: dict) -> None:
+    from framework.pipeline import plan
+    from framework.registry import SEEDERS
+
+    try:
+        params = {"time_limit": 1.0} if name.startswith("ompl_") else {}
+        res = plan(prob, SEEDERS.make(name, **params), [], n, 0, continuous=False)
+        row["seconds"] = res.seconds["seeding"]
+        trajs = [t for t in res.trajectories if t is not None]
+        gaps = [r["gap"] for r in res.rows if r["status"] != "error" and r["gap"] == r["gap"]]
+        note = f"{len(trajs)} trajectories" + (", time_limit 1 s per run" if params else "")
+        g = f"best gap {100 * min(gaps):.2f} %" if gaps else ""
+        reason = res.seeds.reason
+        row["note"] = note + (f", {g}" if g else "") + (f"; {reason}" if reason else "")
+        if trajs:
+            seeded[name] = trajs[0]
+    except Exception as e:  # noqa: BLE001 - other developers' modules may be missing
+        row["note"] = f"n/a: {type(e).__name__}: {e}"[:200]
+
+
+def _refiner_rows(prob, L: int, start_traj, src: str | None) -> list[dict]:
+    from framework.pipeline import refine_trajectory
+    from framework.registry import REFINERS
+
+    rows = []
     for name in REFINERS.names():
         row = {"stage": f"refiner `{name}`", "L": L}
         try:
             if start_traj is None:
                 raise RuntimeError("no seeded trajectory to refine")
-            refiner = REFINERS.make(name)
             before = float(prob.evaluate(start_traj, continuous=False)["gap"])
-            t0 = time.perf_counter()
-            res = refiner(prob, start_traj)
-            row["seconds"] = time.perf_counter() - t0
-            after = float(prob.evaluate(res.trajectory, continuous=False)["gap"])
-            row["note"] = (f"{res.status}, {res.iterations} iterations, gap {100 * before:.2f} % -> "
-                           f"{100 * after:.2f} % (input: the first `{src}` trajectory)")
+            res = refine_trajectory(prob, start_traj, [REFINERS.make(name)], continuous=False)
+            r = res.rows[0]
+            row["seconds"] = res.seconds["refining"]
+            status = r["refine_status"].partition("=")[2]
+            row["note"] = (f"{status}, {r['refine_iterations']} iterations, gap {100 * before:.2f} % -> "
+                           f"{100 * r['gap']:.2f} % (input: the first `{src}` trajectory)")
         except Exception as e:  # noqa: BLE001
             row["note"] = f"n/a: {type(e).__name__}: {e}"[:200]
         rows.append(row)
@@ -266,7 +263,7 @@ def format_table(rows: list[dict]) -> list[str]:
     return out
 
 
-def _goals(rows: list[dict], info: dict) -> list[str]:
+def format_goals(rows: list[dict], info: dict) -> list[str]:
     def find(stage, L):
         return next((r for r in rows if r["stage"].startswith(stage) and r.get("L") == L), {})
 
@@ -288,7 +285,7 @@ def _goals(rows: list[dict], info: dict) -> list[str]:
     return lines
 
 
-def _header(scene: str, quick: bool, info: dict) -> list[str]:
+def format_header(scene: str, quick: bool, info: dict) -> list[str]:
     try:
         commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
                                 timeout=10).stdout.strip()
@@ -312,30 +309,6 @@ def _header(scene: str, quick: bool, info: dict) -> list[str]:
         "B builds and wavefronts run in a fresh process each, so peak RSS is that process's own.",
         "",
     ]
-
-
-def cmd_bench(args) -> int:
-    print(f"tripod bench on {args.scene}{' (quick)' if args.quick else ''}", flush=True)
-    rows, info = run_bench(args.scene, quick=args.quick, repeats=args.repeats, methods=not args.no_methods,
-                           log=lambda s: print(s, flush=True))
-    lines = _header(args.scene, args.quick, info) + format_table(rows) + [""] + _goals(rows, info)
-    print("\n".join(lines))
-    if args.out:
-        out = Path(args.out)
-        out.parent.mkdir(parents=True, exist_ok=True)
-        out.write_text("\n".join(lines) + "\n")
-        print(f"wrote {out}")
-    return 0
-
-
-def add_commands(sub) -> None:
-    b = sub.add_parser("bench", help="the performance report: B, faithful reference, wavefront, seeders, refiners")
-    b.add_argument("--quick", action="store_true", help="L <= 256, 3 repeats, no OMPL peers")
-    b.add_argument("--out", default="results/bench/bench.md", help="write the table as Markdown here")
-    b.add_argument("--scene", default=DEFAULT_SCENE)
-    b.add_argument("--repeats", type=int, default=None, help="runs per measurement (best is reported)")
-    b.add_argument("--no-methods", action="store_true", help="skip the seeders and refiners")
-    b.set_defaults(func=cmd_bench)
 
 
 def _main(argv: list[str] | None = None) -> int:

@@ -143,8 +143,8 @@ def build_free(
         numba.set_num_threads(min(before, _threads_for(int(np.prod(grid.shape)))))
         try:
             state, counts = kernels.build_3rpr(
-                grid.L, grid.lmin, grid.lmax, mech.theta, mech.r, mech.jmin, float(mech.aspect),
-                lo, hi, A, *ext, R, D, pad,
+                int(grid.L), float(grid.lmin), float(grid.lmax), float(mech.theta), float(mech.r),
+                float(mech.jmin), float(mech.aspect), float(lo), float(hi), A, *ext, R, D, pad,
             )
         finally:
             numba.set_num_threads(before)
@@ -168,13 +168,17 @@ _EDT_CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def _workpiece_args(workpiece: Workpiece | None, clearance: float):
+    """The kernels' workpiece arguments, always of one type each (C-contiguous bool ``A``,
+    float64 ``D``, float extent and clearance, int pad): one compiled specialisation."""
     if workpiece is None or clearance <= 0 or not workpiece.A.any():
         return np.zeros((2, 2), dtype=np.bool_), (0.0, 1.0, 0.0, 1.0), 0.0, np.zeros((1, 1)), 0
     per_wp = _EDT_CACHE.setdefault(workpiece, {})
     if float(clearance) not in per_wp:
-        per_wp[float(clearance)] = workpiece.padded_distance(clearance)
+        D, pad = workpiece.padded_distance(clearance)
+        per_wp[float(clearance)] = (np.ascontiguousarray(D, dtype=np.float64), int(pad))
     D, pad = per_wp[float(clearance)]
-    return workpiece.A, workpiece.extent, float(clearance), D, pad
+    A = np.ascontiguousarray(workpiece.A, dtype=np.bool_)
+    return A, tuple(float(v) for v in workpiece.extent), float(clearance), D, pad
 
 
 def _threads_for(cells: int) -> int:

@@ -28,7 +28,7 @@ def points_safe(free: np.ndarray, pts: np.ndarray, tol: float = TOL) -> np.ndarr
     """Per point ``(K, m)`` (index units, float or int): is it safe?"""
     f, shape, strides = _flat(free)
     pts = np.ascontiguousarray(np.asarray(pts, dtype=float).reshape(-1, free.ndim))
-    return kernels.points_free(f, shape, strides, pts, tol)
+    return kernels.points_free(f, shape, strides, pts, float(tol))
 
 
 def segments_safe(free: np.ndarray, a: np.ndarray, b: np.ndarray, tol: float = TOL) -> np.ndarray:
@@ -36,7 +36,7 @@ def segments_safe(free: np.ndarray, a: np.ndarray, b: np.ndarray, tol: float = T
     f, shape, strides = _flat(free)
     a = np.ascontiguousarray(np.asarray(a, dtype=float).reshape(-1, free.ndim))
     b = np.ascontiguousarray(np.asarray(b, dtype=float).reshape(-1, free.ndim))
-    return kernels.segments_free(f, shape, strides, a, b, tol)
+    return kernels.segments_free(f, shape, strides, a, b, float(tol))
 
 
 def path_safety(free: np.ndarray, idx: np.ndarray, tol: float = TOL) -> tuple[np.ndarray, np.ndarray]:

@@ -41,7 +41,9 @@ class Workpiece:
         xmin, xmax, ymin, ymax = (float(v) for v in self.extent)
         if not (xmin < xmax and ymin < ymax):
             raise TripodError(f"workpiece.extent: need xmin < xmax and ymin < ymax (got {list(self.extent)})")
-        object.__setattr__(self, "A", A.astype(bool))
+        # one dtype and layout whatever the source (a PNG gives a flipped view): the kernels
+        # then have one specialisation and no source triggers a compile inside a timed build
+        object.__setattr__(self, "A", np.ascontiguousarray(A, dtype=np.bool_))
         object.__setattr__(self, "extent", (xmin, xmax, ymin, ymax))
 
     @property

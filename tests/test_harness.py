@@ -293,7 +293,10 @@ def test_plan_writes_a_trajectory_that_check_accepts(tmp_path, capsys):
     assert np.isclose(sched["duration"].sum(), planned["duration"])
     assert cli(["check", str(DEFAULT), str(out), "--L", "24", "--json"]) == 0
     checked = json.loads(capsys.readouterr().out)
-    assert set(planned) == set(checked)
+    # plan reports the seconds of each part on its own, then exactly the keys of check
+    assert set(planned["seconds"]) == {"seeding", "refining", "wavefront"}
+    assert all(v >= 0 for v in planned["seconds"].values())
+    assert set(planned) - {"seconds"} == set(checked)
     assert checked["segment_safe"] and checked["endpoints_match"]
     assert checked["chebyshev_length"] == pytest.approx(planned["chebyshev_length"])
     # refine the planned trajectory again (a fixed point: nothing gets worse)
@@ -302,6 +305,7 @@ def test_plan_writes_a_trajectory_that_check_accepts(tmp_path, capsys):
                 "--json", "--out", str(out2)]) == 0
     refined = json.loads(capsys.readouterr().out)
     assert refined["objective"] <= planned["objective"] + 1e-12 and refined["segment_safe"]
+    assert refined["seconds"]["seeding"] == 0.0 and refined["seconds"]["refining"] > 0
 
 
 def test_plan_errors_are_one_line(tmp_path, capsys):

@@ -18,20 +18,14 @@ from typing import Any
 
 import numpy as np
 
-from framework.experiment.schema import Stage, Sweep, pipeline_label
+from framework.experiment.schema import Stage, Sweep, pipeline_label, plugin_overrides
+from framework.pipeline import METRICS, STATUSES, plan
 from framework.problem import Problem, build_problem
 from framework.registry import SEEDERS
 from framework.scene import apply_overrides, parse_scene
 from framework.trajectory import Trajectory
 
-#: metric columns of a row (from ``Problem.evaluate``), NaN where there is no trajectory
-METRICS = [
-    "chebyshev_length", "euclidean_length", "objective", "duration", "n_points", "reversals",
-    "point_safe", "segment_safe", "unsafe_segments", "endpoints_match", "on_grid",
-    "lower_bound", "objective_bound", "gap", "min_clearance", "min_jacobian",
-]
-#: statuses of a row; only ``ok`` counts as a success
-STATUSES = ("ok", "unsafe", "refiner_gave_up", "no_trajectory", "error", "timeout")
+__all__ = ["METRICS", "STATUSES", "Job", "JobOutput", "JobTimeout", "execute_job", "expand", "failed_rows"]
 
 
 class JobTimeout(BaseException):  # noqa: N818 - not an Exception, so no except-clause eats it
@@ -58,17 +52,27 @@ class Job:
     pipelines: list[tuple[Stage, ...]]
     time_limit: float
     continuous_check: bool = True
+    #: the sweep's label of each pipeline (before swept parameters are applied)
+    pipeline_labels: list[str] = field(default_factory=list)
+    #: the ``git_commit`` column of the rows (``framework.experiment.provenance``)
+    provenance: dict = field(default_factory=dict)
 
     @property
     def n_rows(self) -> int:
         return self.n * len(self.pipelines)
 
     @property
+    def scene_swept(self) -> dict[str, Any]:
+        """The swept scene keys (plug-in parameters aside)."""
+        return plugin_overrides(self.swept)[0]
+
+    @property
     def problem_key(self) -> str:
-        return _digest({"data": self.scene_data, "swept": self.swept, "base": self.base})
+        return _digest({"data": self.scene_data, "swept": self.scene_swept, "base": self.base})
 
     def build_problem(self, use_cache: bool = True) -> Problem:
-        data = apply_overrides(self.scene_data, self.swept, self.scene) if self.swept else self.scene_data
+        swept = self.scene_swept
+        data = apply_overrides(self.scene_data, swept, self.scene) if swept else self.scene_data
         spec = parse_scene(data, f"scene '{self.scene}'")
         return build_problem(spec, self.base, name=self.scene, use_cache=use_cache)
 
@@ -87,26 +91,38 @@ def _digest(obj: Any) -> str:
 
 
 def expand(sweep: Sweep) -> list[Job]:
-    """Every job of the sweep: scenes x swept combinations x seeders x seeds."""
+    """Every job of the sweep: scenes x swept combinations x seeders x seeds. Swept plug-in
+    parameters (``seeders.NAME.PARAM``, ``refiners.NAME.PARAM``) go into the job's seeder
+    parameters and pipelines; every swept value is a column of the job's rows."""
     jobs: list[Job] = []
+    labels = [pipeline_label(p) for p in sweep.pipelines]
     for sc in sweep.scenes:
         for combo in sweep.combinations():
+            _, seed_over, ref_over = plugin_overrides(combo)
+            pipes = [_override_stages(p, ref_over) for p in sweep.pipelines]
             for se in sweep.seeders:
+                params = {**se.params, **seed_over.get(se.name, {}), **seed_over.get(se.label or se.name, {})}
                 for seed in sweep.seeds:
                     ident = {
                         "scene": sc.label, "data": sc.data, "swept": combo, "seeder": se.name,
-                        "params": se.params, "n": se.n, "seed": seed,
-                        "pipelines": [[(s.name, list(s.params)) for s in p] for p in sweep.pipelines],
+                        "params": params, "n": se.n, "seed": seed,
+                        "pipelines": [[(s.name, list(s.params)) for s in p] for p in pipes],
                         "continuous": sweep.continuous_check,
                     }
                     jobs.append(Job(
                         job_id=_digest(ident), order=len(jobs), sweep_name=sweep.name, scene=sc.label,
                         scene_file=sc.file, base=str(sc.base), scene_data=sc.data, swept=combo,
-                        seeder=se.name, seeder_label=se.label or se.name, seeder_params=dict(se.params),
-                        n=se.n, seed=int(seed), pipelines=list(sweep.pipelines), time_limit=sweep.time_limit,
-                        continuous_check=sweep.continuous_check,
+                        seeder=se.name, seeder_label=se.label or se.name, seeder_params=params,
+                        n=se.n, seed=int(seed), pipelines=pipes, time_limit=sweep.time_limit,
+                        continuous_check=sweep.continuous_check, pipeline_labels=labels,
+                        provenance=sweep.provenance,
                     ))
     return jobs
+
+
+def _override_stages(stages: tuple[Stage, ...], over: dict[str, dict]) -> tuple[Stage, ...]:
+    return tuple(Stage(st.name, tuple(sorted({**dict(st.params), **over[st.name]}.items()))) if st.name in over else st
+                 for st in stages)
 
 
 def row_id(job: Job, pipe: int, index: int) -> str:
@@ -124,8 +140,10 @@ def _base_row(job: Job, pipe: int, index: int) -> dict:
     row.update({
         "seeder": job.seeder_label, "seeder_name": job.seeder,
         "seeder_params": json.dumps(job.seeder_params, sort_keys=True, default=str),
-        "pipeline": pipeline_label(stages), "pipeline_index": pipe, "seed": job.seed, "index": index,
+        "pipeline": job.pipeline_labels[pipe] if job.pipeline_labels else pipeline_label(stages),
+        "pipeline_index": pipe, "seed": job.seed, "index": index,
         "status": "error", "error": "", "deterministic": True,
+        "git_commit": job.provenance.get("git_commit", ""),
     })
     for m in METRICS:
         row[m] = math.nan
@@ -178,8 +196,9 @@ def execute_job(job: Job, problem: Problem | None = None) -> JobOutput:
             problem = job.build_problem()
             _ = problem.dist  # the wavefront is timed on its own, not inside the seeder
         seeder = SEEDERS.make(job.seeder, **job.seeder_params)
-        rng = np.random.default_rng(job.seed)
-        res = seeder(problem, job.n, rng)
+        made = {st: st.make() for pipe in job.pipelines for st in pipe}
+        pipes = [tuple(made[st] for st in pipe) for pipe in job.pipelines]
+        res = plan(problem, seeder, pipes, job.n, np.random.default_rng(job.seed), job.continuous_check)
     except Exception as e:  # a failing seeder is a row, never the end of the sweep
         return JobOutput(job.job_id, failed_rows(job, "error", _one_line(e), time.perf_counter() - t_job))
     gr = problem.grid_result
@@ -187,74 +206,21 @@ def execute_job(job: Job, problem: Problem | None = None) -> JobOutput:
         "L": problem.grid.L, "alpha": problem.alpha,
         "seconds_B": float(gr.build_seconds) if gr is not None else math.nan,
         "B_cached": bool(gr.cached) if gr is not None else False,
-        "seconds_wavefront": float(problem.dist_seconds),
-        "seconds_seeding": res.seconds, "deterministic": bool(res.deterministic),
+        "seconds_wavefront": res.seconds["wavefront"], "deterministic": bool(res.seeds.deterministic),
     }
-    info_json, progress = _seeder_info(res.info or {})
+    info_json, progress = _seeder_info(res.seeds.info or {})
     common["seeder_info"] = info_json
-    trajs = list(res.trajectories)[: job.n]
     out = JobOutput(job.job_id, [])
-    # pipelines that share a prefix reuse it: [discrete_local] and [discrete_local, casadi]
-    # refine each seed with discrete_local once
-    for i in range(job.n):
-        seed_traj = trajs[i] if i < len(trajs) else None
-        seed_ev = None
-        if seed_traj is not None:
-            try:
-                seed_ev = problem.evaluate(seed_traj, continuous=False)
-            except Exception:
-                seed_ev = None
-        cache: dict[tuple[Stage, ...], tuple[Trajectory | None, list[dict], str | None]] = {(): (seed_traj, [], None)}
-        for p, stages in enumerate(job.pipelines):
-            row = _base_row(job, p, i)
-            row.update(common)
-            if i < len(progress):
-                row["cost_progress"] = json.dumps(progress[i])
-            if seed_traj is None:
-                row.update(status="no_trajectory",
-                           error=res.reason or f"the seeder returned {len(trajs)} of {job.n} trajectories")
-                out.rows.append(row)
-                continue
-            if seed_ev is not None:
-                row["seed_chebyshev_length"] = seed_ev["chebyshev_length"]
-                row["seed_objective"] = seed_ev["objective"]
-            traj, stage_info, err = _run_stages(problem, stages, cache)
-            secs: dict[str, float] = {}
-            gave_up = []
-            for st in stage_info:
-                key = f"seconds_{st['name']}"
-                secs[key] = secs.get(key, 0.0) + st["seconds"]
-                if not st["success"]:
-                    gave_up.append(f"{st['name']}: {st['status']}" + (f" ({st['message']})" if st["message"] else ""))
-            row.update(secs)
-            row["seconds_refine"] = float(sum(st["seconds"] for st in stage_info))
-            row["seconds_per_trajectory"] = res.seconds / max(len(trajs), 1) + row["seconds_refine"]
-            row["refine_iterations"] = int(sum(st["iterations"] for st in stage_info))
-            row["refine_status"] = ";".join(f"{st['name']}={st['status']}" for st in stage_info)
-            if err is not None:
-                row.update(status="error", error=err)
-                out.rows.append(row)
-                continue
-            try:
-                ev = problem.evaluate(traj, continuous=job.continuous_check)
-            except Exception as e:
-                row.update(status="error", error=f"evaluation failed: {_one_line(e)}")
-                out.rows.append(row)
-                continue
-            for m in METRICS:
-                if m in ev:
-                    row[m] = ev[m]
-            if not (ev["segment_safe"] and ev["endpoints_match"]):
-                row["status"] = "unsafe"
-                row["error"] = ("not segment-safe" if not ev["segment_safe"] else "") + (
-                    "" if ev["endpoints_match"] else " does not join C0 and CK")
-            elif gave_up:
-                row.update(status="refiner_gave_up", error="; ".join(gave_up))
-            else:
-                row["status"] = "ok"
-            if res.reason and i == len(trajs) - 1 and len(trajs) < job.n:
-                row["error"] = (row["error"] + "; " if row["error"] else "") + res.reason
-            out.rows.append(row)
+    for prow, traj in zip(res.rows, res.trajectories, strict=True):
+        p, i = prow.pop("pipeline_index"), prow.pop("index")
+        row = _base_row(job, p, i)
+        row.update(common)
+        prow.pop("pipeline")  # the sweep's label (with the stages' parameters) stays
+        row.update(prow)
+        if i < len(progress):
+            row["cost_progress"] = json.dumps(progress[i])
+        out.rows.append(row)
+        if traj is not None:
             out.trajectories[row["row_id"]] = {
                 "lengths": traj.lengths, "idx": traj.idx, "poses": _poses(problem, traj),
                 "pose_names": problem.mechanism.pose_names,
@@ -263,29 +229,6 @@ def execute_job(job: Job, problem: Problem | None = None) -> JobOutput:
     for r in out.rows:
         r["seconds_total"] = total
     return out
-
-
-def _run_stages(problem: Problem, stages: tuple[Stage, ...], cache: dict) -> tuple[Trajectory | None, list[dict], str | None]:
-    """Apply ``stages`` (reusing the longest cached prefix); an exception stops the pipeline."""
-    if stages in cache:
-        return cache[stages]
-    prev_traj, prev_info, prev_err = _run_stages(problem, stages[:-1], cache)
-    if prev_err is not None or prev_traj is None:
-        cache[stages] = (prev_traj, prev_info, prev_err)
-        return cache[stages]
-    st = stages[-1]
-    t0 = time.perf_counter()
-    try:
-        refiner = st.make()
-        r = refiner(problem, prev_traj)
-        info = {"name": st.name, "seconds": float(r.seconds), "success": bool(r.success),
-                "status": str(r.status), "message": r.message, "iterations": int(r.iterations or 0)}
-        cache[stages] = (r.trajectory, prev_info + [info], None)
-    except Exception as e:
-        info = {"name": st.name, "seconds": time.perf_counter() - t0, "success": False,
-                "status": "exception", "message": _one_line(e), "iterations": 0}
-        cache[stages] = (prev_traj, prev_info + [info], f"{st.name}: {_one_line(e)}")
-    return cache[stages]
 
 
 def write_job_trajectories(out: JobOutput, folder: Path) -> None:

@@ -12,6 +12,7 @@ import pandas as pd
 from framework.errors import TripodError
 from framework.experiment.executors import run_dask, run_processes, run_serial
 from framework.experiment.jobs import Job, expand
+from framework.experiment.provenance import collect
 from framework.experiment.schema import Sweep, load_sweep
 from framework.experiment.store import ResultStore
 from framework.experiment.summary import write_summary
@@ -46,7 +47,7 @@ class ProblemCache:
             gr = prob.grid_result
             if self.log is not None and gr is not None:
                 how = "from cache" if gr.cached else f"built in {gr.build_seconds:.2f} s"
-                sw = ", ".join(f"{k}={v}" for k, v in job.swept.items())
+                sw = ", ".join(f"{k}={v}" for k, v in job.scene_swept.items())
                 self.log(f"B for {job.scene}{' (' + sw + ')' if sw else ''}: L={prob.grid.L}, "
                          f"{100 * float(prob.free.mean()):.1f} % allowed, {how}")
             self._problems[key] = prob
@@ -65,6 +66,7 @@ def run_sweep(
     """Run every job of a sweep that has no finished part yet, then write the outputs."""
     t0 = time.perf_counter()
     sw = sweep if isinstance(sweep, Sweep) else load_sweep(sweep)
+    sw.provenance = collect()
     log = log or (lambda msg: print(msg, file=sys.stderr))
     store = ResultStore(sw.output)
     if fresh:

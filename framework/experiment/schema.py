@@ -59,7 +59,7 @@ class ExecutorSpec(Strict):
 
 
 class PaperSpec(Strict):
-    """The paper's figures and Table 1 (SPEC section 6), made beside the sweep's table."""
+    """The paper's figures and Table 1, made beside the sweep's table."""
 
     scene: str = "scenes/default.yaml"
     table1: str | None = "scenes/table1.yaml"
@@ -78,6 +78,7 @@ class SweepSpec(Strict):
     scenes: list[str | dict] = Field(min_length=1)
     seeders: list[str | dict] = Field(min_length=1)
     refiners: list[list[str | dict]] = [[]]
+    #: dotted scene keys, or ``seeders.NAME.PARAM`` / ``refiners.NAME.PARAM``, with their values
     sweep: dict[str, list[Any]] = {}
     executor: ExecutorSpec = ExecutorSpec()
     time_limit: float = Field(300.0, gt=0)
@@ -159,6 +160,8 @@ class Sweep:
     continuous_check: bool
     paper: PaperSpec | None
     spec: SweepSpec
+    #: set by the runner (``framework.experiment.provenance.collect``)
+    provenance: dict = field(default_factory=dict)
 
     def combinations(self) -> list[dict[str, Any]]:
         """The Cartesian product of the ``sweep:`` block, in file order."""
@@ -180,6 +183,7 @@ class Sweep:
             "pipelines": [pipeline_label(p) for p in self.pipelines], "sweep": self.sweep,
             "executor": self.executor.model_dump(), "time_limit": self.time_limit,
             "paper": self.paper.model_dump() if self.paper else None,
+            "provenance": self.provenance,
         }
 
 
@@ -235,19 +239,57 @@ def _parse_scene(data: dict, source: str) -> SceneSpec:
     return parse_scene(data, source)
 
 
+def plugin_key(key: str) -> tuple[str, str, str] | None:
+    """``seeders.NAME.PARAM`` / ``refiners.NAME.PARAM`` -> (kind, name, param); None for a
+    scene key (the scene schema has no key ``seeders`` or ``refiners``)."""
+    parts = key.split(".")
+    if len(parts) == 3 and parts[0] in ("seeders", "refiners"):
+        return parts[0], parts[1], parts[2]
+    return None
+
+
+def plugin_overrides(combo: dict[str, Any]) -> tuple[dict, dict[str, dict], dict[str, dict]]:
+    """A combination of swept values -> (scene keys, {seeder: params}, {refiner: params})."""
+    scene: dict = {}
+    over: dict[str, dict[str, dict]] = {"seeders": {}, "refiners": {}}
+    for key, v in combo.items():
+        pk = plugin_key(key)
+        if pk is None:
+            scene[key] = v
+        else:
+            over[pk[0]].setdefault(pk[1], {})[pk[2]] = v
+    return scene, over["seeders"], over["refiners"]
+
+
 def load_sweep(path: str | Path) -> Sweep:
     """Read and validate a whole sweep file (nothing runs before this succeeds)."""
     path = Path(path)
     src = str(path)
-    data = load_yaml(path)
-    spec: SweepSpec = validate(SweepSpec, data, src)
-
+    spec: SweepSpec = validate(SweepSpec, load_yaml(path), src)
     scenes = [_scene_ref(item, f"scenes[{i}]", path) for i, item in enumerate(spec.scenes)]
     labels = [s.label for s in scenes]
     dup = sorted({x for x in labels if labels.count(x) > 1})
     if dup:
         raise TripodError(f"{src}: scenes: two scenes are named '{dup[0]}'; give one of them a 'name'")
+    seeders = _load_seeders(spec, src)
+    pipelines = _load_pipelines(spec, src)
+    for key, values in spec.sweep.items():
+        if plugin_key(key) is None:
+            _check_scene_key(key, values, scenes, src)
+        else:
+            _check_plugin_key(key, values, seeders, pipelines, src)
+    if spec.paper is not None:
+        _check_paper(spec.paper, path)
+    out = Path(spec.output) if spec.output else Path("../results") / spec.name
+    out = out if out.is_absolute() else path.parent / out
+    return Sweep(
+        name=spec.name, source=path, output=out.resolve(), seeds=list(spec.seeds), scenes=scenes,
+        seeders=seeders, pipelines=pipelines, sweep=dict(spec.sweep), executor=spec.executor,
+        time_limit=spec.time_limit, continuous_check=spec.continuous_check, paper=spec.paper, spec=spec,
+    )
 
+
+def _load_seeders(spec: SweepSpec, src: str) -> list[SeederEntry]:
     seeders: list[SeederEntry] = []
     for i, item in enumerate(spec.seeders):
         if isinstance(item, str):
@@ -260,40 +302,63 @@ def load_sweep(path: str | Path) -> Sweep:
     slabels = [s.label or s.name + ("" if not s.params else json.dumps(s.params, sort_keys=True)) for s in seeders]
     if len(set(slabels)) != len(slabels):
         raise TripodError(f"{src}: seeders: the same seeder is listed twice; give one a different 'label'")
+    return seeders
 
+
+def _load_pipelines(spec: SweepSpec, src: str) -> list[tuple[Stage, ...]]:
     pipelines = []
     for i, pipe in enumerate(spec.refiners):
         pipelines.append(tuple(_stage(item, f"refiners[{i}][{j}]", src) for j, item in enumerate(pipe)))
     plabels = [pipeline_label(p) for p in pipelines]
     if len(set(plabels)) != len(plabels):
         raise TripodError(f"{src}: refiners: pipeline '{plabels[[plabels.count(x) > 1 for x in plabels].index(True)]}' is listed twice")
+    return pipelines
 
-    # every swept value must give a valid scene (unknown keys get a suggestion from the scene schema)
-    for key, values in spec.sweep.items():
-        for v in values:
-            for sc in scenes:
-                try:
-                    parse_scene(apply_overrides(sc.data, {key: v}, src), "scene")
-                except TripodError as e:
-                    msg = str(e).removeprefix("scene: ")
-                    raise TripodError(f"{src}: sweep.{key}: value {v!r} does not fit scene '{sc.label}': {msg}") from None
 
-    if spec.paper is not None:
-        for key in ("scene", "table1"):
-            rel = getattr(spec.paper, key)
-            if rel is None:
-                continue
-            p = Path(rel) if Path(rel).is_absolute() else path.parent / rel
-            if not p.exists():
-                raise TripodError(f"{src}: paper.{key}: scene file not found: {p}")
-            parse_scene(load_yaml(p), f"{p} (from {src}: paper.{key})")
-        _check_name(SEEDERS, spec.paper.family.name, spec.paper.family.params, "paper.family", src)
-        _check_name(REFINERS, spec.paper.refiner.name, spec.paper.refiner.params, "paper.refiner", src)
+def _check_scene_key(key: str, values: list, scenes: list[SceneRef], src: str) -> None:
+    """Every swept value must give a valid scene (unknown keys get a suggestion from the scene schema)."""
+    for v in values:
+        for sc in scenes:
+            try:
+                parse_scene(apply_overrides(sc.data, {key: v}, src), "scene")
+            except TripodError as e:
+                msg = str(e).removeprefix("scene: ")
+                raise TripodError(f"{src}: sweep.{key}: value {v!r} does not fit scene '{sc.label}': {msg}") from None
 
-    out = Path(spec.output) if spec.output else Path("../results") / spec.name
-    out = out if out.is_absolute() else path.parent / out
-    return Sweep(
-        name=spec.name, source=path, output=out.resolve(), seeds=list(spec.seeds), scenes=scenes,
-        seeders=seeders, pipelines=pipelines, sweep=dict(spec.sweep), executor=spec.executor,
-        time_limit=spec.time_limit, continuous_check=spec.continuous_check, paper=spec.paper, spec=spec,
-    )
+
+def _check_plugin_key(key: str, values: list, seeders: list[SeederEntry], pipelines: list[tuple[Stage, ...]],
+                      src: str) -> None:
+    """``seeders.NAME.PARAM``: NAME is a seeder (name or label) of the sweep, PARAM one of its
+    parameters and every value of the right type and range (refiners likewise)."""
+    kind, name, param = plugin_key(key)
+    if kind == "seeders":
+        reg = SEEDERS
+        targets = [(s.name, dict(s.params)) for s in seeders if name in (s.name, s.label)]
+        known = sorted({s.name for s in seeders} | {s.label for s in seeders if s.label})
+    else:
+        reg = REFINERS
+        stages = {st for p in pipelines for st in p}
+        targets = [(st.name, dict(st.params)) for st in stages if st.name == name]
+        known = sorted({st.name for st in stages})
+    if not targets:
+        raise TripodError(f"{src}: sweep.{key}: no {reg.kind} '{name}' in the sweep's {kind}"
+                          f"{did_you_mean(name, known)}; known: {', '.join(known) or '(none)'}")
+    where = f"{src}: sweep.{kind}.{name}"
+    for v in values:
+        for target, params in targets:
+            checked = reg.check(target, {**params, param: v}, where)
+            reg.make(target, where=where, **checked)
+
+
+def _check_paper(paper: PaperSpec, path: Path) -> None:
+    src = str(path)
+    for key in ("scene", "table1"):
+        rel = getattr(paper, key)
+        if rel is None:
+            continue
+        p = Path(rel) if Path(rel).is_absolute() else path.parent / rel
+        if not p.exists():
+            raise TripodError(f"{src}: paper.{key}: scene file not found: {p}")
+        parse_scene(load_yaml(p), f"{p} (from {src}: paper.{key})")
+    _check_name(SEEDERS, paper.family.name, paper.family.params, "paper.family", src)
+    _check_name(REFINERS, paper.refiner.name, paper.refiner.params, "paper.refiner", src)

@@ -20,7 +20,7 @@ from framework.experiment.jobs import METRICS, Job, JobOutput, write_job_traject
 
 #: columns first in the table, in this order (the swept keys follow ``scene_file``)
 LEAD = ["row_id", "sweep", "scene", "scene_file"]
-MIDDLE = ["seeder", "pipeline", "seed", "index", "status", "error", "deterministic"]
+MIDDLE = ["seeder", "pipeline", "seed", "index", "status", "error", "deterministic", "git_commit"]
 TAIL = ["seed_chebyshev_length", "seed_objective", "L", "alpha", "B_cached", "seconds_B",
         "seconds_wavefront", "seconds_seeding"]
 #: JSON columns at the end: the seeder's info and the row's best-cost progress (OMPL peers)
@@ -102,7 +102,8 @@ def _frame(rows: list[dict]) -> pd.DataFrame:
 
 
 def order_columns(df: pd.DataFrame) -> pd.DataFrame:
-    """The DESIGN.md order: identity, swept values, method, status, metrics, timings."""
+    """Identity, swept values, method, status, metrics, timings (docs/method.md has none of it:
+    this order is the table's own)."""
     fixed = set(LEAD + MIDDLE + METRICS + TAIL) | {"job_id", "order", "seeder_name", "seeder_params",
                                                     "pipeline_index", "seconds_refine", "seconds_total",
                                                     "refine_status", "refine_iterations", *INFO}

@@ -9,7 +9,7 @@ import pandas as pd
 
 IDENT = {"row_id", "sweep", "scene_file", "seeder", "pipeline", "seed", "index", "status", "error",
          "deterministic", "job_id", "order", "seeder_name", "seeder_params", "pipeline_index",
-         "refine_status", "refine_iterations", "B_cached", "seeder_info", "cost_progress"}
+         "refine_status", "refine_iterations", "B_cached", "seeder_info", "cost_progress", "git_commit"}
 
 
 def group_columns(df: pd.DataFrame) -> list[str]:

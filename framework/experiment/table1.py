@@ -18,6 +18,7 @@ import numpy as np
 import pandas as pd
 
 from framework.errors import TripodError
+from framework.pipeline import plan, refine_trajectory
 from framework.problem import Problem
 from framework.registry import REFINERS, SEEDERS
 from framework.trajectory import Trajectory
@@ -108,13 +109,14 @@ def table1(problem: Problem, seeder: str = "decomposition", n: int = 12, seed: i
     routes: list[Route] = []
     rng = np.random.default_rng(seed)
     for k, sp in enumerate(sides.values()):
+        # seeded on the side's problem, refined on the unmodified one
         s = SEEDERS.make(seeder, **(seeder_params or {}))
-        res = s(sp, n // 2 + (n % 2 if k == 0 else 0), rng)
-        for t in res.trajectories:
-            r = ref(problem, t)
-            ev = problem.evaluate(r.trajectory, continuous=False)
-            routes.append(Route(side_of(r.trajectory, problem, obstacle), t, r.trajectory,
-                                problem.evaluate(t, continuous=False), ev))
+        res = plan(sp, s, [], n // 2 + (n % 2 if k == 0 else 0), rng, continuous=False)
+        for t in res.seeds.trajectories:
+            r = refine_trajectory(problem, t, [ref], continuous=False)
+            out = r.trajectories[0] if r.trajectories[0] is not None else t
+            routes.append(Route(side_of(out, problem, obstacle), t, out,
+                                problem.evaluate(t, continuous=False), problem.evaluate(out, continuous=False)))
     notes = []
     best: dict[str, Route] = {}
     for r in routes:

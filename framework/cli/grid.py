@@ -1,40 +1,15 @@
-"""The ``tripod`` command line. Bad input gets one clear line and a non-zero exit."""
+"""``tripod grid`` (build or load B) and ``tripod check`` (evaluate a trajectory CSV)."""
 
 from __future__ import annotations
 
 import argparse
 import json
-import math
-import os
-import sys
 from pathlib import Path
 
 import numpy as np
 
+from framework.cli import emit, jsonable
 from framework.errors import TripodError
-
-
-def _jsonable(obj):
-    if isinstance(obj, dict):
-        return {k: _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, (np.bool_, bool)):
-        return bool(obj)
-    if isinstance(obj, (np.integer,)):
-        return int(obj)
-    if isinstance(obj, (float, np.floating)):
-        f = float(obj)
-        return f if math.isfinite(f) else None
-    return obj
-
-
-def emit(result: dict, as_json: bool, lines: list[str] | None = None) -> None:
-    if as_json:
-        print(json.dumps(_jsonable(result)))
-    else:
-        for line in lines if lines is not None else [f"{k}: {v}" for k, v in result.items()]:
-            print(line)
 
 
 def cmd_grid(args) -> int:
@@ -47,10 +22,10 @@ def cmd_grid(args) -> int:
     if args.out:
         out = Path(args.out)
         out.parent.mkdir(parents=True, exist_ok=True)
-        meta = {k: v for k, v in st.items()}
+        meta = dict(st)
         meta["mechanism"] = prob.mechanism.params() | {"kind": prob.mechanism.kind}
         meta["lmin"], meta["lmax"] = prob.grid.lmin, prob.grid.lmax
-        np.savez_compressed(out, B=gr.B, meta=json.dumps(_jsonable(meta)))
+        np.savez_compressed(out, B=gr.B, meta=json.dumps(jsonable(meta)))
         st["out"] = str(out)
     lines = [
         f"scene {prob.name}: {prob.mechanism.describe()}",
@@ -75,19 +50,6 @@ def check_report(prob, traj) -> dict:
     return ev
 
 
-def cmd_check(args) -> int:
-    from framework.problem import load_problem
-    from framework.trajectory import read_csv
-
-    prob = load_problem(args.scene, L=args.L)
-    traj = read_csv(args.traj, prob.m, prob.grid)
-    if not prob.reachable:
-        raise TripodError(prob.unreachable_reason())
-    ev = check_report(prob, traj)
-    emit(ev, args.json, format_report(ev))
-    return 0
-
-
 def format_report(ev: dict) -> list[str]:
     return [
         f"Chebyshev length {ev['chebyshev_length']:.6g}, Euclidean length {ev['euclidean_length']:.6g}, "
@@ -101,10 +63,20 @@ def format_report(ev: dict) -> list[str]:
     ]
 
 
-def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="tripod", description="Time-optimal positioning trajectories of parallel robots.")
-    sub = p.add_subparsers(dest="command", required=True)
+def cmd_check(args) -> int:
+    from framework.problem import load_problem
+    from framework.trajectory import read_csv
 
+    prob = load_problem(args.scene, L=args.L)
+    traj = read_csv(args.traj, prob.m, prob.grid)
+    if not prob.reachable:
+        raise TripodError(prob.unreachable_reason())
+    ev = check_report(prob, traj)
+    emit(ev, args.json, format_report(ev))
+    return 0
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
     g = sub.add_parser("grid", help="build (or load) the constraint grid B of a scene")
     g.add_argument("scene")
     g.add_argument("--L", type=int, default=None, help="grid resolution (overrides the scene's grid.L)")
@@ -119,43 +91,3 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--L", type=int, default=None)
     c.add_argument("--json", action="store_true")
     c.set_defaults(func=cmd_check)
-
-    import importlib
-
-    # further commands live next to what they drive: run/plan/refine/figures/list, bench
-    for mod in ("framework.cli_more", "framework.bench"):
-        try:
-            module = importlib.import_module(mod)
-        except ModuleNotFoundError as e:
-            if e.name != mod:
-                raise
-            continue
-        module.add_commands(sub)
-    return p
-
-
-def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    try:
-        code = int(args.func(args) or 0)
-    except TripodError as e:
-        print(f"tripod: error: {e}", file=sys.stderr)
-        code = 2
-    except KeyboardInterrupt:
-        print("tripod: interrupted", file=sys.stderr)
-        code = 130
-    except BrokenPipeError:  # output piped into e.g. `head`, which stopped reading
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        code = 0
-    if "ompl" in sys.modules and os.environ.get("TRIPOD_KEEP_EXIT") != "1":
-        # nanobind prints leak warnings at interpreter exit once OMPL is loaded: users
-        # should not see them, so leave without the interpreter's teardown
-        sys.stdout.flush()
-        sys.stderr.flush()
-        os._exit(code)
-    return code
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,0 +1,7 @@
+"""``python -m framework.cli``."""
+
+import sys
+
+from framework.cli import main
+
+sys.exit(main())

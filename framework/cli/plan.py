@@ -1,0 +1,119 @@
+"""``tripod plan`` (seed, refine, evaluate one trajectory) and ``tripod refine`` (refine a
+trajectory CSV from anywhere); both through ``framework.plan`` and with ``seconds``."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from framework.cli import emit
+from framework.cli.grid import format_report
+from framework.errors import TripodError
+
+
+def _refine_specs(text: str | None) -> list[tuple[str, dict]]:
+    """``NAME[:k=v...][,NAME...]`` -> [(name, params)]."""
+    from framework.registry import parse_spec
+
+    if not text:
+        return []
+    return [parse_spec(part) for part in text.split(",") if part.strip()]
+
+
+def _make_refiners(text: str | None) -> list:
+    from framework.registry import REFINERS
+
+    return [REFINERS.make(name, **params) for name, params in _refine_specs(text)]
+
+
+def _write(prob, traj, out: str) -> tuple[Path, Path]:
+    from framework.problem import write_trajectory
+    from framework.trajectory import drive_schedule
+
+    path = Path(out)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    write_trajectory(prob, traj, path)
+    sched = path.with_name(path.stem + "_schedule.csv")
+    drive_schedule(traj.lengths, prob.vmax).to_csv(sched, index=False, float_format="%.10g")
+    return path, sched
+
+
+def _stage_lines(row: dict) -> list[str]:
+    out = []
+    for part in filter(None, str(row.get("refine_status", "")).split(";")):
+        name, _, status = part.partition("=")
+        out.append(f"{name}: {status} ({row.get(f'seconds_{name}', 0.0):.3f} s)")
+    return out
+
+
+def cmd_plan(args) -> int:
+    from framework.pipeline import plan, require_trajectory
+    from framework.problem import load_problem
+    from framework.registry import SEEDERS, parse_spec
+
+    name, params = parse_spec(args.seeder)
+    seeder = SEEDERS.make(name, **params)
+    refiners = _make_refiners(args.refine)
+    prob = load_problem(args.scene, L=args.L)
+    prob.require_reachable()
+    res = plan(prob, seeder, refiners, 1, args.seed)
+    out = require_trajectory(res, f"seeder '{name}'")
+    header = f"{name}: 1 trajectory in {res.seconds['seeding']:.3f} s (seed {args.seed})"
+    return _report(prob, out, res, args, header)
+
+
+def cmd_refine(args) -> int:
+    from framework.pipeline import refine_trajectory
+    from framework.problem import load_problem
+    from framework.trajectory import read_csv
+
+    refiners = _make_refiners(args.refine)
+    if not refiners:
+        raise TripodError("--refine: give at least one refiner, e.g. --refine discrete_local")
+    prob = load_problem(args.scene, L=args.L)
+    traj = read_csv(args.traj, prob.m, prob.grid)
+    if traj.m != prob.m:
+        raise TripodError(f"trajectory {args.traj}: {traj.m} drives, the scene has {prob.m}")
+    before = prob.evaluate(traj, continuous=False)
+    header = (f"input: objective {before['objective']:.6g}, Chebyshev {before['chebyshev_length']:.6g}, "
+              f"segment-safe {before['segment_safe']}")
+    res = refine_trajectory(prob, traj, refiners)
+    out = res.trajectories[0] if res.trajectories[0] is not None else traj
+    return _report(prob, out, res, args, header)
+
+
+def _report(prob, traj, res, args, header: str) -> int:
+    """Write the trajectory and its schedule; print what ``check`` prints, and the seconds."""
+    from framework.cli.grid import check_report
+
+    path, sched = _write(prob, traj, args.out)
+    ev = check_report(prob, traj)
+    ev["seconds"] = dict(res.seconds)
+    s = res.seconds
+    lines = [header, *_stage_lines(res.rows[0])] + format_report(ev)
+    lines += [f"seconds: seeding {s['seeding']:.3f}, refining {s['refining']:.3f}, wavefront {s['wavefront']:.3f}",
+              f"wrote {path} and {sched}"]
+    emit(ev, args.json, lines)
+    return 0
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("plan", help="one trajectory of a scene: seeder, then refiners")
+    p.add_argument("scene")
+    p.add_argument("--seeder", required=True, help="NAME[:key=value...], e.g. prm:time_limit=2")
+    p.add_argument("--refine", default=None, help="NAME[:key=value...][,NAME...], e.g. discrete_local,casadi")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--L", type=int, default=None, help="grid resolution (overrides the scene's grid.L)")
+    p.add_argument("--json", action="store_true",
+                   help="one JSON object: the keys of tripod check --json and 'seconds' (seeding, refining, wavefront)")
+    p.add_argument("--out", required=True, help="trajectory CSV; the drive schedule goes beside it (*_schedule.csv)")
+    p.set_defaults(func=cmd_plan)
+
+    f = sub.add_parser("refine", help="refine a trajectory CSV that came from anywhere")
+    f.add_argument("scene")
+    f.add_argument("traj")
+    f.add_argument("--refine", required=True, help="NAME[:key=value...][,NAME...]")
+    f.add_argument("--L", type=int, default=None)
+    f.add_argument("--json", action="store_true", help="as plan --json")
+    f.add_argument("--out", required=True)
+    f.set_defaults(func=cmd_refine)
