@@ -1,6 +1,6 @@
 # tripod run experiments/paper.yaml  ->  results/paper/
 # The paper's Table 1 and Figs. 2-6, 9, 10, and every seeder x refiner pipeline on the
-# default scene (SPEC section 6). The scenes' numbers are ours: the paper gives none.
+# default scene. The scenes' numbers are ours: the paper gives none.
 name: paper
 output: ../results/paper
 seeds: [0, 1]

@@ -1,5 +1,5 @@
 # tripod run experiments/peers.yaml  ->  results/peers/   (then: python experiments/peers_report.py results/peers)
-# Issue 6: our pipelines and OMPL's asymptotically optimal planners, measured in one run on
+# Our pipelines and OMPL's asymptotically optimal planners, measured in one run on
 # the same B, objective, safety check and bound. Peers plan for a wall-time budget (1, 5,
 # 30 s; one run = one fresh process, n = 1), so their rows are not deterministic. Every
 # seeder goes through every pipeline: the peers' "none" rows are OMPL as it comes, their

@@ -1,4 +1,4 @@
-"""Regenerate the peers report (issue 6) from a results folder of ``experiments/peers.yaml``.
+"""Regenerate the peers report from a results folder of ``experiments/peers.yaml``.
 
     python experiments/peers_report.py results/peers
 

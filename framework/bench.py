@@ -168,23 +168,9 @@ def _fmt(v, spec: str = ".3f") -> str:
     return "" if v is None else format(v, spec)
 
 
-def run_bench(scene: str = DEFAULT_SCENE, quick: bool = False, repeats: int | None = None,
-              methods: bool = True, log=print) -> tuple[list[dict], dict]:
-    reps = repeats or (3 if quick else 5)
-    build_Ls = (64, 128, 256) if quick else (64, 128, 256, 512)
-    bfs_Ls = (128, 256) if quick else (128, 256, 512)
-    rows: list[dict] = []
-    info: dict = {"load_before": os.getloadavg() if hasattr(os, "getloadavg") else None}
-    warm: list[float] = []
-
-    def child(L, what, r=reps):
-        log(f"  {what} L={L} ...")
-        res = _run_child(scene, L, r, what)
-        warm.append(res["warmup_s"])
-        return res
-
-    by_L: dict[int, dict] = {}
-    for L in build_Ls:
+def _build_rows(child, Ls, reps: int, by_L: dict) -> list[dict]:
+    rows = []
+    for L in Ls:
         row = {"stage": "B build (fused numba kernel)", "L": L}
         try:
             r = child(L, "build", reps if L < 512 else max(2, reps - 2))
@@ -197,7 +183,10 @@ def run_bench(scene: str = DEFAULT_SCENE, quick: bool = False, repeats: int | No
         except Exception as e:  # noqa: BLE001
             row["note"] = f"n/a: {e}"
         rows.append(row)
+    return rows
 
+
+def _faithful_rows(child, by_L: dict, info: dict) -> list[dict]:
     row_f = {"stage": "faithful Fig. 7 reference (plain Python)", "L": 24}
     row_p = {"stage": "B build, same cells", "L": 24}
     try:
@@ -219,9 +208,12 @@ def run_bench(scene: str = DEFAULT_SCENE, quick: bool = False, repeats: int | No
                      peak=r["rss_build_mib"], note=note)
     except Exception as e:  # noqa: BLE001
         row_f["note"] = f"n/a: {e}"
-    rows += [row_f, row_p]
+    return [row_f, row_p]
 
-    for L in bfs_Ls:
+
+def _bfs_rows(child, Ls, reps: int) -> list[dict]:
+    rows = []
+    for L in Ls:
         row = {"stage": "wavefront distance field + bound", "L": L}
         try:
             r = child(L, "bfs", reps if L < 512 else max(2, reps - 2))
@@ -232,6 +224,28 @@ def run_bench(scene: str = DEFAULT_SCENE, quick: bool = False, repeats: int | No
         except Exception as e:  # noqa: BLE001
             row["note"] = f"n/a: {e}"
         rows.append(row)
+    return rows
+
+
+def run_bench(scene: str = DEFAULT_SCENE, quick: bool = False, repeats: int | None = None,
+              methods: bool = True, log=print) -> tuple[list[dict], dict]:
+    reps = repeats or (3 if quick else 5)
+    build_Ls = (64, 128, 256) if quick else (64, 128, 256, 512)
+    bfs_Ls = (128, 256) if quick else (128, 256, 512)
+    rows: list[dict] = []
+    info: dict = {"load_before": os.getloadavg() if hasattr(os, "getloadavg") else None}
+    warm: list[float] = []
+
+    def child(L, what, r=reps):
+        log(f"  {what} L={L} ...")
+        res = _run_child(scene, L, r, what)
+        warm.append(res["warmup_s"])
+        return res
+
+    by_L: dict[int, dict] = {}
+    rows += _build_rows(child, build_Ls, reps, by_L)
+    rows += _faithful_rows(child, by_L, info)
+    rows += _bfs_rows(child, bfs_Ls, reps)
 
     if warm:
         rows.insert(0, {"stage": "warm-up: first compiled call in a fresh process", "L": 8,

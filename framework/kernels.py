@@ -440,7 +440,7 @@ def points_free(free, shape, strides, pts, tol):
 
 @njit(cache=True)
 def _segment_free(free, shape, strides, a, b, tol):
-    """SPEC section 3: every cell whose open voxel the segment a -> b passes through is allowed.
+    """docs/method.md, section "safety": every cell whose open voxel the segment a -> b passes through is allowed.
 
     Crossing parameters of half-integers within ``tol`` are merged, so a diagonal step does
     not turn into a detour through a neighbour cell.

@@ -2,7 +2,7 @@
 
 - ``unit_line``: the cells of a straight segment joined by 3^m - 1 neighbour steps;
 - ``connect``: a shortest unit-step path between two cells through a wavefront restricted
-  to a box around them, grown until it succeeds (the repair operator of SPEC section 4);
+  to a box around them, grown until it succeeds (the seeders' repair operator);
 - ``shortcut`` (greedy farthest-visible) and ``best_shortcut`` (exact DP on the objective):
   replace runs of points by segment-safe chords; neither ever lengthens a path, since the
   triangle inequality holds for S_inf and S_2;

@@ -1,4 +1,4 @@
-"""Point and segment safety against B (SPEC section 3), in index units.
+"""Point and segment safety against B (docs/method.md, section "safety"), in index units.
 
 A cell's voxel is the open unit cube around its grid point. A point is safe when the cell
 whose voxel holds it is allowed (on a face, every touching cell must be); a straight segment

@@ -1,4 +1,4 @@
-"""Continuous relaxation: a CasADi NLP solved with IPOPT, warm-started from a trajectory (SPEC s. 5).
+"""Continuous relaxation: a CasADi NLP solved with IPOPT, warm-started from a trajectory.
 
 Objective (eq. 3): ``sum_n t_n + alpha sum_n sqrt(||L_{n+1} - L_n||^2 + eps^2)`` with epigraph
 variables ``t_n >= +-(L_{n+1,j} - L_{n,j})`` for the Chebyshev term (handing ``max`` to IPOPT
@@ -15,7 +15,7 @@ signed distance transform of A on its pixel grid (eqs. 9-11).
 distance transform of B (index units, distances between cell centres): at ``0.5 sqrt(m)`` a
 point is outside every forbidden voxel.
 
-Two measured necessities (SPEC section 5): the constraints are also imposed at interior
+Two measured necessities: the constraints are also imposed at interior
 points of every segment (``interior`` per segment; for poses tied by
 ``IK(q) = L_n + s (L_{n+1} - L_n)``), and each step has a trust region (Chebyshev step
 ``<= trust * `` the warm start's step). With constraints at the points only, the solver jumps one
@@ -54,6 +54,17 @@ def _aspect_pose_near(problem: Problem, lengths: np.ndarray, prev: np.ndarray | 
     return cand[int(np.argmin(np.linalg.norm(cand - prev, axis=1)))]
 
 
+def _warm_poses(problem: Problem, L0: np.ndarray) -> np.ndarray:
+    """FK along the warm start, keeping one branch of the aspect (``(K+1, pose_dim)``)."""
+    poses0 = np.zeros((len(L0), problem.mechanism.pose_dim))
+    prev = None
+    for n in range(len(L0)):
+        p = _aspect_pose_near(problem, L0[n], prev)
+        poses0[n] = p if p is not None else prev
+        prev = poses0[n]
+    return poses0
+
+
 _FIELD_CACHE: dict = {}
 
 
@@ -66,10 +77,10 @@ class CasadiRefiner(Refiner):
         None keeps every point.
     interior: constraint points inside each segment (at ``s = i / (interior + 1)``).
     trust: Chebyshev step cap as a multiple of the warm start's step (at least ``min_step``
-        grid cells before multiplying); ~1.5 per SPEC section 5.
+        grid cells before multiplying); ~1.5 works (measured).
     margin: extra clearance. 3-RPR: a length added to R (None = R / 30: the continuous
         solution then keeps clearance >= R between the interpolant's pixels; R / 3 makes the
-        plain snap safe, as SPEC section 5 measured, but costs ~1.8 % in Chebyshev length,
+        plain snap safe, as measured, but costs ~1.8 % in Chebyshev length,
         more than repair + shortcut do). joint_space: index cells added to ``0.5 sqrt(m)``
         (None = 0; the continuous path then already stays out of every forbidden voxel).
     jacobian_margin: added to jmin in the aspect constraint (None = 0.1 jmin).
@@ -174,78 +185,17 @@ class CasadiRefiner(Refiner):
         import casadi as ca
 
         mech, grid = problem.mechanism, problem.grid
-        K = len(L0) - 1
-        m = grid.m
-        h = grid.h
-        S = [i / (self.interior + 1) for i in range(1, self.interior + 1)]
+        K, m, h = len(L0) - 1, grid.m, grid.h
         opti = ca.Opti()
         t = opti.variable(K)
         step0 = np.abs(np.diff(L0, axis=0)).max(axis=1)
         cap = self.trust * np.maximum(step0, self.min_step * h)
         opti.subject_to(opti.bounded(0, t, cap))
         opti.set_initial(t, step0)
-        Lfix0, LfixK = ca.DM(L0[0]), ca.DM(L0[-1])
         kind = "poses" if mech.has_fk and mech.has_symbolic else "lengths"
         info: dict = {"formulation": kind}
-
-        if mech.has_fk and mech.has_symbolic:
-            dim = mech.pose_dim
-            q = ca.SX.sym("q", dim)  # SX: the per-point kernels are expanded, only the interpolant stays MX
-            ik = ca.Function("ik", [q], [mech.ik_sym(q)])  # eq. 6
-            jac = ca.Function("aspect_jacobian", [q], [mech.aspect * mech.jacobian_sym(q)])  # eq. 7
-            R = problem.clearance
-            margin = R / 30 if self.margin is None else float(self.margin)
-            jmargin = 0.1 * mech.jmin if self.jacobian_margin is None else float(self.jacobian_margin)
-            need = R + margin
-            use_wp = problem.workpiece is not None and problem.workpiece.A.any() and R + margin > 0
-            if use_wp:
-                sdf, lo, hi = self._workpiece_field(problem, cap=2 * need + 0.02)
-            # warm start: FK along the path, keeping one branch of the aspect
-            poses0 = np.zeros((K + 1, dim))
-            prev = None
-            for n in range(K + 1):
-                p = _aspect_pose_near(problem, L0[n], prev)
-                poses0[n] = p if p is not None else prev
-                prev = poses0[n]
-            Q = opti.variable(dim, K - 1)
-            opti.set_initial(Q, poses0[1:-1].T)
-            Lin = ik.map(K - 1)(Q)
-            Lall = ca.horzcat(Lfix0, Lin, LfixK)
-            opti.subject_to(opti.bounded(mech.lmin, ca.vec(Lin), mech.lmax))
-            constrained = [Q]
-            dL = Lall[:, 1:] - Lall[:, :-1]
-            for s in S:
-                Qs = opti.variable(dim, K)
-                init = np.zeros((K, dim))
-                for n in range(K):
-                    p = _aspect_pose_near(problem, L0[n] + s * (L0[n + 1] - L0[n]), 0.5 * (poses0[n] + poses0[n + 1]))
-                    init[n] = p if p is not None else (1 - s) * poses0[n] + s * poses0[n + 1]
-                opti.set_initial(Qs, init.T)
-                opti.subject_to(ca.vec(ik.map(K)(Qs) - Lall[:, :-1] - s * dL) == 0)
-                constrained.append(Qs)
-            P = ca.horzcat(*constrained)
-            npts = P.shape[1]
-            for coord, lo_b, hi_b in mech.pose_bounds():  # e.g. the phi range
-                opti.subject_to(opti.bounded(lo_b, P[coord, :].T, hi_b))
-            opti.subject_to(jac.map(npts)(P).T >= mech.jmin + jmargin)
-            if use_wp:
-                xy = ca.fmin(ca.fmax(P[0:2, :], ca.DM(lo)), ca.DM(hi))
-                opti.subject_to(sdf.map(npts)(xy).T >= need)
-            info.update(margin=margin, jacobian_margin=jmargin, clearance_required=need)
-        else:
-            sdf = self._grid_field(problem)
-            margin = 0.0 if self.margin is None else float(self.margin)
-            need = 0.5 * math.sqrt(m) + margin
-            X = opti.variable(m, K - 1)
-            opti.set_initial(X, L0[1:-1].T)
-            opti.subject_to(opti.bounded(mech.lmin, ca.vec(X), mech.lmax))
-            Lall = ca.horzcat(Lfix0, X, LfixK)
-            dL = Lall[:, 1:] - Lall[:, :-1]
-            pts = [X] + [Lall[:, :-1] + s * dL for s in S]
-            P = (ca.horzcat(*pts) - grid.lmin) / h
-            opti.subject_to(sdf.map(P.shape[1])(P).T >= need)
-            info.update(margin=margin, clearance_required_cells=need)
-
+        model = self._pose_model if kind == "poses" else self._length_model
+        Lall, dL = model(opti, problem, L0, info)
         T = ca.repmat(t.T, m, 1)
         opti.subject_to(ca.vec(dL - T) <= 0)  # epigraph: t_n >= +-dL_{n,j}
         opti.subject_to(ca.vec(dL + T) >= 0)
@@ -271,6 +221,99 @@ class CasadiRefiner(Refiner):
         )
         info["lengths"] = Lsol
         return info
+
+    def _interior(self) -> list[float]:
+        return [i / (self.interior + 1) for i in range(1, self.interior + 1)]
+
+    def _pose_model(self, opti, problem: Problem, L0: np.ndarray, info: dict):
+        """Inner points as poses (lengths from the exact IK, eq. 6), with the aspect (eq. 7),
+        pose bounds and workpiece clearance imposed at them and inside every segment."""
+        import casadi as ca
+
+        mech, K = problem.mechanism, len(L0) - 1
+        dim = mech.pose_dim
+        q = ca.SX.sym("q", dim)  # SX: the per-point kernels are expanded, only the interpolant stays MX
+        ik = ca.Function("ik", [q], [mech.ik_sym(q)])  # eq. 6
+        jac = ca.Function("aspect_jacobian", [q], [mech.aspect * mech.jacobian_sym(q)])  # eq. 7
+        R = problem.clearance
+        margin = R / 30 if self.margin is None else float(self.margin)
+        jmargin = 0.1 * mech.jmin if self.jacobian_margin is None else float(self.jacobian_margin)
+        need = R + margin
+        use_wp = problem.workpiece is not None and problem.workpiece.A.any() and R + margin > 0
+        if use_wp:
+            sdf, lo, hi = self._workpiece_field(problem, cap=2 * need + 0.02)
+        poses0 = _warm_poses(problem, L0)
+        Q = opti.variable(dim, K - 1)
+        opti.set_initial(Q, poses0[1:-1].T)
+        Lin = ik.map(K - 1)(Q)
+        Lall = ca.horzcat(ca.DM(L0[0]), Lin, ca.DM(L0[-1]))
+        opti.subject_to(opti.bounded(mech.lmin, ca.vec(Lin), mech.lmax))
+        constrained = [Q]
+        dL = Lall[:, 1:] - Lall[:, :-1]
+        for s in self._interior():
+            Qs = opti.variable(dim, K)
+            init = np.zeros((K, dim))
+            for n in range(K):
+                p = _aspect_pose_near(problem, L0[n] + s * (L0[n + 1] - L0[n]), 0.5 * (poses0[n] + poses0[n + 1]))
+                init[n] = p if p is not None else (1 - s) * poses0[n] + s * poses0[n + 1]
+            opti.set_initial(Qs, init.T)
+            opti.subject_to(ca.vec(ik.map(K)(Qs) - Lall[:, :-1] - s * dL) == 0)
+            constrained.append(Qs)
+        P = ca.horzcat(*constrained)
+        npts = P.shape[1]
+        for coord, lo_b, hi_b in mech.pose_bounds():  # e.g. the phi range
+            opti.subject_to(opti.bounded(lo_b, P[coord, :].T, hi_b))
+        opti.subject_to(jac.map(npts)(P).T >= mech.jmin + jmargin)
+        if use_wp:
+            xy = ca.fmin(ca.fmax(P[0:2, :], ca.DM(lo)), ca.DM(hi))
+            opti.subject_to(sdf.map(npts)(xy).T >= need)
+        info.update(margin=margin, jacobian_margin=jmargin, clearance_required=need)
+        return Lall, dL
+
+    def _length_model(self, opti, problem: Problem, L0: np.ndarray, info: dict):
+        """Inner points as joint lengths, kept away from forbidden cells through a B-spline of
+        B's signed distance, at the points and inside every segment."""
+        import casadi as ca
+
+        mech, grid, K = problem.mechanism, problem.grid, len(L0) - 1
+        m = grid.m
+        sdf = self._grid_field(problem)
+        margin = 0.0 if self.margin is None else float(self.margin)
+        need = 0.5 * math.sqrt(m) + margin
+        X = opti.variable(m, K - 1)
+        opti.set_initial(X, L0[1:-1].T)
+        opti.subject_to(opti.bounded(mech.lmin, ca.vec(X), mech.lmax))
+        Lall = ca.horzcat(ca.DM(L0[0]), X, ca.DM(L0[-1]))
+        dL = Lall[:, 1:] - Lall[:, :-1]
+        pts = [X] + [Lall[:, :-1] + s * dL for s in self._interior()]
+        P = (ca.horzcat(*pts) - grid.lmin) / grid.h
+        opti.subject_to(sdf.map(P.shape[1])(P).T >= need)
+        info.update(margin=margin, clearance_required_cells=need)
+        return Lall, dL
+
+    def _snap(self, problem: Problem, Lsol: np.ndarray, info: dict) -> tuple[Trajectory | None, str]:
+        """The solution rounded to the grid, repaired where unsafe and shortcut: ``(trajectory,
+        how)``, or ``(None, why not)``."""
+        grid = problem.grid
+        snapped = np.clip(np.rint(grid.index(Lsol)), 0, grid.L).astype(np.int64)
+        snapped[0], snapped[-1] = problem.start, problem.goal
+        snap_t = problem.trajectory(snapped).dedupe()
+        info["snapped"] = problem.evaluate(snap_t, continuous=False)
+        out, how = snap_t, "snapped"
+        if not info["snapped"]["segment_safe"]:
+            fixed, counts = snap_to_grid(problem, grid.index(Lsol)) if self.repair else (None, {})
+            info["repair"] = counts
+            if fixed is None:
+                why = "repair off" if not self.repair else "repair found no detour"
+                return None, (f"solved, but the snapped solution has {info['snapped']['unsafe_segments']} "
+                              f"unsafe segment(s) ({why}); input returned unchanged")
+            out = problem.trajectory(fixed).dedupe()
+            how = f"snapped + repaired: {counts['repaired']} of {counts['segments']} segment(s) rerouted"
+        if self.shortcut:
+            cut = problem.trajectory(best_shortcut(problem, out.idx))
+            if len(cut) < len(out):
+                out, how = cut, how + f", shortcut to {len(cut)} points"
+        return out, how
 
     # --- refine ----------------------------------------------------------------------------
 
@@ -301,25 +344,10 @@ class CasadiRefiner(Refiner):
         info.update(sol)
         if Lsol is None or not sol["solver_success"]:
             return unchanged(Status.solver_failed, f"IPOPT did not solve ({sol['solver_status']}); input returned unchanged")
-        cont = Trajectory(Lsol)
-        info["continuous"] = problem.evaluate(cont)
-        snapped = np.clip(np.rint(grid.index(Lsol)), 0, grid.L).astype(np.int64)
-        snapped[0], snapped[-1] = problem.start, problem.goal
-        snap_t = problem.trajectory(snapped).dedupe()
-        info["snapped"] = problem.evaluate(snap_t, continuous=False)
-        out, how = snap_t, "snapped"
-        if not info["snapped"]["segment_safe"]:
-            fixed, counts = snap_to_grid(problem, grid.index(Lsol)) if self.repair else (None, {})
-            info["repair"] = counts
-            if fixed is None:
-                why = "repair off" if not self.repair else "repair found no detour"
-                return unchanged(Status.gave_up, f"solved, but the snapped solution has {info['snapped']['unsafe_segments']} "
-                                                 f"unsafe segment(s) ({why}); input returned unchanged")
-            out, how = problem.trajectory(fixed).dedupe(), f"snapped + repaired: {counts['repaired']} of {counts['segments']} segment(s) rerouted"
-        if self.shortcut:
-            cut = problem.trajectory(best_shortcut(problem, out.idx))
-            if len(cut) < len(out):
-                out, how = cut, how + f", shortcut to {len(cut)} points"
+        info["continuous"] = problem.evaluate(Trajectory(Lsol))
+        out, how = self._snap(problem, Lsol, info)
+        if out is None:
+            return unchanged(Status.gave_up, how)
         final = problem.evaluate(out, continuous=False)
         # the same solution snapped by a Chebyshev-optimal descent that follows it
         guided = guided_descent(problem, grid.index(Lsol))

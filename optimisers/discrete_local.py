@@ -104,7 +104,7 @@ class DiscreteLocalRefiner(Refiner):
     Parameters
     ----------
     mode: ``"safe"`` (default) also requires both new segments ``C_n -> C1 -> C_{n+2}`` to be
-        segment-safe (SPEC section 3); ``"faithful"`` is the published algorithm, which checks
+        segment-safe (docs/method.md, section "safety"); ``"faithful"`` is the published algorithm, which checks
         only the point ``C1`` against B (eq. 15). Faithful results are labelled
         (``info["mode"]``, status ``"faithful (point check only)"``) and their safety is
         measured and reported, never assumed.

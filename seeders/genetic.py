@@ -1,9 +1,9 @@
-"""Genetic algorithm over waypoint sequences (SPEC section 4, the paper's ref. [10]).
+"""Genetic algorithm over waypoint sequences (the paper's ref. [10]).
 
 An individual is a variable-length sequence of grid waypoints between C0 and CK; the
 trajectory joins C0, the waypoints and CK by straight segments. Selection is on the
 paper's objective F = S_inf + alpha S_2 (eq. 3) plus a penalty for every segment that is
-not segment-safe (SPEC section 3). Operators: one-point cut-and-splice crossover, and the
+not segment-safe (docs/method.md, section "safety"). Operators: one-point cut-and-splice crossover, and the
 mutations move, insert and delete a waypoint; a repair operator reconnects an unsafe
 segment through a wavefront search of B restricted to a box around it (then shortcut).
 """
@@ -165,6 +165,52 @@ class GeneticSeeder(Seeder):
             inner = inner[keep_i]
         return inner
 
+    # --- one generation, the end -----------------------------------------------------------
+
+    def _generation(self, problem: Problem, pop: list[np.ndarray], F: np.ndarray, bad: np.ndarray,
+                    rng: np.random.Generator, evaluate, local: int):
+        """Repair some unsafe individuals, then elitism and tournaments; the next population
+        with its ``(F, unsafe)`` and the number of repairs tried."""
+        P = self.population
+        # Lamarckian repair of some unsafe individuals
+        fixed = [int(i) for i in np.flatnonzero(bad > 0) if rng.random() < self.repair_rate]
+        for i in fixed:
+            path = repair(problem, full_path(problem, pop[i]), rng, limit=1, max_margin=local)
+            if path is not None:
+                pop[i] = self._clean(problem, path[1:-1], rng)
+        if fixed:
+            F[fixed], bad[fixed] = evaluate([pop[i] for i in fixed])
+        order = np.argsort(F, kind="stable")
+        nxt = [pop[i] for i in order[: self.elite]]
+        while len(nxt) < P:
+            t1 = rng.integers(P, size=self.tournament)
+            p1 = pop[int(t1[np.argmin(F[t1])])]
+            if rng.random() < self.crossover_rate:
+                t2 = rng.integers(P, size=self.tournament)
+                child = self._crossover(p1, pop[int(t2[np.argmin(F[t2])])], rng)
+            else:
+                child = p1
+            child = self._mutate(problem, child, rng)
+            nxt.append(self._clean(problem, child, rng))
+        F2, bad2 = evaluate(nxt)
+        return nxt, F2, bad2, len(fixed)
+
+    def _finish(self, problem: Problem, pool: Pool, pop: list[np.ndarray], F: np.ndarray, bad: np.ndarray,
+                n: int, rng: np.random.Generator) -> tuple[int, int]:
+        """The final population, best first, each made fully safe; then new individuals until
+        the pool holds ``n`` paths. Returns ``(final repairs, extra attempts)``."""
+        final = 0
+        for i in np.argsort(F, kind="stable"):
+            if len(pool) >= max(n, 1) * 2:
+                break
+            if bad[i]:
+                pool.add(repair(problem, full_path(problem, pop[i]), rng))
+                final += 1
+        extra = fill(pool, n, lambda: repair(problem, full_path(problem, self._random(problem, rng)), rng),
+                     attempts=20 * max(n, 1))
+        extra += fill(pool, n, lambda: descend(problem, rng), attempts=20 * max(n, 1))
+        return final, extra
+
     # --- the algorithm ----------------------------------------------------------------------
 
     def seed(self, problem: Problem, n: int, rng: np.random.Generator) -> SeedResult:
@@ -195,41 +241,9 @@ class GeneticSeeder(Seeder):
 
         F, bad = evaluate(pop)
         for _ in range(self.generations):
-            # Lamarckian repair of some unsafe individuals
-            fixed = [int(i) for i in np.flatnonzero(bad > 0) if rng.random() < self.repair_rate]
-            for i in fixed:
-                path = repair(problem, full_path(problem, pop[i]), rng, limit=1, max_margin=local)
-                if path is not None:
-                    pop[i] = self._clean(problem, path[1:-1], rng)
-            if fixed:
-                repairs += len(fixed)
-                F[fixed], bad[fixed] = evaluate([pop[i] for i in fixed])
-            order = np.argsort(F, kind="stable")
-            nxt = [pop[i] for i in order[: self.elite]]
-            while len(nxt) < P:
-                t1 = rng.integers(P, size=self.tournament)
-                p1 = pop[int(t1[np.argmin(F[t1])])]
-                if rng.random() < self.crossover_rate:
-                    t2 = rng.integers(P, size=self.tournament)
-                    child = self._crossover(p1, pop[int(t2[np.argmin(F[t2])])], rng)
-                else:
-                    child = p1
-                child = self._mutate(problem, child, rng)
-                nxt.append(self._clean(problem, child, rng))
-            pop = nxt
-            F, bad = evaluate(pop)
-
-        # the final population, best first, each made fully safe
-        final = 0
-        for i in np.argsort(F, kind="stable"):
-            if len(pool) >= max(n, 1) * 2:
-                break
-            if bad[i]:
-                pool.add(repair(problem, full_path(problem, pop[i]), rng))
-                final += 1
-        extra = fill(pool, n, lambda: repair(problem, full_path(problem, self._random(problem, rng)), rng),
-                     attempts=20 * max(n, 1))
-        extra += fill(pool, n, lambda: descend(problem, rng), attempts=20 * max(n, 1))
+            pop, F, bad, fixed = self._generation(problem, pop, F, bad, rng, evaluate, local)
+            repairs += fixed
+        final, extra = self._finish(problem, pool, pop, F, bad, n, rng)
         paths = pool.best(n)
         return SeedResult(
             to_trajectories(problem, paths),

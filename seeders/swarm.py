@@ -1,9 +1,9 @@
-"""Particle swarm optimisation over waypoint coordinates (SPEC section 4, ref. [10]).
+"""Particle swarm optimisation over waypoint coordinates (the paper's ref. [10]).
 
 A particle is ``K`` waypoints between C0 and CK, continuous in index space; it is snapped
 to the grid (rounded) before it is scored. The score is the paper's objective
 F = S_inf + alpha S_2 (eq. 3) of the snapped trajectory plus a penalty for every segment
-that is not segment-safe (SPEC section 3) and for every waypoint outside the goal's
+that is not segment-safe (docs/method.md, section "safety") and for every waypoint outside the goal's
 component. Velocities follow the standard inertia-weight update
 ``v <- w v + c1 r1 (pbest - x) + c2 r2 (lbest - x)`` with a ring (local-best) topology by
 default, which keeps the swarm diverse enough to yield several distinct trajectories.
@@ -141,6 +141,48 @@ class SwarmSeeder(Seeder):
         pick = np.minimum(pick, len(path) - 2)
         return path[pick]
 
+    def _memetic(self, problem: Problem, pbest: np.ndarray, pF: np.ndarray, pbad: np.ndarray,
+                 rng: np.random.Generator, score, local: int) -> int:
+        """Some unsafe personal bests are repaired and resampled to K points (in place);
+        returns the number of repairs tried."""
+        fix = [i for i in np.flatnonzero(pbad > 0) if rng.random() < self.repair_rate]
+        tried = len(fix)
+        if fix:
+            fixed = [repair(problem, full_path(problem, snap(problem, pbest[i])), rng, max_margin=local)
+                     for i in fix]
+            fix = [i for i, f in zip(fix, fixed, strict=True) if f is not None]
+            fixed = [f for f in fixed if f is not None]
+        if fix:
+            cand = np.stack([self._resample(f) for f in fixed]).astype(float)
+            cF, cbad = score(cand)
+            for j, i in enumerate(fix):
+                if cF[j] < pF[i]:
+                    pbest[i], pF[i], pbad[i] = cand[j], cF[j], cbad[j]
+        return tried
+
+    def _finish(self, problem: Problem, pool: Pool, pbest: np.ndarray, pF: np.ndarray, x: np.ndarray,
+                F: np.ndarray, n: int, rng: np.random.Generator) -> int:
+        """Repair personal bests, then final positions, then fresh particles, then descents,
+        until the pool holds ``n`` paths; returns the attempts."""
+        L = problem.grid.L
+        tries = 0
+        for xs in (pbest[np.argsort(pF, kind="stable")], x[np.argsort(F, kind="stable")]):
+            for xi in xs:
+                if len(pool) >= n:
+                    break
+                tries += 1
+                pool.add(repair(problem, full_path(problem, snap(problem, xi)), rng))
+
+        def fresh() -> np.ndarray:
+            a, b = np.array(problem.start, float), np.array(problem.goal, float)
+            t = (np.arange(1, self.waypoints + 1) / (self.waypoints + 1))[:, None]
+            xi = a + t * (b - a) + rng.normal(0.0, self.spread * L, size=(self.waypoints, problem.m))
+            return repair(problem, full_path(problem, snap(problem, xi)), rng)
+
+        tries += fill(pool, n, fresh, attempts=20 * max(n, 1))
+        tries += fill(pool, n, lambda: descend(problem, rng), attempts=20 * max(n, 1))
+        return tries
+
     def seed(self, problem: Problem, n: int, rng: np.random.Generator) -> SeedResult:
         """Run the swarm; archive every safe snapped particle met; return the best ``n``.
 
@@ -181,37 +223,8 @@ class SwarmSeeder(Seeder):
             F, bad = score(x)
             better = F < pF
             pbest[better], pF[better], pbad[better] = x[better], F[better], bad[better]
-            # memetic step: some unsafe personal bests are repaired and resampled to K points
-            fix = [i for i in np.flatnonzero(pbad > 0) if rng.random() < self.repair_rate]
-            if fix:
-                repairs += len(fix)
-                fixed = [repair(problem, full_path(problem, snap(problem, pbest[i])), rng, max_margin=local)
-                         for i in fix]
-                fix = [i for i, f in zip(fix, fixed, strict=True) if f is not None]
-                fixed = [f for f in fixed if f is not None]
-            if fix:
-                cand = np.stack([self._resample(f) for f in fixed]).astype(float)
-                cF, cbad = score(cand)
-                for j, i in enumerate(fix):
-                    if cF[j] < pF[i]:
-                        pbest[i], pF[i], pbad[i] = cand[j], cF[j], cbad[j]
-
-        tries = 0
-        for xs in (pbest[np.argsort(pF, kind="stable")], x[np.argsort(F, kind="stable")]):
-            for xi in xs:
-                if len(pool) >= n:
-                    break
-                tries += 1
-                pool.add(repair(problem, full_path(problem, snap(problem, xi)), rng))
-
-        def fresh() -> np.ndarray:
-            a, b = np.array(problem.start, float), np.array(problem.goal, float)
-            t = (np.arange(1, self.waypoints + 1) / (self.waypoints + 1))[:, None]
-            xi = a + t * (b - a) + rng.normal(0.0, self.spread * L, size=(self.waypoints, problem.m))
-            return repair(problem, full_path(problem, snap(problem, xi)), rng)
-
-        tries += fill(pool, n, fresh, attempts=20 * max(n, 1))
-        tries += fill(pool, n, lambda: descend(problem, rng), attempts=20 * max(n, 1))
+            repairs += self._memetic(problem, pbest, pF, pbad, rng, score, local)
+        tries = self._finish(problem, pool, pbest, pF, x, F, n, rng)
         paths = pool.best(n)
         return SeedResult(
             to_trajectories(problem, paths),

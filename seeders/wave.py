@@ -1,4 +1,4 @@
-"""The directed wave: wavefront from CK, random descent from C0 (SPEC section 4)."""
+"""The directed wave: wavefront from CK, random descent from C0."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Benchmark of the refiners on the default scene (issue 4): ``python tests/bench_refiners.py``.
+"""Benchmark of the refiners on the default scene: ``python tests/bench_refiners.py``.
 
 1. discrete_local: the vectorised candidate scan vs the plain loop (``refine_reference``) on
    the same wave paths, both modes; seconds and ratio (and that the outputs are identical).

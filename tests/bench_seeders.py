@@ -1,4 +1,4 @@
-"""Benchmark of the seeders on the default scene (issue 3): ``python tests/bench_seeders.py``.
+"""Benchmark of the seeders on the default scene: ``python tests/bench_seeders.py``.
 
 Per seeder and grid resolution: seconds for N = 10 trajectories, mean and best Chebyshev
 gap to the certified bound (``S_inf / (d h) - 1``), mean number of points, and whether

@@ -1,4 +1,4 @@
-"""Speed of B and of the wavefront (issue 2 targets). Deselected by default; run with
+"""Speed of B and of the wavefront (the performance goals). Deselected by default; run with
 
     pytest -m benchmark --benchmark-enable tests/test_bench_grid.py -s
 
@@ -52,7 +52,7 @@ def test_distance_field_256(benchmark, scene):
 
 
 def test_faithful_vs_production_ratio_L24(benchmark, scene):
-    """Both in one run; the per-cell ratio is printed (issue 2 goal: >= 1000x)."""
+    """Both in one run; the per-cell ratio is printed (goal: >= 1000x)."""
     mech, wp, R = scene
     grid = JointGrid(3, mech.lmin, mech.lmax, 24)
     t0 = time.perf_counter()

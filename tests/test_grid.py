@@ -74,7 +74,7 @@ def test_workpiece_reduces_allowed_cells_and_clearance_monotone():
 
 def test_default_scene_fraction(default_problem_32):
     st = default_problem_32.grid_result.stats()
-    assert 0.40 < st["allowed_fraction"] < 0.48  # SPEC: about 44 %
+    assert 0.40 < st["allowed_fraction"] < 0.48  # about 44 % (measured)
     assert st["poses_0"] + st["poses_1"] + st["poses_2plus"] == st["cells"]
 
 

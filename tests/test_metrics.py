@@ -1,4 +1,4 @@
-"""Metrics on hand-made trajectories (SPEC section 3)."""
+"""Metrics on hand-made trajectories (docs/method.md, section "kinematics")."""
 
 import math
 

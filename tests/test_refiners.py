@@ -1,4 +1,4 @@
-"""Tests of the refiners: discrete_local (paper Fig. 8) and the CasADi relaxation (SPEC s. 5)."""
+"""Tests of the refiners: discrete_local (paper Fig. 8) and the CasADi relaxation."""
 
 from __future__ import annotations
 
@@ -207,7 +207,7 @@ def test_casadi_solves_smooths_and_is_safe(scene, request):
 
 
 def test_casadi_does_not_jump_across_the_workpiece(tripod):
-    """SPEC section 5: with the trust region and the interior constraint points, the
+    """With the trust region and the interior constraint points, the
     continuous solution stays around the block (every dense sample keeps its clearance);
     without them it jumps straight across (the blocked straight line, below the bound)."""
     prob = tripod

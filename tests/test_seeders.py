@@ -1,4 +1,4 @@
-"""Seeders (issue 3, SPEC section 4): every trajectory starts at C0, ends at CK and is
+"""Seeders: every trajectory starts at C0, ends at CK and is
 point- and segment-safe by the core's checker; same seed -> same family; different seeds ->
 different families; an unreachable goal -> an empty result with its reason; the directed
 wave is Chebyshev-optimal (its length is the certified lower bound).

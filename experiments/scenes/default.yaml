@@ -1,4 +1,4 @@
-# The default scene of SPEC.md section 6. These parameters are ours, not the paper's:
+# The default scene. These parameters are ours, not the paper's:
 # the paper gives no numeric mechanism parameters.
 name: default
 mechanism: {kind: planar_3rpr, theta: 1.0, r: 0.4, lmin: 0.30, lmax: 1.30, jmin: 0.5, aspect: 1, phi_range: [0, 90]}

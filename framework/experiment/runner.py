@@ -94,23 +94,10 @@ def run_sweep(
             log(msg)
 
     problems = ProblemCache(say)
-    if kind == "dask":
-        stream = run_dask(todo, n_workers, sw.executor.address, sw.executor.processes)
-    elif kind == "processes" and n_workers > 1:
-        stream = run_processes(todo, problems, n_workers)
-    else:
-        stream = run_serial(todo, problems)
-
-    failed = 0
+    stream = _stream(kind, todo, problems, n_workers, sw)
     bar = holder["bar"] = _bar(total_rows, sum(j.n_rows for j in jobs if j.job_id in done), progress)
     try:
-        for out in stream:
-            store.write(out)
-            bad = sum(r["status"] != "ok" for r in out.rows)
-            failed += bad
-            if bar is not None:
-                bar.update(len(out.rows))
-                bar.set_postfix(failed=failed, refresh=False)
+        failed = _consume(stream, store, bar)
     finally:
         if bar is not None:
             bar.close()
@@ -119,6 +106,26 @@ def run_sweep(
     report.skipped, report.ran, report.failed_rows = skipped, len(todo), failed
     report.seconds = time.perf_counter() - t0
     return report
+
+
+def _stream(kind: str, todo: list[Job], problems: ProblemCache, n_workers: int, sw: Sweep):
+    if kind == "dask":
+        return run_dask(todo, n_workers, sw.executor.address, sw.executor.processes)
+    if kind == "processes" and n_workers > 1:
+        return run_processes(todo, problems, n_workers)
+    return run_serial(todo, problems)
+
+
+def _consume(stream, store: ResultStore, bar) -> int:
+    """Store each job's output as it arrives; returns the rows that are not ok."""
+    failed = 0
+    for out in stream:
+        store.write(out)
+        failed += sum(r["status"] != "ok" for r in out.rows)
+        if bar is not None:
+            bar.update(len(out.rows))
+            bar.set_postfix(failed=failed, refresh=False)
+    return failed
 
 
 def _bar(total: int, initial: int, enabled: bool):

@@ -1,4 +1,4 @@
-"""The peers report (issue 6): our pipelines against OMPL's optimal planners, from one sweep.
+"""The peers report: our pipelines against OMPL's optimal planners, from one sweep.
 
 ``python experiments/peers_report.py results/peers`` (or ``python -m framework.figures.peers``)
 reads ``results.parquet`` of ``experiments/peers.yaml`` and writes, beside it:
@@ -351,7 +351,7 @@ RATIO_TEXT = """## The ratio: time for our best pipeline to reach RRT*'s 30-s ga
 Per scene: RRT*'s objective gap after 30 s (median over its seeds, raw path), then, among our
 methods (any of our seeders x pipelines) that never failed and whose median gap is at most
 that, the one with the smallest median wall time; ratio = 30 s / that time (RRT*'s budget
-alone: its start-up is not counted, which favours RRT*). Goal of issue 6: >= 100x.
+alone: its start-up is not counted, which favours RRT*). Goal: >= 100x.
 
 """
 

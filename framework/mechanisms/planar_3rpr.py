@@ -100,7 +100,7 @@ class Planar3RPR(Mechanism):
         return np.hypot(d[..., 0], d[..., 1])
 
     def fk_all(self, lengths: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """All real FK solutions by the closed form of SPEC.md section 1 (up to 4).
+        """All real FK solutions by the closed form of docs/method.md, section "kinematics" (up to 4).
 
         q = (1/3) sum l_i^2 u_i; |m|^2 = S/6 +- sqrt(S^2/36 - |q|^2);
         cos phi = (theta^2 + r^2 - |m|^2) / (2 theta r); p = M q / |m|^2.
