@@ -174,6 +174,23 @@ def connect(
         r = 2 * r if max_margin is None else min(2 * r, max_margin)
 
 
+_WARM: list[bool] = []
+
+
+def warm_up() -> None:
+    """Load the compiled kernels of the path operations and of the safety tests once per
+    process, so that no seeder's or refiner's reported time holds numba's loading. The
+    kernels take flat arrays of fixed dtypes, so one small call covers every grid."""
+    if _WARM:
+        return
+    from types import SimpleNamespace
+
+    free = np.ones((3, 3), dtype=bool)
+    path = connect(SimpleNamespace(free=free), np.array([0, 0]), np.array([2, 1]), np.random.default_rng(0))
+    path_safety(free, path)
+    _WARM.append(True)
+
+
 def shortcut(free: np.ndarray, path: np.ndarray) -> np.ndarray:
     """Greedy farthest-visible simplification: from each kept point jump to the farthest
     later point joined to it by a safe segment (exact check, one batched call per point)."""

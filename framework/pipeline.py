@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from framework.errors import TripodError
+from framework.paths import warm_up
 from framework.problem import Problem
 from framework.trajectory import Trajectory
 
@@ -121,6 +122,7 @@ def plan(problem: Problem, seeder, refiners: Sequence = (), n: int = 1,
     seeder = _make("seeder", seeder)
     pipes = _pipelines(refiners)
     rng = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
+    warm_up()  # numba's kernel loading is in no reported time
     _ = problem.dist  # the wavefront is timed on its own, not inside the seeder
     res = seeder(problem, int(n), rng)
     trajs = list(res.trajectories)[: int(n)]
@@ -138,6 +140,7 @@ def plan(problem: Problem, seeder, refiners: Sequence = (), n: int = 1,
 def refine_trajectory(problem: Problem, trajectory: Trajectory, refiners: Sequence = (),
                       continuous: bool = True) -> PlanResult:
     """``plan`` without a seeder: refine and evaluate one given trajectory."""
+    warm_up()
     _ = problem.dist
     out = refine_all(problem, [trajectory], _pipelines(refiners), 1, continuous)
     out.seconds = {"seeding": 0.0, "refining": out.seconds["refining"], "wavefront": float(problem.dist_seconds)}

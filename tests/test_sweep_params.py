@@ -127,3 +127,15 @@ def test_provenance_in_sweep_json_and_rows(tmp_path):
         assert prov["versions"][k], k
     assert prov["host"] and prov["cpu"]
     assert (rep.table["git_commit"] == prov["git_commit"]).all()
+
+
+def test_scene_numbers_are_yaml_12(tmp_path):
+    from framework.scene import load_scene
+
+    text = Path(TWO_LINK).read_text()
+    assert "alpha: 0.001" in text
+    p = tmp_path / "scene.yaml"
+    text = text.replace("alpha: 0.001", "alpha: 1e-3")
+    p.write_text(text)
+    spec, _ = load_scene(p)
+    assert spec.alpha == 0.001
