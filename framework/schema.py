@@ -17,22 +17,34 @@ from framework.errors import TripodError, did_you_mean
 
 
 class Loader(yaml.SafeLoader):
-    """PyYAML's SafeLoader with YAML 1.2 floats: ``1e-3``, ``1E5``, ``.5`` and ``+2.0e+1`` are
-    numbers (YAML 1.1, PyYAML's default, needs a dot and a signed exponent: ``1.0e-3``)."""
+    """PyYAML's SafeLoader with YAML 1.2 numbers: ``1e-3``, ``1E5``, ``.5`` and ``+2.0e+1`` are
+    floats (YAML 1.1, PyYAML's default, needs a dot and a signed exponent: ``1.0e-3``), ``012``
+    is twelve and ``1:30`` a string."""
 
 
-Loader.yaml_implicit_resolvers = {k: list(v) for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()}
-for _first in list(Loader.yaml_implicit_resolvers):
-    Loader.yaml_implicit_resolvers[_first] = [
-        (tag, rx) for tag, rx in Loader.yaml_implicit_resolvers[_first] if tag != "tag:yaml.org,2002:float"
-    ]
+_NUMBER_TAGS = ("tag:yaml.org,2002:float", "tag:yaml.org,2002:int")
+Loader.yaml_implicit_resolvers = {
+    first: [(tag, rx) for tag, rx in resolvers if tag not in _NUMBER_TAGS]
+    for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
+}
+# YAML 1.2 core schema integers: decimal, 0o octal, 0x hex (no 1.1 sexagesimal 1:30, no 012 octal)
+Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:int", re.compile(r"^(?:[-+]?[0-9]+|0o[0-7]+|0x[0-9a-fA-F]+)$"), list("-+0123456789"))
 Loader.add_implicit_resolver(
     "tag:yaml.org,2002:float",
-    re.compile(r"""^(?:[-+]?(?:\.[0-9]+|[0-9][0-9_]*(?:\.[0-9_]*)?)(?:[eE][-+]?[0-9]+)?
+    re.compile(r"""^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?
                 |[-+]?\.(?:inf|Inf|INF)
                 |\.(?:nan|NaN|NAN))$""", re.X),
     list("-+0123456789."),
 )
+
+
+def _int(loader: yaml.SafeLoader, node: yaml.Node) -> int:
+    text = loader.construct_scalar(node)
+    return int(text, 0) if text[:2] in ("0o", "0x") else int(text, 10)
+
+
+Loader.add_constructor("tag:yaml.org,2002:int", _int)
 
 
 def yaml_load(text_or_stream: Any) -> Any:

@@ -37,6 +37,7 @@ def test_yaml_12_numbers():
     assert yaml_load("margin: 1e-3") == {"margin": 0.001}
     assert yaml_load("[1E5, .5, +2.0e+1, -1e3, 3, 1.0e-3]") == [1e5, 0.5, 20.0, -1000.0, 3, 0.001]
     assert isinstance(yaml_load("3"), int) and yaml_load("abc") == "abc"
+    assert yaml_load("[012, 0o17, 0x1f, 1:30]") == [12, 15, 31, "1:30"]  # no YAML 1.1 octal or base 60
     assert parse_scalar("1e-3") == 0.001 and parse_spec("casadi:margin=1e-3:repair=false") == (
         "casadi", {"margin": 0.001, "repair": False})
 
