@@ -38,8 +38,9 @@ from framework.paths import snap_to_grid
 from framework.problem import Problem
 from framework.safety import path_safety
 from framework.trajectory import Trajectory
-from seeders import _ompl
 from seeders.base import Seeder, SeedResult
+from seeders.ompl.jobs import child_seeds, run_jobs
+from seeders.ompl.space import Scene
 
 
 class OMPLPeerSeeder(Seeder):
@@ -67,13 +68,13 @@ class OMPLPeerSeeder(Seeder):
         self.progress_interval = float(progress_interval)
 
     def seed(self, problem: Problem, n: int, rng: np.random.Generator) -> SeedResult:
-        scene = _ompl.Scene.of(problem)
-        seeds = _ompl.child_seeds(rng, max(n, 0))
+        scene = Scene.of(problem)
+        seeds = child_seeds(rng, max(n, 0))
         jobs = [{"kind": "peer", "scene": scene, "seed": s, "planner": self.planner,
                  "time_limit": self.time_limit, "progress_interval": self.progress_interval}
                 for s in seeds]
         # a stuck child is killed well after its budget (start-up and setup take seconds)
-        results = _ompl.run_jobs(jobs, workers=self.workers, timeout=self.time_limit * 3 + 120)
+        results = run_jobs(jobs, workers=self.workers, timeout=self.time_limit * 3 + 120)
         trajs: list[Trajectory] = []
         progress: list[list[tuple[float, float]]] = []
         runs: list[dict] = []

@@ -20,9 +20,11 @@ import numpy as np
 
 from framework.paths import snap_to_grid
 from framework.problem import Problem
-from seeders import _ompl
 from seeders._common import Pool, shortfall_reason, to_trajectories
 from seeders.base import Seeder, SeedResult
+from seeders.ompl.jobs import child_seeds, run_jobs
+from seeders.ompl.roadmap import roadmap_paths
+from seeders.ompl.space import Scene
 
 
 class PRMSeeder(Seeder):
@@ -64,17 +66,17 @@ class PRMSeeder(Seeder):
         self.workers = workers
         self.deterministic = self.time_limit is None
 
-    def _job(self, scene: _ompl.Scene, seed: int) -> dict:
+    def _job(self, scene: Scene, seed: int) -> dict:
         return {"kind": "roadmap", "scene": scene, "seed": seed, "milestones": self.milestones,
                 "max_milestones": self.max_milestones, "chunk": self.chunk,
                 "max_nearest": self.max_nearest, "time_limit": self.time_limit}
 
     def seed(self, problem: Problem, n: int, rng: np.random.Generator) -> SeedResult:
-        scene = _ompl.Scene.of(problem)
+        scene = Scene.of(problem)
         k = 1 if self.mode == "alternatives" else max(n, 1)
-        seeds = _ompl.child_seeds(rng, k)
+        seeds = child_seeds(rng, k)
         workers = self.workers or min(k, 2)
-        results = _ompl.run_jobs([self._job(scene, s) for s in seeds], workers=workers)
+        results = run_jobs([self._job(scene, s) for s in seeds], workers=workers)
         pool = Pool(problem)
         attempts = failures = 0
         runs, errors = [], []
@@ -91,8 +93,8 @@ class PRMSeeder(Seeder):
             if not res["connected"]:
                 continue
             target = len(pool) + (n - len(pool) if self.mode == "alternatives" else 1)
-            routes = _ompl.roadmap_paths(res["V"], res["E"], res["start"], res["goal"],
-                                         problem.grid.h, problem.alpha, per_roadmap, self.penalty)
+            routes = roadmap_paths(res["V"], res["E"], res["start"], res["goal"],
+                                   problem.grid.h, problem.alpha, per_roadmap, self.penalty)
             for pts in routes:
                 if len(pool) >= min(target, n):
                     break

@@ -14,7 +14,8 @@ from framework.paths import segment_cells, snap_to_grid
 from framework.problem import load_problem
 from framework.registry import SEEDERS
 from framework.safety import segments_safe
-from seeders import _ompl
+from seeders.ompl.jobs import run_jobs
+from seeders.ompl.space import Scene
 
 PEERS = ["ompl_rrtstar", "ompl_bitstar", "ompl_aorrtc", "ompl_prmstar"]
 
@@ -118,12 +119,12 @@ def test_motion_validator_rejects_corner_clip():
     free = np.ones((6, 6), bool)
     free[2, 2] = False  # voxel (1.5, 2.5)^2
     prob = SimpleNamespace(free=free, start=(0, 3), goal=(3, 0), grid=JointGrid(2, 0.0, 5.0, 5), alpha=0.001)
-    scene = _ompl.Scene.of(prob)
+    scene = Scene.of(prob)
     clip = ((0.0, 3.0), (3.2, 0.0))   # cuts a sliver off the corner (1.5, 1.5)
     touch = ((0.0, 3.0), (3.0, 0.0))  # meets the voxel only at its corner point: safe
     segs = [clip, touch, ((0, 3), (0, 0)), ((1, 1), (3, 3))]
     pts = [(2, 2), (1.5, 1.5), (1.4, 1.4), (2.5, 1.0)]
-    exact, discrete = _ompl.run_jobs([
+    exact, discrete = run_jobs([
         {"kind": "motions", "scene": scene, "seed": 1, "segments": segs, "points": pts},
         # OMPL's own sampling validator at h/2 (resolution = a fraction of the extent)
         {"kind": "motions", "scene": scene, "seed": 1, "segments": segs, "points": pts,
