@@ -20,6 +20,8 @@ import time
 from datetime import UTC, datetime
 from pathlib import Path
 
+from framework import isolation
+
 DEFAULT_SCENE = "experiments/scenes/default.yaml"
 
 #: goals from issues 2 and 6
@@ -87,7 +89,7 @@ def _child(scene: str, L: int, repeats: int, what: str) -> dict:
 def _run_child(scene: str, L: int, repeats: int, what: str, timeout: float = 1800.0) -> dict:
     cmd = [sys.executable, "-m", "framework.bench", "--child", what, "--scene", scene,
            "--L", str(L), "--repeats", str(repeats)]
-    p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+    p = isolation.run(cmd, timeout=timeout)  # the child's group is stopped on any exit
     lines = [ln for ln in p.stdout.splitlines() if ln.startswith("{")]
     if p.returncode != 0 or not lines:
         tail = (p.stderr.strip().splitlines() or ["no output"])[-1]

@@ -4,11 +4,15 @@ Each yields one ``JobOutput`` per job as the jobs finish (in any order). A job t
 hangs or runs past the time limit gives failed rows; the sweep goes on.
 
 - ``serial``: in this process, one job after another; the time limit is a ``SIGALRM`` (it
-  interrupts Python code, not a C call that never returns).
+  interrupts Python code, not a C call that never returns). Child processes a job started
+  (the OMPL planning jobs) are stopped when the alarm's exception unwinds the job.
 - ``processes``: each job in its own child process, forked from a clean fork server (this
   process may already run OpenMP threads, e.g. numba's, and GNU OpenMP does not survive a
   fork); the child gets the problem built here (B is built once per scene) and a
-  process-global RNG such as OMPL's is per job. A child that passes the time limit is killed.
+  process-global RNG such as OMPL's is per job. Each child leads its own process group
+  (``framework.isolation``); a child that passes the time limit is stopped with its group
+  (SIGTERM, so it stops its own children, then SIGKILL), and so are all children when this
+  process gets SIGTERM or the sweep ends early.
   Seeders and refiners registered at run time (``SEEDERS.register``) are passed on to the
   children (a class goes by reference, so its module must be importable).
 - ``dask``: ``Client(address)``, or a ``LocalCluster`` when no address is given; each job is
@@ -28,6 +32,7 @@ import traceback
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 
+from framework import isolation
 from framework.experiment.jobs import Job, JobOutput, JobTimeout, execute_job, failed_rows
 from framework.problem import Problem
 
@@ -46,6 +51,9 @@ def _alarm(seconds: float):
         return
 
     def handler(signum, frame):
+        if isolation.spawning():  # a child is being started: raise once it is registered
+            signal.setitimer(signal.ITIMER_REAL, 0.01)
+            return
         raise JobTimeout()
 
     old = signal.signal(signal.SIGALRM, handler)
@@ -99,6 +107,7 @@ def _adopt(entries: dict) -> None:
 
 
 def _child(job: Job, problem: Problem | None, conn, entries: dict | None = None) -> None:
+    isolation.own_group()  # the parent stops this child and whatever it starts as one group
     try:
         _adopt(entries or {})
         out = run_guarded(job, problem)
@@ -141,7 +150,9 @@ def run_processes(jobs: list[Job], problem_for: ProblemFor, workers: int) -> Ite
                 r, w = ctx.Pipe(duplex=False)
                 proc = ctx.Process(target=_child, args=(job, prob, w, entries), daemon=True)
                 # the problem is pickled to the child: its B and wavefront come with it
-                proc.start()
+                with isolation.starting():
+                    proc.start()
+                    isolation.adopt(proc.pid, _joiner(proc))
                 w.close()
                 running[r] = (job, proc, time.monotonic())
             if not running:
@@ -158,21 +169,31 @@ def run_processes(jobs: list[Job], problem_for: ProblemFor, workers: int) -> Ite
                         job, "error", f"worker process died (exit code {code}) before finishing"))
                 r.close()
                 proc.join(5.0)
+                isolation.stop(proc.pid)
                 yield out
             now = time.monotonic()
             for r, (job, proc, t0) in list(running.items()):
                 # the child's alarm normally fires first; this catches a hang inside C code
                 if now - t0 > job.time_limit + 2.0:
-                    proc.kill()
-                    proc.join(5.0)
+                    isolation.stop(proc.pid)
                     r.close()
                     del running[r]
                     yield JobOutput(job.job_id, failed_rows(job, "timeout", _timeout_message(job), now - t0))
     finally:
         for r, (_job, proc, _) in running.items():
-            proc.kill()
-            proc.join(1.0)
+            isolation.stop(proc.pid)
             r.close()
+
+
+def _joiner(proc):
+    """``wait(timeout) -> ended?`` for a multiprocessing child (not this process's own child
+    under the fork server, so ``os.waitpid`` cannot wait for it)."""
+
+    def wait(timeout: float | None) -> bool:
+        proc.join(timeout)
+        return proc.exitcode is not None
+
+    return wait
 
 
 # --- dask ----------------------------------------------------------------------------------
