@@ -1,4 +1,5 @@
-"""Continuous relaxation: a CasADi NLP solved with IPOPT, warm-started from a trajectory (SPEC s. 5).
+"""Continuous relaxation: a CasADi NLP solved with IPOPT, warm-started from a trajectory
+(docs/method.md#the-continuous-relaxation).
 
 Objective (eq. 3): ``sum_n t_n + alpha sum_n sqrt(||L_{n+1} - L_n||^2 + eps^2)`` with epigraph
 variables ``t_n >= +-(L_{n+1,j} - L_{n,j})`` for the Chebyshev term (handing ``max`` to IPOPT
@@ -15,7 +16,7 @@ signed distance transform of A on its pixel grid (eqs. 9-11).
 distance transform of B (index units, distances between cell centres): at ``0.5 sqrt(m)`` a
 point is outside every forbidden voxel.
 
-Two measured necessities (SPEC section 5): the constraints are also imposed at interior
+Two measured necessities (docs/method.md#the-continuous-relaxation): the constraints are also imposed at interior
 points of every segment (``interior`` per segment; for poses tied by
 ``IK(q) = L_n + s (L_{n+1} - L_n)``), and each step has a trust region (Chebyshev step
 ``<= trust * `` the warm start's step). With constraints at the points only, the solver jumps one
@@ -65,10 +66,10 @@ class CasadiRefiner(Refiner):
         None keeps every point.
     interior: constraint points inside each segment (at ``s = i / (interior + 1)``).
     trust: Chebyshev step cap as a multiple of the warm start's step (at least ``min_step``
-        grid cells before multiplying); ~1.5 per SPEC section 5.
+        grid cells before multiplying); ~1.5 as measured (docs/method.md#the-continuous-relaxation).
     margin: extra clearance. 3-RPR: a length added to R (None = R / 30: the continuous
         solution then keeps clearance >= R between the interpolant's pixels; R / 3 makes the
-        plain snap safe, as SPEC section 5 measured, but costs ~1.8 % in Chebyshev length,
+        plain snap safe, as measured (docs/method.md#the-continuous-relaxation), but costs ~1.8 % in Chebyshev length,
         more than repair + shortcut do). joint_space: index cells added to ``0.5 sqrt(m)``
         (None = 0; the continuous path then already stays out of every forbidden voxel).
     jacobian_margin: added to jmin in the aspect constraint (None = 0.1 jmin).

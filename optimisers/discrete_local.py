@@ -1,5 +1,8 @@
 """The paper's discrete local optimiser (Fig. 8, eqs. 12-16), vectorised over candidate boxes.
 
+The algorithm, its modes and why the vectorised scan equals the published loop:
+docs/method.md#the-discrete-local-optimiser.
+
 At step ``n`` of a pass, the inner point ``C_{n+1}`` of the section ``C_n -> C_{n+1} ->
 C_{n+2}`` may move to any allowed grid point ``C1`` of the index box
 ``[min(C_n, C_{n+1}, C_{n+2}), max(...)]`` (eq. 14, fixed at the start of the step). With the
@@ -100,7 +103,7 @@ class DiscreteLocalRefiner(Refiner):
     Parameters
     ----------
     mode: ``"safe"`` (default) also requires both new segments ``C_n -> C1 -> C_{n+2}`` to be
-        segment-safe (SPEC section 3); ``"faithful"`` is the published algorithm, which checks
+        segment-safe (docs/method.md#safety); ``"faithful"`` is the published algorithm, which checks
         only the point ``C1`` against B (eq. 15). Faithful results are labelled
         (``info["mode"]``, status ``"faithful (point check only)"``) and their safety is
         measured and reported, never assumed.

@@ -1,4 +1,4 @@
-"""Decomposition of linear and angular coordinates (SPEC section 4, the paper's ref. [10]).
+"""Decomposition of linear and angular coordinates (docs/method.md#seeders, the paper's ref. [10]).
 
 The motion from the start pose to the goal pose is split into linear phases (x, y move on
 a straight line at fixed phi) and angular phases (phi turns at fixed x, y), in random

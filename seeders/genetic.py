@@ -1,9 +1,9 @@
-"""Genetic algorithm over waypoint sequences (SPEC section 4, the paper's ref. [10]).
+"""Genetic algorithm over waypoint sequences (docs/method.md#seeders, the paper's ref. [10]).
 
 An individual is a variable-length sequence of grid waypoints between C0 and CK; the
 trajectory joins C0, the waypoints and CK by straight segments. Selection is on the
 paper's objective F = S_inf + alpha S_2 (eq. 3) plus a penalty for every segment that is
-not segment-safe (SPEC section 3). Operators: one-point cut-and-splice crossover, and the
+not segment-safe (docs/method.md#safety). Operators: one-point cut-and-splice crossover, and the
 mutations move, insert and delete a waypoint; a repair operator reconnects an unsafe
 segment through a wavefront search of B restricted to a box around it (then shortcut).
 """

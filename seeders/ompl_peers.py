@@ -1,4 +1,4 @@
-"""OMPL's asymptotically optimal planners as peers of our pipelines (issue 6).
+"""OMPL's asymptotically optimal planners as peers of our pipelines (docs/method.md#seeders).
 
 ``ompl_rrtstar``, ``ompl_bitstar``, ``ompl_aorrtc`` and ``ompl_prmstar`` plan on the same B
 as every other seeder, with the same objective (F = S_inf + alpha S_2 as a Python

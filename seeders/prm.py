@@ -1,4 +1,4 @@
-"""Probabilistic roadmap seeder: OMPL's PRM in the joint-space box (SPEC section 4).
+"""Probabilistic roadmap seeder: OMPL's PRM in the joint-space box (docs/method.md#seeders).
 
 The roadmap is OMPL's ``og.PRM`` over ``[0, L]^m`` in index units: states are valid when
 point-safe in B, motions are validated exactly against B's cells (a Python

@@ -1,9 +1,9 @@
-"""Particle swarm optimisation over waypoint coordinates (SPEC section 4, ref. [10]).
+"""Particle swarm optimisation over waypoint coordinates (docs/method.md#seeders, ref. [10]).
 
 A particle is ``K`` waypoints between C0 and CK, continuous in index space; it is snapped
 to the grid (rounded) before it is scored. The score is the paper's objective
 F = S_inf + alpha S_2 (eq. 3) of the snapped trajectory plus a penalty for every segment
-that is not segment-safe (SPEC section 3) and for every waypoint outside the goal's
+that is not segment-safe (docs/method.md#safety) and for every waypoint outside the goal's
 component. Velocities follow the standard inertia-weight update
 ``v <- w v + c1 r1 (pbest - x) + c2 r2 (lbest - x)`` with a ring (local-best) topology by
 default, which keeps the swarm diverse enough to yield several distinct trajectories.

@@ -1,4 +1,5 @@
-"""The directed wave: wavefront from CK, random descent from C0 (SPEC section 4)."""
+"""The directed wave: wavefront from CK, random descent from C0 (docs/method.md#seeders,
+docs/method.md#the-lower-bound)."""
 
 from __future__ import annotations
 
