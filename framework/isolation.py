@@ -170,11 +170,6 @@ def stop_all(grace: float = GRACE) -> None:
         stop(g, grace=0.0)
 
 
-def forget(child: subprocess.Popen | Group | int) -> None:
-    """The child has ended by itself: drop it from the live set (its group gets a SIGKILL)."""
-    stop(child, grace=0.0)
-
-
 def run(cmd: list[str], timeout: float | None = None, **popen_kwargs) -> subprocess.CompletedProcess:
     """``subprocess.run(cmd, capture_output=True, text=True, timeout=...)`` whose timeout, or any
     exception, stops the whole group (raises ``subprocess.TimeoutExpired`` on timeout)."""
