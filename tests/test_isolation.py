@@ -13,6 +13,7 @@ import signal
 import subprocess
 import sys
 import textwrap
+import threading
 import time
 import uuid
 from pathlib import Path
@@ -136,10 +137,44 @@ def test_alarm_inside_run_jobs_leaves_no_ompl_child(mark):
                               alpha=0.001))
     job = {"kind": "peer", "scene": Scene.of(prob), "seed": 1, "planner": "RRTstar",
            "time_limit": 60.0}
-    with pytest.raises(JobTimeout):
-        with _alarm(3.0):  # the serial executor's job timeout
-            run_jobs([job])
+    seen: list[int] = []
+    stop = threading.Event()
+
+    def watch() -> None:  # the planning child was really running when the alarm came
+        while not stop.is_set():
+            seen.extend(_marked(mark, "_child_main"))
+            time.sleep(0.05)
+
+    watcher = threading.Thread(target=watch)
+    watcher.start()
+    try:
+        with pytest.raises(JobTimeout):
+            with _alarm(3.0):  # the serial executor's job timeout
+                run_jobs([job])
+    finally:
+        stop.set()
+        watcher.join()
+    assert seen, "no OMPL child was started"
     assert _gone(mark) == [] and isolation.live() == []
+
+
+def test_child_dies_with_a_killed_parent(mark):
+    # kill -9 of the parent runs no handler: the kernel's parent-death signal ends the child
+    child = ("import os, sys, time; from framework import isolation; "
+             "isolation.die_with_parent(os.getppid()); time.sleep(120)")
+    parent = ("import subprocess, sys, time; "
+              f"subprocess.Popen([sys.executable, '-c', {child!r}]); time.sleep(120)")
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
+    proc = isolation.spawn([sys.executable, "-c", parent], env=env)
+    try:
+        _wait_for(lambda: len(_marked(mark, "die_with_parent")) == 2, 30, "parent and child")
+        time.sleep(0.5)  # the child has called prctl
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(10)
+        if sys.platform.startswith("linux"):
+            assert _gone(mark) == []
+    finally:
+        isolation.stop(proc, grace=0.0)
 
 
 # --- tripod run, killed or timed out during an OMPL job ---------------------------------------
