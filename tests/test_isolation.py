@@ -17,6 +17,7 @@ import threading
 import time
 import uuid
 from pathlib import Path
+from types import SimpleNamespace
 
 import pandas as pd
 import pytest
@@ -129,12 +130,13 @@ def test_alarm_inside_run_jobs_leaves_no_ompl_child(mark):
     import numpy as np
 
     from framework.grid import JointGrid
+    from framework.objective import PaperObjective
     from seeders.ompl.jobs import run_jobs
     from seeders.ompl.space import Scene
 
     free = np.ones((9, 9), bool)
-    prob = type("P", (), dict(free=free, start=(0, 0), goal=(8, 8), grid=JointGrid(2, 0.0, 8.0, 8),
-                              alpha=0.001))
+    prob = SimpleNamespace(free=free, start=(0, 0), goal=(8, 8), grid=JointGrid(2, 0.0, 8.0, 8),
+                           objective=PaperObjective(0.001))
     job = {"kind": "peer", "scene": Scene.of(prob), "seed": 1, "planner": "RRTstar",
            "time_limit": 60.0}
     seen: list[int] = []

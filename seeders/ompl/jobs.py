@@ -189,7 +189,7 @@ def _peer_job(job: dict) -> dict:
                                                        interval, progress)
     exact = bool(pdef.hasExactSolution()) if name != "PRMstar" else pts is not None
     return {"points": pts, "exact": exact, "status": status, "cost_progress": progress.samples,
-            "cost": objective_np(pts, scene.h, scene.alpha) if pts is not None else math.inf,
+            "cost": objective_np(pts, scene.h, scene.objective) if pts is not None else math.inf,
             "iterations": iterations, "motion_checks": mv.calls, "motions_rejected": mv.rejected,
             "setup_seconds": setup_s, "solve_seconds": solve_s, "seconds": time.monotonic() - t0}
 
@@ -203,10 +203,10 @@ def _solve_prmstar(planner, si, scene: Scene, T: float, interval: float, progres
 
     def roadmap_best() -> tuple[float, np.ndarray | None]:
         V, E, s, g = planner_graph(planner, si, scene.m)
-        p = shortest_path(len(V), E, edge_weights(V, E, scene.h, scene.alpha), s, g)
+        p = shortest_path(len(V), E, edge_weights(V, E, scene.h, scene.objective), s, g)
         if p is None:
             return math.inf, None
-        return objective_np(V[p], scene.h, scene.alpha), V[p]
+        return objective_np(V[p], scene.h, scene.objective), V[p]
 
     def stop() -> bool:
         t = progress.elapsed()
@@ -257,7 +257,7 @@ def _solve_tree(planner, pdef, obj, scene: Scene, name: str, T: float, interval:
     if pdef.hasSolution():
         path = pdef.getSolutionPath()
         pts = np.array([state_array(s, scene.m) for s in path.getStates()])
-        progress.record(solve_s, objective_np(pts, scene.h, scene.alpha))
+        progress.record(solve_s, objective_np(pts, scene.h, scene.objective))
     iterations = int(planner.numIterations()) if hasattr(planner, "numIterations") else None
     return pts, status, iterations, solve_s
 

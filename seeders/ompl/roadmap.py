@@ -2,7 +2,7 @@
 
 - ``planner_graph``: a roadmap planner's vertices and undirected edges, read through OMPL's
   ``PlannerData``.
-- ``edge_weights``: the paper's objective (eq. 3) of each straight edge, in length units.
+- ``edge_weights``: the problem's objective (eq. 3 by default) of each straight edge.
 - ``shortest_path``: Dijkstra from the start to the goal vertex.
 - ``roadmap_paths``: the shortest path, then alternatives by the penalty method.
 - ``connected``: whether the start and goal vertices are in one component.
@@ -11,6 +11,8 @@
 from __future__ import annotations
 
 import numpy as np
+
+from framework.objective import Objective
 
 
 def planner_graph(planner, si, m: int) -> tuple[np.ndarray, np.ndarray, int, int]:
@@ -38,9 +40,9 @@ def planner_graph(planner, si, m: int) -> tuple[np.ndarray, np.ndarray, int, int
 # --- roadmap queries (numpy / scipy, parent or child) ----------------------------------------
 
 
-def edge_weights(V: np.ndarray, E: np.ndarray, h: float, alpha: float) -> np.ndarray:
-    d = np.abs(V[E[:, 0]] - V[E[:, 1]]) * h
-    return d.max(axis=1) + alpha * np.sqrt((d**2).sum(axis=1))
+def edge_weights(V: np.ndarray, E: np.ndarray, h: float, objective: Objective) -> np.ndarray:
+    """The objective's cost of each roadmap edge (vertices in index units)."""
+    return objective.segment_costs((V[E[:, 1]] - V[E[:, 0]]) * h)
 
 
 def shortest_path(n: int, E: np.ndarray, w: np.ndarray, s: int, g: int) -> list[int] | None:
@@ -62,12 +64,12 @@ def shortest_path(n: int, E: np.ndarray, w: np.ndarray, s: int, g: int) -> list[
     return out[::-1]
 
 
-def roadmap_paths(V: np.ndarray, E: np.ndarray, s: int, g: int, h: float, alpha: float, k: int,
-                  penalty: float = 0.25) -> list[np.ndarray]:
+def roadmap_paths(V: np.ndarray, E: np.ndarray, s: int, g: int, h: float, objective: Objective,
+                  k: int, penalty: float = 0.25) -> list[np.ndarray]:
     """Up to ``k`` roadmap paths ``s -> g``: the shortest, then alternatives found by raising
     the weight of every edge already used by ``1 + penalty`` per use (the penalty method).
     Paths are returned as point arrays in index units; they may repeat."""
-    w = edge_weights(V, E, h, alpha)
+    w = edge_weights(V, E, h, objective)
     key = {(int(a), int(b)): i for i, (a, b) in enumerate(E)}
     out = []
     for _ in range(k):

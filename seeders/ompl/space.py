@@ -1,6 +1,7 @@
 """The planning space OMPL sees: B's joint-space box in index units (docs/method.md#the-grid-b).
 
-- ``Scene``: what a planning child needs of a Problem (B packed to bits, endpoints, L, h, alpha).
+- ``Scene``: what a planning child needs of a Problem (B packed to bits, endpoints, L, h, the
+  objective).
 - ``make_space_information``: an ``ob.RealVectorStateSpace(m)`` with bounds ``[0, L]`` per
   drive, so a state's coordinates are fractional grid indices and B's voxels are the open unit
   cubes around integer points; a validity checker and the exact motion validator.
@@ -10,7 +11,7 @@
   against B's cells with ``framework.safety.segments_safe``. OMPL's discrete checker samples
   at a resolution that is a fraction of the space's extent and, even at h/2, lets a segment
   clip a forbidden cell's corner.
-- ``make_objective``: F = S_inf + alpha S_2 (paper eq. 3) in length units as an
+- ``make_objective``: the problem's ``Objective`` (eq. 3 by default) in its units as an
   ``ob.OptimizationObjective``, with the straight-line cost as ``motionCostHeuristic``
   (admissible: the straight segment is the cheapest path between two points for any norm).
 - ``set_endpoints``: C0 and CK as the problem definition's start and goal states.
@@ -26,6 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from framework.objective import Objective
 from framework.safety import TOL, points_safe, segments_safe
 
 # --- the payload sent to a child ---------------------------------------------------------
@@ -41,14 +43,14 @@ class Scene:
     goal: tuple[int, ...]
     L: int
     h: float
-    alpha: float
+    objective: Objective
 
     @classmethod
     def of(cls, problem) -> Scene:
         free = np.ascontiguousarray(problem.free, dtype=bool)
         return cls(np.packbits(free.ravel()), free.shape, tuple(map(int, problem.start)),
                    tuple(map(int, problem.goal)), int(problem.grid.L), float(problem.grid.h),
-                   float(problem.alpha))
+                   problem.objective)
 
     def free(self) -> np.ndarray:
         n = int(np.prod(self.shape))
@@ -59,12 +61,9 @@ class Scene:
         return len(self.shape)
 
 
-def objective_np(pts: np.ndarray, h: float, alpha: float) -> float:
-    """F = S_inf + alpha S_2 of points in index units, in length units (eq. 3)."""
-    d = np.abs(np.diff(np.asarray(pts, dtype=float), axis=0)) * h
-    if not len(d):
-        return 0.0
-    return float(d.max(axis=1).sum() + alpha * np.sqrt((d**2).sum(axis=1)).sum())
+def objective_np(pts: np.ndarray, h: float, objective: Objective) -> float:
+    """The objective of points in index units (``Objective.path_cost`` of their lengths)."""
+    return objective.path_cost(np.asarray(pts, dtype=float) * h)
 
 
 # --- OMPL setup (imported only inside a child) -----------------------------------------------
@@ -162,10 +161,10 @@ def make_objective(si, scene: Scene):
     """The paper's objective as a Python ``ob.OptimizationObjective`` (length units)."""
     from ompl import base as ob
 
-    m, h, alpha = scene.m, scene.h, scene.alpha
+    m, h, objective = scene.m, scene.h, scene.objective
 
     class ChebyshevObjective(ob.OptimizationObjective):
-        """Cost of a motion = h (max_j |d_j| + alpha ||d||_2), d in index units (eq. 3)."""
+        """Cost of a motion = the objective's cost of the segment ``h d``, d in index units."""
 
         def __init__(self, si) -> None:
             super().__init__(si)
@@ -174,13 +173,7 @@ def make_objective(si, scene: Scene):
             return ob.Cost(0.0)
 
         def motionCost(self, s1, s2):  # noqa: N802
-            mx = 0.0
-            sq = 0.0
-            for j in range(m):
-                d = abs(s1[j] - s2[j])
-                mx = d if d > mx else mx
-                sq += d * d
-            return ob.Cost(h * (mx + alpha * math.sqrt(sq)))
+            return ob.Cost(objective.segment_cost([h * (s1[j] - s2[j]) for j in range(m)]))
 
         def motionCostHeuristic(self, s1, s2):  # noqa: N802
             return self.motionCost(s1, s2)
