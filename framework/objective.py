@@ -170,7 +170,7 @@ class PaperObjective(Objective):
 
     def bound(self, problem: Problem) -> float:
         """``d h + alpha ||L_K - L_0||_2``: the wavefront bound on ``S_inf`` (``d`` steps) plus
-        the straight line's ``S_2`` (docs/method.md, section "bound")."""
+        the straight line's ``S_2`` (docs/method.md#the-lower-bound)."""
         lb = problem.lower_bound
         chord = float(np.linalg.norm(problem.goal_lengths - problem.start_lengths))
         return float(self.combine(lb, chord))

@@ -1,4 +1,4 @@
-"""The wavefront distance field over allowed cells (docs/method.md, section "bound")."""
+"""The wavefront distance field over allowed cells (docs/method.md#the-lower-bound)."""
 
 from __future__ import annotations
 

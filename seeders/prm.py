@@ -1,4 +1,4 @@
-"""Probabilistic roadmap seeder: OMPL's PRM in the joint-space box.
+"""Probabilistic roadmap seeder: OMPL's PRM in the joint-space box (docs/method.md#seeders).
 
 The roadmap is OMPL's ``og.PRM`` over ``[0, L]^m`` in index units: states are valid when
 point-safe in B, motions are validated exactly against B's cells (a Python
@@ -21,9 +21,11 @@ import numpy as np
 from framework.errors import TripodError
 from framework.paths import snap_to_grid
 from framework.problem import Problem
-from seeders import _ompl
 from seeders._common import Pool, shortfall_reason, to_trajectories
 from seeders.base import Seeder, SeederSpecs, SeedResult
+from seeders.ompl.jobs import child_seeds, run_jobs
+from seeders.ompl.roadmap import roadmap_paths
+from seeders.ompl.space import Scene
 
 
 class PRMSeeder(Seeder):
@@ -67,17 +69,17 @@ class PRMSeeder(Seeder):
         # a wall-clock cap makes the result depend on the machine's speed
         self.specs = SeederSpecs(on_grid=True, deterministic=self.time_limit is None, anytime=False)
 
-    def _job(self, scene: _ompl.Scene, seed: int) -> dict:
+    def _job(self, scene: Scene, seed: int) -> dict:
         return {"kind": "roadmap", "scene": scene, "seed": seed, "milestones": self.milestones,
                 "max_milestones": self.max_milestones, "chunk": self.chunk,
                 "max_nearest": self.max_nearest, "time_limit": self.time_limit}
 
     def seed(self, problem: Problem, n: int, rng: np.random.Generator) -> SeedResult:
-        scene = _ompl.Scene.of(problem)
+        scene = Scene.of(problem)
         k = 1 if self.mode == "alternatives" else max(n, 1)
-        seeds = _ompl.child_seeds(rng, k)
+        seeds = child_seeds(rng, k)
         workers = self.workers or min(k, 2)
-        results = _ompl.run_jobs([self._job(scene, s) for s in seeds], workers=workers)
+        results = run_jobs([self._job(scene, s) for s in seeds], workers=workers)
         pool = Pool(problem)
         attempts = failures = 0
         runs, errors = [], []
@@ -94,8 +96,8 @@ class PRMSeeder(Seeder):
             if not res["connected"]:
                 continue
             target = len(pool) + (n - len(pool) if self.mode == "alternatives" else 1)
-            routes = _ompl.roadmap_paths(res["V"], res["E"], res["start"], res["goal"],
-                                         problem.grid.h, problem.objective, per_roadmap, self.penalty)
+            routes = roadmap_paths(res["V"], res["E"], res["start"], res["goal"],
+                                   problem.grid.h, problem.objective, per_roadmap, self.penalty)
             for pts in routes:
                 if len(pool) >= min(target, n):
                     break

@@ -1,4 +1,4 @@
-"""Metrics on hand-made trajectories (docs/method.md, section "kinematics")."""
+"""Metrics on hand-made trajectories (docs/method.md#kinematics)."""
 
 import math
 
