@@ -19,6 +19,7 @@ from framework.schema import Strict, load_yaml, validate
 from framework.workpiece import Workpiece, load_matrix, rasterize_shapes, shapes_mask
 
 MECHANISM_KINDS = ("planar_3rpr", "joint_space", "two_rod")
+DEFAULT_VMAX = 0.05
 
 
 class Planar3RPRSpec(Strict):
@@ -102,6 +103,28 @@ class EndpointSpec(Strict):
         return self
 
 
+class DrivesSpec(Strict):
+    """``drives: {vmax, amax, jmax}``: one set of limits shared by all drives (docs/dynamics.md).
+
+    ``vmax`` may be left out when the scene's top-level ``vmax`` gives it; giving both with
+    different values is an error.
+    """
+
+    vmax: float | None = Field(None, strict=True)
+    amax: float | None = Field(None, strict=True)
+    jmax: float | None = Field(None, strict=True)
+
+    @model_validator(mode="after")
+    def _limits(self):
+        from framework.drives import DriveLimits
+
+        try:
+            DriveLimits(1.0 if self.vmax is None else self.vmax, self.amax, self.jmax)
+        except TripodError as e:
+            raise ValueError(str(e).removeprefix("drives.").split(" (got ")[0]) from None
+        return self
+
+
 class SceneSpec(Strict):
     name: str | None = None
     mechanism: Annotated[Planar3RPRSpec | JointSpaceSpec | TwoRodSpec, Field(discriminator="kind")]
@@ -112,7 +135,17 @@ class SceneSpec(Strict):
     start: EndpointSpec
     goal: EndpointSpec
     alpha: float = Field(0.001, ge=0)
-    vmax: float = Field(0.05, gt=0)
+    #: the paper's speed limit; None only while parsing (``drives.vmax`` or 0.05 fill it in)
+    vmax: float | None = Field(None, gt=0, allow_inf_nan=False)
+    drives: DrivesSpec | None = None
+
+    @field_validator("drives")
+    @classmethod
+    def _one_vmax(cls, v, info):
+        top = info.data.get("vmax")
+        if v is not None and v.vmax is not None and top is not None and top != v.vmax:
+            raise ValueError(f"vmax {v.vmax} disagrees with the top-level vmax {top}; give one of them")
+        return v
 
     @field_validator("mechanism", mode="before")
     @classmethod
@@ -139,7 +172,17 @@ class SceneSpec(Strict):
                     raise ValueError(f"{end}: a joint_space scene has no poses; use 'lengths' or 'index'")
         elif self.forbidden is not None:
             raise ValueError(f"'forbidden' is for joint_space scenes; a {self.mechanism.kind} scene takes 'workpiece'")
+        if self.drives is not None and self.drives.vmax is not None:
+            self.vmax = self.drives.vmax
+        elif self.vmax is None:
+            self.vmax = DEFAULT_VMAX
         return self
+
+    def drive_limits(self):
+        """The scene's ``DriveLimits`` (framework/drives.py)."""
+        from framework.drives import limits_from_scene
+
+        return limits_from_scene(self)
 
 
 def load_scene_dict(path: str | Path) -> dict:
