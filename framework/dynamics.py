@@ -6,7 +6,7 @@ with the largest travel; the others are scaled so all drives stay on the line): 
 constant speed without ``amax``, a trapezoid with ``amax``, a double-S profile with ``jmax``.
 ``duration_bound`` is a certified lower bound on the duration of any rest-to-rest trajectory
 whose Chebyshev length is at least ``s_min``. Smooth paths (blended corners) are timed by
-TOPP-RA in framework/smooth_dynamics.py.
+TOPP-RA (framework/topp.py).
 """
 
 from __future__ import annotations
@@ -18,6 +18,12 @@ import pandas as pd
 
 from framework.drives import DriveLimits
 from framework.errors import TripodError
+from framework.profiles import double_s_phases, duration_bound, rest_to_rest_time, trapezoid_at
+
+__all__ = [
+    "DriveObjective", "double_s_phases", "duration_bound", "polyline_duration", "polyline_schedule",
+    "rest_to_rest_time", "smooth_duration", "smooth_schedule", "straight_runs",
+]
 
 #: directions of consecutive segments closer than this (unit vectors) belong to one run
 RUN_RTOL = 1e-9
@@ -56,59 +62,6 @@ def run_travels(lengths: np.ndarray, runs: list[tuple[int, int]] | None = None) 
     return np.abs(L[r[:, 1]] - L[r[:, 0]]).max(axis=1)
 
 
-def _travel(s) -> np.ndarray:
-    s = np.asarray(s, dtype=float)
-    if not np.all(np.isfinite(s)) or np.any(s < 0):
-        raise TripodError(f"travel must be finite and >= 0 (got {s.ravel()[:3].tolist()})")
-    return s
-
-
-def double_s_phases(s, limits: DriveLimits) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(Tj, Ta, Tv)`` of the symmetric rest-to-rest double-S profile over travel ``s``.
-
-    Biagiotti & Melchiorri, Trajectory Planning for Automatic Machines and Robots (2008),
-    section 3.4 with v0 = v1 = 0: ``Tj`` jerk phase, ``Ta`` acceleration phase (the
-    deceleration is its mirror), ``Tv`` constant speed; the duration is ``2 Ta + Tv``.
-    """
-    s = _travel(s)
-    v, a, j = limits.vmax, limits.amax, limits.jmax
-    if v * j >= a * a:  # vmax reached with amax reached
-        tj_v, ta_v = a / j, a / j + v / a
-    else:  # vmax reached before amax
-        tj_v = math.sqrt(v / j)
-        ta_v = 2 * tj_v
-    tv = s / v - ta_v
-    cruise = tv >= 0
-    # vmax not reached: with amax (case 2a) or without (pure jerk, case 2b)
-    tj_a = a / j
-    ta_a = tj_a / 2 + np.sqrt(tj_a * tj_a / 4 + s / a)
-    with_a = ta_a >= 2 * tj_a
-    tj_b = np.cbrt(s / (2 * j))
-    Tj = np.where(cruise, tj_v, np.where(with_a, tj_a, tj_b))
-    Ta = np.where(cruise, ta_v, np.where(with_a, ta_a, 2 * tj_b))
-    Tv = np.where(cruise, tv, 0.0)
-    return Tj, Ta, Tv
-
-
-def rest_to_rest_time(s, limits: DriveLimits):
-    """Least time to move one drive by ``s`` from rest to rest under ``limits`` (docs/dynamics.md).
-
-    Paper eq. 1 without ``amax`` (``s / v``); with ``amax`` the trapezoid ``s/v + v/a`` when
-    ``s >= v^2/a``, else the triangle ``2 sqrt(s/a)``; with ``jmax`` the double-S profile.
-    Scalar in, float out; array in, array out.
-    """
-    s_arr = _travel(s)
-    v, a = limits.vmax, limits.amax
-    if a is None:
-        t = s_arr / v
-    elif limits.jmax is None:
-        t = np.where(s_arr >= v * v / a, s_arr / v + v / a, 2 * np.sqrt(s_arr / a))
-    else:
-        _, Ta, Tv = double_s_phases(s_arr, limits)
-        t = np.where(s_arr > 0, 2 * Ta + Tv, 0.0)
-    return float(t) if np.ndim(s) == 0 else t
-
-
 def polyline_duration(lengths: np.ndarray, limits: DriveLimits) -> float:
     """Duration of a piecewise-linear path followed exactly, at rest at every corner.
 
@@ -121,45 +74,13 @@ def polyline_duration(lengths: np.ndarray, limits: DriveLimits) -> float:
     return float(np.sum(rest_to_rest_time(run_travels(L), limits)))
 
 
-def _jerk_bound_time(s: float, v: float, a: float, j: float) -> float:
-    """Inverse of ``F(T) = int_0^T min(v, g(t), g(T - t)) dt`` with ``g(t) = int_0^t min(a, j u) du``."""
-    tau = a / j
-    t_v = math.sqrt(2 * v / j) if v <= a * tau / 2 else v / a + tau / 2
-
-    def G(t: float) -> float:  # int_0^t g
-        return j * t**3 / 6 if t <= tau else a * (t * t - tau * t + tau * tau / 3) / 2
-
-    s_star = 2 * G(t_v)
-    if s >= s_star:
-        return 2 * t_v + (s - s_star) / v
-    if s / 2 <= j * tau**3 / 6:
-        return 2 * math.cbrt(3 * s / j)
-    return 2 * (tau / 2 + math.sqrt(s / a - tau * tau / 12))
-
-
-def duration_bound(s_min: float, limits: DriveLimits) -> float:
-    """Certified lower bound on the duration of any trajectory that starts and ends at rest and
-    whose Chebyshev length is at least ``s_min`` (proofs in docs/dynamics.md).
-
-    ``s_min / v`` (eq. 1) without ``amax``; ``s_min/v + v/a`` if ``s_min >= v^2/a`` else
-    ``2 sqrt(s_min/a)`` with ``amax``; with ``jmax`` the tighter inverse of the jerk-limited
-    speed envelope. NaN in, NaN out (an unreachable goal).
-    """
-    s = float(s_min)
-    if math.isnan(s):
-        return math.nan
-    s = float(_travel(s))
-    v, a, j = limits.vmax, limits.amax, limits.jmax
-    if s == 0:
-        return 0.0
-    if a is None:
-        return s / v
-    if j is None:
-        return s / v + v / a if s >= v * v / a else 2 * math.sqrt(s / a)
-    return _jerk_bound_time(s, v, a, j)
-
-
 # --- schedules -----------------------------------------------------------------------------
+
+
+def check_rate(rate) -> float:
+    if isinstance(rate, bool) or not isinstance(rate, int | float) or not math.isfinite(rate) or rate <= 0:
+        raise TripodError(f"--rate must be a positive number of samples per second (got {rate!r})")
+    return float(rate)
 
 
 def sample_times(T: float, rate: float) -> np.ndarray:
@@ -174,29 +95,39 @@ def sample_times(T: float, rate: float) -> np.ndarray:
     return t
 
 
-def check_rate(rate) -> float:
-    if isinstance(rate, bool) or not isinstance(rate, int | float) or not math.isfinite(rate) or rate <= 0:
-        raise TripodError(f"--rate must be a positive number of samples per second (got {rate!r})")
-    return float(rate)
+class RunPiece:
+    """One straight run ``p0 -> p1`` from rest to rest: the leading drive's profile, every
+    drive scaled by its share of the travel (so the drives stay on the line). Constant speed
+    without ``amax``, the closed-form trapezoid with it, ruckig's double-S with ``jmax``
+    (phase-synchronised: ruckig scales the leading drive's profile in the same way)."""
+
+    def __init__(self, p0: np.ndarray, p1: np.ndarray, limits: DriveLimits) -> None:
+        self.p0, self.p1, self.limits = np.asarray(p0, float), np.asarray(p1, float), limits
+        self.delta = self.p1 - self.p0
+        self.s = float(np.abs(self.delta).max())
+        self._ruckig = _ruckig_run(self.p0, self.p1, limits) if limits.jmax is not None else None
+        if self._ruckig is not None:
+            self.duration = float(self._ruckig.duration)
+        else:
+            self.duration = float(rest_to_rest_time(self.s, limits))
+
+    def at(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Positions, speeds, accelerations ``(n, m)`` at times ``t`` since the run's start."""
+        t = np.clip(np.asarray(t, dtype=float), 0.0, self.duration)
+        if self._ruckig is not None:
+            out = np.array([np.concatenate(self._ruckig.at_time(float(x))) for x in t])
+            m = len(self.p0)
+            return out[:, :m], out[:, m : 2 * m], out[:, 2 * m :]
+        lim = self.limits
+        if lim.amax is None:
+            p, sp, ac = np.minimum(lim.vmax * t, self.s), np.full(len(t), lim.vmax), np.zeros(len(t))
+        else:
+            p, sp, ac = trapezoid_at(t, self.s, lim)
+        u = self.delta / self.s
+        return self.p0 + p[:, None] * u, sp[:, None] * u, ac[:, None] * u
 
 
-def _trapezoid_eval(t: np.ndarray, s: float, limits: DriveLimits) -> tuple[np.ndarray, ...]:
-    """Travel, speed, acceleration of the rest-to-rest trapezoid (triangle) at times ``t``."""
-    v, a = limits.vmax, limits.amax
-    ta = v / a if s >= v * v / a else math.sqrt(s / a)
-    vl = a * ta
-    T = float(rest_to_rest_time(s, limits))
-    t = np.clip(t, 0.0, T)
-    td = np.clip(T - t, 0.0, None)
-    p = np.where(t <= ta, a * t * t / 2, np.where(td <= ta, s - a * td * td / 2, vl * (t - ta / 2)))
-    sp = np.minimum(np.minimum(a * t, a * td), vl)
-    acc = np.where(t < ta, a, np.where(td < ta, -a, 0.0))
-    return p, sp, acc
-
-
-def _ruckig_eval(t: np.ndarray, p0: np.ndarray, p1: np.ndarray, limits: DriveLimits):
-    """Positions, speeds, accelerations of ruckig's rest-to-rest profile (phase-synchronised,
-    so every drive is the leading drive's profile scaled and the path stays on the line)."""
+def _ruckig_run(p0: np.ndarray, p1: np.ndarray, limits: DriveLimits):
     from ruckig import InputParameter, Result, Ruckig, Synchronization, Trajectory
 
     m = len(p0)
@@ -209,12 +140,12 @@ def _ruckig_eval(t: np.ndarray, p0: np.ndarray, p1: np.ndarray, limits: DriveLim
     traj = Trajectory(m)
     res = Ruckig(m).calculate(inp, traj)
     if res not in (Result.Working, Result.Finished):
-        raise TripodError(f"ruckig could not plan a straight run ({res})")
-    out = np.array([np.concatenate(traj.at_time(float(x))) for x in t]).reshape(len(t), 3 * m)
-    return traj.duration, out[:, :m], out[:, m : 2 * m], out[:, 2 * m :]
+        raise TripodError(f"ruckig could not plan the straight run {list(p0)} -> {list(p1)} ({res})")
+    return traj
 
 
-def _schedule_frame(t, pos, vel, acc) -> pd.DataFrame:
+def schedule_frame(t, pos, vel, acc) -> pd.DataFrame:
+    """The schedule table: columns ``t, l1..lm, v1..vm, a1..am``."""
     m = pos.shape[1]
     cols = {"t": t}
     for name, arr in (("l", pos), ("v", vel), ("a", acc)):
@@ -222,50 +153,140 @@ def _schedule_frame(t, pos, vel, acc) -> pd.DataFrame:
     return pd.DataFrame(cols)
 
 
-def run_durations(lengths: np.ndarray, limits: DriveLimits, runs=None) -> np.ndarray:
-    """Duration of each straight run (rest to rest; constant speed without ``amax``)."""
-    return np.atleast_1d(rest_to_rest_time(run_travels(lengths, runs), limits))
+def assemble(pieces: list, first: np.ndarray, last: np.ndarray, rate: float, rest: bool) -> pd.DataFrame:
+    """Pieces one after the other, sampled at ``rate`` Hz on one clock; the first and last rows
+    are exactly ``first`` and ``last`` (at rest when ``rest``), the last at ``t = T``."""
+    rate = check_rate(rate)
+    first, last = np.asarray(first, float), np.asarray(last, float)
+    m = len(first)
+    if not pieces:
+        z = np.zeros((1, m))
+        return schedule_frame(np.zeros(1), first[None], z, z)
+    t0 = np.concatenate([[0.0], np.cumsum([p.duration for p in pieces])])
+    t = sample_times(float(t0[-1]), rate)
+    k = np.clip(np.searchsorted(t0, t, side="right") - 1, 0, len(pieces) - 1)
+    pos, vel, acc = np.empty((len(t), m)), np.zeros((len(t), m)), np.zeros((len(t), m))
+    for r, piece in enumerate(pieces):
+        sel = np.flatnonzero(k == r)
+        if len(sel):
+            pos[sel], vel[sel], acc[sel] = piece.at(t[sel] - t0[r])
+    pos[0], pos[-1] = first, last
+    if rest:
+        vel[[0, -1]] = 0.0
+    return schedule_frame(t, pos, vel, acc)
 
 
 def polyline_schedule(lengths: np.ndarray, limits: DriveLimits, rate: float = 1000.0) -> pd.DataFrame:
     """Positions, speeds, accelerations of every drive at ``rate`` Hz along the path, at rest at
     every corner: columns ``t, l1..lm, v1..vm, a1..am``; first and last rows are the path's
-    exact end points, the last at ``t = T``. Trapezoids in closed form, double-S by ruckig."""
+    exact end points, the last at ``t = T`` (``polyline_duration``)."""
     L = np.asarray(lengths, dtype=float)
-    rate = check_rate(rate)
+    pieces = [RunPiece(L[i0], L[i1], limits) for i0, i1 in straight_runs(L)]
+    return assemble(pieces, L[0], L[-1], rate, rest=limits.amax is not None)
+
+
+def smooth_duration(samples: np.ndarray, limits: DriveLimits, n_grid: int = 1000) -> float:
+    """TOPP-RA's least duration along the smooth curve through dense ``samples (K, m)``, from
+    rest to rest under per-drive ``vmax`` and ``amax`` (``jmax`` is not modelled by TOPP-RA);
+    without ``amax`` the paper's ``S_inf / vmax`` of the samples' polyline.
+    The corners of a polyline must be blended first (see framework/topp.py)."""
+    from framework.topp import SmoothPiece
+
+    if limits.amax is None:  # the paper's model: constant Chebyshev speed, exact
+        return polyline_duration(samples, limits)
+    return SmoothPiece(samples, limits, n_grid).duration
+
+
+def smooth_schedule(samples: np.ndarray, limits: DriveLimits, rate: float = 1000.0,
+                    n_grid: int = 1000) -> pd.DataFrame:
+    """The schedule (as ``polyline_schedule``) of ``smooth_duration``'s time-optimal motion."""
+    from framework.topp import SmoothPiece
+
+    q = np.asarray(samples, dtype=float)
+    if limits.amax is None:
+        return polyline_schedule(q, limits, rate)
+    piece = SmoothPiece(q, limits, n_grid)
+    return assemble([piece] if piece.duration > 0 else [], q[0], q[-1], rate, rest=True)
+
+
+#: turns sharper than this (degrees) are corners where the drives stop; gentler turns (the
+#: dense samples of a blended curve) stay inside one smooth piece timed by TOPP-RA
+CORNER_DEG = 10.0
+
+
+def path_pieces(lengths: np.ndarray, corner_deg: float = CORNER_DEG) -> list[tuple[int, int]]:
+    """The path split at its sharp corners: point ranges ``(i0, i1)``, each one straight run or
+    a chain of runs that turn by at most ``corner_deg`` from one to the next."""
+    L = np.asarray(lengths, dtype=float)
     runs = straight_runs(L)
-    m = L.shape[1]
-    if not runs:
-        z = np.zeros((1, m))
-        return _schedule_frame(np.zeros(1), L[:1], z, z)
-    if limits.jmax is None:
-        durs = run_durations(L, limits, runs)
-    else:  # ruckig's own durations, so each run's profile ends exactly where the next starts
-        durs = np.array([_ruckig_eval(np.zeros(1), L[i0], L[i1], limits)[0] for i0, i1 in runs])
-    t0 = np.concatenate([[0.0], np.cumsum(durs)])
-    t = sample_times(float(t0[-1]), rate)
-    k = np.clip(np.searchsorted(t0, t, side="right") - 1, 0, len(runs) - 1)
-    pos, vel, acc = np.empty((len(t), m)), np.zeros((len(t), m)), np.zeros((len(t), m))
-    for r, (i0, i1) in enumerate(runs):
-        sel = np.flatnonzero(k == r)
-        if len(sel) == 0:
-            continue
-        tr = t[sel] - t0[r]
-        delta = L[i1] - L[i0]
-        s = float(np.abs(delta).max())
-        if limits.jmax is not None:
-            _, pos[sel], vel[sel], acc[sel] = _ruckig_eval(tr, L[i0], L[i1], limits)
-            continue
-        if limits.amax is None:
-            p, sp, ac = np.minimum(limits.vmax * tr, s), np.full(len(tr), limits.vmax), np.zeros(len(tr))
+    if len(runs) < 2:
+        return runs
+    r = np.asarray(runs)
+    u = L[r[:, 1]] - L[r[:, 0]]
+    u /= np.linalg.norm(u, axis=1)[:, None]
+    sharp = np.flatnonzero((u[:-1] * u[1:]).sum(axis=1) < math.cos(math.radians(corner_deg)))
+    starts = np.concatenate([[0], sharp + 1])
+    ends = np.concatenate([sharp, [len(runs) - 1]])
+    return [(runs[a][0], runs[b][1]) for a, b in zip(starts, ends, strict=True)]
+
+
+def path_motion(lengths: np.ndarray, limits: DriveLimits, corner_deg: float = CORNER_DEG,
+                smooth_tol: float | None = None, n_grid: int = 1000) -> list:
+    """The motion pieces of a path: a ``RunPiece`` per straight run between sharp corners, a
+    TOPP-RA ``SmoothPiece`` per chain of gentle turns (with ``amax``; when the spline through
+    its points stays within ``smooth_tol`` of them, if given; else the chain stops at every
+    turn too). Without ``amax`` it is the paper's model, straight runs at full speed."""
+    from framework.topp import SmoothPiece, spline_deviation
+
+    L = np.asarray(lengths, dtype=float)
+    pieces: list = []
+    for i0, i1 in path_pieces(L, corner_deg):
+        seg = L[i0 : i1 + 1]
+        runs = straight_runs(seg)
+        smooth = len(runs) > 1 and limits.amax is not None
+        if smooth and smooth_tol is not None:
+            smooth = spline_deviation(seg) <= smooth_tol
+        if smooth:
+            pieces.append(SmoothPiece(seg, limits, n_grid))
         else:
-            p, sp, ac = _trapezoid_eval(tr, s, limits)
-        u = delta / s
-        pos[sel], vel[sel], acc[sel] = L[i0] + p[:, None] * u, sp[:, None] * u, ac[:, None] * u
-    pos[0], pos[-1] = L[0], L[-1]
-    if limits.amax is not None:
-        vel[[0, -1]] = 0.0
-    return _schedule_frame(t, pos, vel, acc)
+            pieces.extend(RunPiece(seg[a], seg[b], limits) for a, b in runs)
+    return pieces
+
+
+def path_duration(lengths: np.ndarray, limits: DriveLimits, **kw) -> float:
+    """Duration of ``path_motion``: ``polyline_duration`` for a path without gentle turns."""
+    return float(sum(p.duration for p in path_motion(lengths, limits, **kw)))
+
+
+def path_schedule(lengths: np.ndarray, limits: DriveLimits, rate: float = 1000.0, **kw) -> pd.DataFrame:
+    """The schedule of ``path_motion`` (columns as ``polyline_schedule``)."""
+    L = np.asarray(lengths, dtype=float)
+    check_rate(rate)
+    return assemble(path_motion(L, limits, **kw), L[0], L[-1], rate, rest=limits.amax is not None)
+
+
+def problem_limits(problem) -> DriveLimits:
+    """The drive limits of a problem: its objective's, else its scene's, else ``vmax`` alone."""
+    limits = getattr(problem.objective, "limits", None) if hasattr(problem, "objective") else None
+    if isinstance(limits, DriveLimits):
+        return limits
+    return problem.spec.drive_limits() if problem.spec is not None else DriveLimits(problem.vmax)
+
+
+#: a smooth piece's spline may leave its points' polyline by at most this many grid steps
+SMOOTH_TOL_STEPS = 0.01
+
+
+def schedule_for(problem, traj, rate: float = 1000.0) -> pd.DataFrame:
+    """The executable schedule of a trajectory under the problem's drive limits: rest at every
+    sharp corner, TOPP-RA along densely sampled blended curves (``path_schedule``)."""
+    return path_schedule(traj.lengths, problem_limits(problem), rate,
+                         smooth_tol=SMOOTH_TOL_STEPS * problem.grid.h)
+
+
+def duration_for(problem, traj) -> float:
+    """``duration_dynamic`` of a result row: the duration of ``schedule_for``'s motion."""
+    return path_duration(traj.lengths, problem_limits(problem), smooth_tol=SMOOTH_TOL_STEPS * problem.grid.h)
 
 
 def schedule_limits_ratio(df: pd.DataFrame, limits: DriveLimits) -> dict:

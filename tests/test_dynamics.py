@@ -281,3 +281,126 @@ def test_scene_bad_drives(drives, match):
     with pytest.raises(TripodError, match=match) as e:
         parse_scene(_scene(drives=drives), "s.yaml")
     assert "\n" not in str(e.value)
+
+
+# --- smooth paths (TOPP-RA) -----------------------------------------------------------------
+
+
+def blended_corner(n: int = 60, delta: float = 0.03) -> np.ndarray:
+    """Two straight segments with the corner replaced by a quadratic Bezier (dense samples)."""
+    a, c, b = np.array([0.5, 0.5]), np.array([0.7, 0.5]), np.array([0.7, 0.7])
+    p0, p2 = c + (a - c) / np.linalg.norm(a - c) * delta, c + (b - c) / np.linalg.norm(b - c) * delta
+    w = np.linspace(0, 1, n)[:, None]
+    arc = (1 - w) ** 2 * p0 + 2 * w * (1 - w) * c + w**2 * p2
+    return np.vstack([a, arc, b])
+
+
+def test_toppra_straight_line_matches_trapezoid():
+    q = np.linspace([0.5, 0.5], [0.9, 0.7], 40)
+    from framework.dynamics import smooth_duration
+
+    lim = DriveLimits(0.05, 0.1)
+    assert smooth_duration(q, lim) == pytest.approx(polyline_duration(q, lim), rel=1e-3)
+    assert smooth_duration(q, DriveLimits(0.05)) == pytest.approx(0.4 / 0.05, rel=1e-12)
+
+
+def test_smooth_schedule_within_limits_and_exact_ends():
+    from framework.dynamics import smooth_duration, smooth_schedule
+
+    q = blended_corner()
+    lim = DriveLimits(0.05, 0.1)
+    df = smooth_schedule(q, lim, rate=1000.0)
+    r = schedule_limits_ratio(df, lim)
+    assert r["v"] <= 1 + 1e-9 and r["a"] <= 1 + 1e-9 and r["v"] > 0.99
+    assert df.t.iloc[-1] == smooth_duration(q, lim)
+    np.testing.assert_array_equal(df[["l1", "l2"]].to_numpy()[[0, -1]], q[[0, -1]])
+    assert np.abs(df[["v1", "v2"]].to_numpy()[[0, -1]]).max() == 0.0
+    # faster than stopping at the corner, never below the certified bound
+    T = df.t.iloc[-1]
+    s_inf = float(np.abs(np.diff(q, axis=0)).max(axis=1).sum())
+    corner = np.array([[0.5, 0.5], [0.7, 0.5], [0.7, 0.7]])
+    assert duration_bound(s_inf, lim) <= T < polyline_duration(corner, lim)
+
+
+def test_toppra_on_a_raw_polyline_cuts_its_corners():
+    """Why corners must be blended first: through the waypoints of a polyline the spline leaves
+    it by centimetres, and TOPP-RA then 'beats' the exact rest-at-corners time."""
+    from framework.dynamics import smooth_duration
+    from framework.topp import spline_deviation
+
+    lim = DriveLimits(0.1, 0.5)
+    assert spline_deviation(FIVE) > 0.02
+    assert smooth_duration(FIVE, lim) < polyline_duration(FIVE, lim) - 0.3
+
+
+def test_path_pieces_and_path_duration():
+    from framework.dynamics import path_duration, path_pieces, path_schedule
+
+    q = blended_corner()
+    assert path_pieces(q) == [(0, len(q) - 1)]  # gentle turns only: one smooth piece
+    assert path_pieces(FIVE) == [(0, 1), (1, 2), (2, 3), (3, 4)]
+    lim = DriveLimits(0.05, 0.5)
+    assert path_duration(FIVE, lim) == pytest.approx(polyline_duration(FIVE, lim))
+    # a smooth piece whose spline leaves its polyline by more than smooth_tol stops at every turn
+    assert path_duration(q, lim, smooth_tol=0.0) == pytest.approx(polyline_duration(q, lim))
+    t_smooth = path_duration(q, lim)
+    assert t_smooth < polyline_duration(q, lim)
+    df = path_schedule(q, lim, rate=500.0)
+    assert df.t.iloc[-1] == pytest.approx(t_smooth, rel=1e-12)
+    r = schedule_limits_ratio(df, lim)
+    assert r["v"] <= 1 + 1e-9 and r["a"] <= 1 + 1e-9
+
+
+def test_bad_smooth_samples():
+    from framework.dynamics import smooth_duration
+
+    with pytest.raises(TripodError, match="smooth path: need finite samples"):
+        smooth_duration(np.array([[0.0, np.nan], [1.0, 1.0]]), DriveLimits(1, 1))
+    assert smooth_duration(np.ones((4, 2)), DriveLimits(1, 1)) == 0.0
+
+
+# --- exact endpoints ------------------------------------------------------------------------
+
+
+def _joint_problem(start, goal):
+    from framework.problem import build_problem
+    from framework.scene import parse_scene
+
+    spec = parse_scene({
+        "mechanism": {"kind": "joint_space", "m": 2, "lmin": 0.0, "lmax": 20.0},
+        "forbidden": {"shapes": [{"rect": [9.9, 10.1, 0.0, 14.0]}]},
+        "grid": {"L": 20}, "start": {"lengths": start}, "goal": {"lengths": goal},
+        "vmax": 1.0, "drives": {"amax": 2.0},
+    })
+    return build_problem(spec, use_cache=False)
+
+
+def test_attach_endpoints_exact_and_checked():
+    from framework.dynamics import schedule_for
+    from framework.endpoints import attach_endpoints
+    from seeders.wave import descend
+
+    prob = _joint_problem([3.3, 4.2], [16.7, 5.1])
+    assert (prob.start, prob.goal) == ((3, 4), (17, 5))
+    traj = prob.trajectory(descend(prob, np.random.default_rng(0)))
+    full = attach_endpoints(prob, traj)
+    np.testing.assert_array_equal(full.lengths[0], [3.3, 4.2])
+    np.testing.assert_array_equal(full.lengths[-1], [16.7, 5.1])
+    np.testing.assert_array_equal(full.lengths[1:-1], traj.lengths)
+    assert full.idx is None
+    df = schedule_for(prob, full, rate=100.0)
+    np.testing.assert_array_equal(df[["l1", "l2"]].to_numpy()[[0, -1]], full.lengths[[0, -1]])
+    assert df.t.iloc[-1] == pytest.approx(polyline_duration(full.lengths, DriveLimits(1.0, 2.0)))
+    assert attach_endpoints(prob, full) is full  # already there: nothing to add
+
+
+def test_attach_endpoints_unsafe_connector_is_an_error():
+    from framework.endpoints import attach_endpoints
+    from seeders.wave import descend
+
+    # (10.4, 5) lies in the voxel of the forbidden cell (10, 5); it snaps to (11, 5)
+    prob = _joint_problem([10.4, 5.0], [16.7, 5.1])
+    assert prob.start == (11, 5)
+    traj = prob.trajectory(descend(prob, np.random.default_rng(0)))
+    with pytest.raises(TripodError, match=r"start: the segment from the requested lengths \[10.4, 5\]"):
+        attach_endpoints(prob, traj)

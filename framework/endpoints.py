@@ -1,0 +1,56 @@
+"""Exact endpoints: a grid trajectory extended to the joint lengths the scene asked for.
+
+The scene's start and goal (a pose through IK, or lengths) are snapped to grid cells for
+planning; the executed trajectory starts and ends at the requested lengths. The connecting
+segments, from the request to the snapped cell, pass the same exact segment test as every
+other segment (framework/safety.py); an unsafe one is an error (docs/dynamics.md).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from framework.errors import TripodError
+from framework.safety import segments_safe
+from framework.trajectory import Trajectory
+
+
+def requested_lengths(problem) -> tuple[np.ndarray, np.ndarray]:
+    """``(start, goal)`` joint lengths the scene asked for; a cell's own lengths for an
+    endpoint given by grid index."""
+    out = []
+    for end, cell in (("start", problem.start), ("goal", problem.goal)):
+        given = problem.endpoints.get(end, {}).get("lengths")
+        out.append(np.asarray(given, dtype=float) if given is not None else problem.grid.lengths(np.array(cell)))
+    return out[0], out[1]
+
+
+def _fmt(v: np.ndarray) -> str:
+    return "[" + ", ".join(f"{x:.6g}" for x in v) + "]"
+
+
+def attach_endpoints(problem, traj: Trajectory) -> Trajectory:
+    """``traj`` with the requested start prepended and the requested goal appended (where they
+    differ from its first and last points); the result is off the grid (``idx`` None).
+
+    Raises ``TripodError`` when a connecting segment is not segment-safe.
+    """
+    L = np.asarray(traj.lengths, dtype=float)
+    rs, rg = requested_lengths(problem)
+    grid = problem.grid
+    tol = 1e-9 * grid.h
+    pts = [L]
+    for end, req, near in (("start", rs, L[0]), ("goal", rg, L[-1])):
+        if np.abs(req - near).max() <= tol:
+            continue
+        ok = segments_safe(problem.free, grid.index(req)[None], grid.index(near)[None])[0]
+        if not ok:
+            raise TripodError(
+                f"{end}: the segment from the requested lengths {_fmt(req)} to the trajectory's "
+                f"{'first' if end == 'start' else 'last'} point {_fmt(near)} passes through a "
+                f"forbidden cell of B (not segment-safe)"
+            )
+        pts.insert(0 if end == "start" else len(pts), req[None])
+    if len(pts) == 1:
+        return traj
+    return Trajectory(np.vstack(pts), None)
