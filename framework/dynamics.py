@@ -18,6 +18,7 @@ import pandas as pd
 
 from framework.drives import DriveLimits
 from framework.errors import TripodError
+from framework.objective import Objective
 from framework.profiles import double_s_phases, duration_bound, rest_to_rest_time, trapezoid_at
 
 __all__ = [
@@ -267,9 +268,8 @@ def path_schedule(lengths: np.ndarray, limits: DriveLimits, rate: float = 1000.0
 
 def problem_limits(problem) -> DriveLimits:
     """The drive limits of a problem: its objective's, else its scene's, else ``vmax`` alone."""
-    limits = getattr(problem.objective, "limits", None) if hasattr(problem, "objective") else None
-    if isinstance(limits, DriveLimits):
-        return limits
+    if isinstance(problem.objective, DriveObjective):
+        return problem.objective.limits
     return problem.spec.drive_limits() if problem.spec is not None else DriveLimits(problem.vmax)
 
 
@@ -289,6 +289,19 @@ def duration_for(problem, traj) -> float:
     return path_duration(traj.lengths, problem_limits(problem), smooth_tol=SMOOTH_TOL_STEPS * problem.grid.h)
 
 
+def dynamics_metrics(problem, traj) -> dict:
+    """The drive-dynamics columns of a result row: ``duration_dynamic`` (``duration_for``),
+    ``duration_bound`` (of the problem's wavefront bound) and
+    ``gap_dynamic = duration_dynamic / duration_bound - 1``."""
+    T = duration_for(problem, traj)
+    B = duration_bound(problem.lower_bound, problem_limits(problem))
+    if math.isnan(B):
+        gap = math.nan
+    else:
+        gap = T / B - 1.0 if B > 0 else (0.0 if T == 0 else math.inf)
+    return {"duration_dynamic": T, "duration_bound": B, "gap_dynamic": gap}
+
+
 def schedule_limits_ratio(df: pd.DataFrame, limits: DriveLimits) -> dict:
     """Largest ``|v_j| / vmax`` and ``|a_j| / amax`` of a schedule (1.0 = at the limit)."""
     v = df.filter(regex=r"^v\d+$").to_numpy()
@@ -301,7 +314,7 @@ def schedule_limits_ratio(df: pd.DataFrame, limits: DriveLimits) -> dict:
 # --- the objective -------------------------------------------------------------------------
 
 
-class DriveObjective:
+class DriveObjective(Objective):
     """The duration under the drive limits, in seconds (docs/dynamics.md).
 
     ``path_cost`` is ``polyline_duration`` (rest at every corner); it is not a sum over

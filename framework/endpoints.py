@@ -19,9 +19,8 @@ def requested_lengths(problem) -> tuple[np.ndarray, np.ndarray]:
     """``(start, goal)`` joint lengths the scene asked for; a cell's own lengths for an
     endpoint given by grid index."""
     out = []
-    for end, cell in (("start", problem.start), ("goal", problem.goal)):
-        given = problem.endpoints.get(end, {}).get("lengths")
-        out.append(np.asarray(given, dtype=float) if given is not None else problem.grid.lengths(np.array(cell)))
+    for req, cell in ((problem.start_request, problem.start), (problem.goal_request, problem.goal)):
+        out.append(np.asarray(req, dtype=float) if req is not None else problem.grid.lengths(np.array(cell)))
     return out[0], out[1]
 
 

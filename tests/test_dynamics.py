@@ -362,7 +362,7 @@ def test_bad_smooth_samples():
 # --- exact endpoints ------------------------------------------------------------------------
 
 
-def _joint_problem(start, goal):
+def _joint_problem(start, goal, objective=None):
     from framework.problem import build_problem
     from framework.scene import parse_scene
 
@@ -372,7 +372,7 @@ def _joint_problem(start, goal):
         "grid": {"L": 20}, "start": {"lengths": start}, "goal": {"lengths": goal},
         "vmax": 1.0, "drives": {"amax": 2.0},
     })
-    return build_problem(spec, use_cache=False)
+    return build_problem(spec, use_cache=False, objective=objective)
 
 
 def test_attach_endpoints_exact_and_checked():
@@ -404,3 +404,22 @@ def test_attach_endpoints_unsafe_connector_is_an_error():
     traj = prob.trajectory(descend(prob, np.random.default_rng(0)))
     with pytest.raises(TripodError, match=r"start: the segment from the requested lengths \[10.4, 5\]"):
         attach_endpoints(prob, traj)
+
+
+def test_drive_objective_on_a_problem_and_row_metrics():
+    from framework.dynamics import dynamics_metrics, problem_limits
+    from framework.objective import Objective
+    from seeders.wave import descend
+
+    lim = DriveLimits(1.0, 2.0)
+    prob = _joint_problem([3.3, 4.2], [16.7, 5.1], objective=DriveObjective(lim))
+    assert isinstance(prob.objective, Objective) and problem_limits(prob) == lim
+    # from the scene when the objective is the paper's
+    assert problem_limits(_joint_problem([3.3, 4.2], [16.7, 5.1])) == lim
+    rng = np.random.default_rng(5)
+    for _ in range(5):
+        traj = prob.trajectory(descend(prob, rng))
+        row = dynamics_metrics(prob, traj)
+        assert row["duration_dynamic"] == pytest.approx(polyline_duration(traj.lengths, lim))
+        assert row["duration_bound"] == prob.objective.bound(prob) == duration_bound(prob.lower_bound, lim)
+        assert 0 <= row["gap_dynamic"] == pytest.approx(row["duration_dynamic"] / row["duration_bound"] - 1)
