@@ -20,6 +20,7 @@ from framework.drives import DriveLimits
 from framework.errors import TripodError
 from framework.objective import Objective
 from framework.profiles import double_s_phases, duration_bound, rest_to_rest_time, trapezoid_at
+from framework.topp import SmoothPiece, spline_deviation
 
 __all__ = [
     "DriveObjective", "double_s_phases", "duration_bound", "polyline_duration", "polyline_schedule",
@@ -154,15 +155,13 @@ def schedule_frame(t, pos, vel, acc) -> pd.DataFrame:
     return pd.DataFrame(cols)
 
 
-def assemble(pieces: list, first: np.ndarray, last: np.ndarray, rate: float, rest: bool) -> pd.DataFrame:
-    """Pieces one after the other, sampled at ``rate`` Hz on one clock; the first and last rows
-    are exactly ``first`` and ``last`` (at rest when ``rest``), the last at ``t = T``."""
-    rate = check_rate(rate)
+def _sample(pieces: list, first: np.ndarray, last: np.ndarray, rate: float, rest: bool):
+    """``(t, pos, vel, acc, piece)``: the pieces one after the other on one clock at ``rate``."""
     first, last = np.asarray(first, float), np.asarray(last, float)
     m = len(first)
     if not pieces:
         z = np.zeros((1, m))
-        return schedule_frame(np.zeros(1), first[None], z, z)
+        return np.zeros(1), first[None], z, z, np.zeros(1, dtype=int)
     t0 = np.concatenate([[0.0], np.cumsum([p.duration for p in pieces])])
     t = sample_times(float(t0[-1]), rate)
     k = np.clip(np.searchsorted(t0, t, side="right") - 1, 0, len(pieces) - 1)
@@ -174,6 +173,31 @@ def assemble(pieces: list, first: np.ndarray, last: np.ndarray, rate: float, res
     pos[0], pos[-1] = first, last
     if rest:
         vel[[0, -1]] = 0.0
+    return t, pos, vel, acc, k
+
+
+def assemble(pieces: list, first: np.ndarray, last: np.ndarray, rate: float, rest: bool,
+             limits: DriveLimits | None = None, tries: int = 8) -> pd.DataFrame:
+    """Pieces one after the other, sampled at ``rate`` Hz on one clock; the first and last rows
+    are exactly ``first`` and ``last`` (at rest when ``rest``), the last at ``t = T``.
+
+    With ``limits``, a smooth piece with a written sample over a limit is slowed down by the
+    excess and everything sampled again (TOPP-RA's own check is on a finite sampling)."""
+    rate = check_rate(rate)
+    for _ in range(tries):
+        t, pos, vel, acc, k = _sample(pieces, first, last, rate, rest)
+        if limits is None:
+            break
+        over = np.abs(vel).max(axis=1) / limits.vmax
+        if limits.amax is not None:
+            over = np.maximum(over, np.sqrt(np.abs(acc).max(axis=1) / limits.amax))
+        bumped = False
+        for r in np.unique(k[over > 1.0]):
+            if isinstance(pieces[r], SmoothPiece):
+                pieces[r].slow_down(float(over[k == r].max()) * (1 + 1e-10))
+                bumped = True
+        if not bumped:
+            break
     return schedule_frame(t, pos, vel, acc)
 
 
@@ -191,8 +215,6 @@ def smooth_duration(samples: np.ndarray, limits: DriveLimits, n_grid: int = 1000
     rest to rest under per-drive ``vmax`` and ``amax`` (``jmax`` is not modelled by TOPP-RA);
     without ``amax`` the paper's ``S_inf / vmax`` of the samples' polyline.
     The corners of a polyline must be blended first (see framework/topp.py)."""
-    from framework.topp import SmoothPiece
-
     if limits.amax is None:  # the paper's model: constant Chebyshev speed, exact
         return polyline_duration(samples, limits)
     return SmoothPiece(samples, limits, n_grid).duration
@@ -201,13 +223,11 @@ def smooth_duration(samples: np.ndarray, limits: DriveLimits, n_grid: int = 1000
 def smooth_schedule(samples: np.ndarray, limits: DriveLimits, rate: float = 1000.0,
                     n_grid: int = 1000) -> pd.DataFrame:
     """The schedule (as ``polyline_schedule``) of ``smooth_duration``'s time-optimal motion."""
-    from framework.topp import SmoothPiece
-
     q = np.asarray(samples, dtype=float)
     if limits.amax is None:
         return polyline_schedule(q, limits, rate)
     piece = SmoothPiece(q, limits, n_grid)
-    return assemble([piece] if piece.duration > 0 else [], q[0], q[-1], rate, rest=True)
+    return assemble([piece] if piece.duration > 0 else [], q[0], q[-1], rate, rest=True, limits=limits)
 
 
 #: turns sharper than this (degrees) are corners where the drives stop; gentler turns (the
@@ -237,8 +257,6 @@ def path_motion(lengths: np.ndarray, limits: DriveLimits, corner_deg: float = CO
     TOPP-RA ``SmoothPiece`` per chain of gentle turns (with ``amax``; when the spline through
     its points stays within ``smooth_tol`` of them, if given; else the chain stops at every
     turn too). Without ``amax`` it is the paper's model, straight runs at full speed."""
-    from framework.topp import SmoothPiece, spline_deviation
-
     L = np.asarray(lengths, dtype=float)
     pieces: list = []
     for i0, i1 in path_pieces(L, corner_deg):
@@ -263,7 +281,8 @@ def path_schedule(lengths: np.ndarray, limits: DriveLimits, rate: float = 1000.0
     """The schedule of ``path_motion`` (columns as ``polyline_schedule``)."""
     L = np.asarray(lengths, dtype=float)
     check_rate(rate)
-    return assemble(path_motion(L, limits, **kw), L[0], L[-1], rate, rest=limits.amax is not None)
+    return assemble(path_motion(L, limits, **kw), L[0], L[-1], rate, rest=limits.amax is not None,
+                    limits=limits)
 
 
 def problem_limits(problem) -> DriveLimits:
@@ -284,16 +303,11 @@ def schedule_for(problem, traj, rate: float = 1000.0) -> pd.DataFrame:
                          smooth_tol=SMOOTH_TOL_STEPS * problem.grid.h)
 
 
-def duration_for(problem, traj) -> float:
-    """``duration_dynamic`` of a result row: the duration of ``schedule_for``'s motion."""
-    return path_duration(traj.lengths, problem_limits(problem), smooth_tol=SMOOTH_TOL_STEPS * problem.grid.h)
-
-
-def dynamics_metrics(problem, traj) -> dict:
-    """The drive-dynamics columns of a result row: ``duration_dynamic`` (``duration_for``),
-    ``duration_bound`` (of the problem's wavefront bound) and
-    ``gap_dynamic = duration_dynamic / duration_bound - 1``."""
-    T = duration_for(problem, traj)
+def dynamics_metrics(problem, traj, rate: float = 1000.0) -> dict:
+    """The drive-dynamics columns of a result row: ``duration_dynamic`` (the last ``t`` of
+    ``schedule_for``: ``polyline_duration`` for a grid path), ``duration_bound`` (of the
+    problem's wavefront bound) and ``gap_dynamic = duration_dynamic / duration_bound - 1``."""
+    T = float(schedule_for(problem, traj, rate)["t"].iloc[-1])
     B = duration_bound(problem.lower_bound, problem_limits(problem))
     if math.isnan(B):
         gap = math.nan

@@ -23,8 +23,10 @@ import numpy as np
 from framework.drives import DriveLimits
 from framework.errors import TripodError
 
-#: dense samples per TOPP-RA grid interval used to measure the overshoot factor ``k``
-CHECK_PER_INTERVAL = 20
+#: points per TOPP-RA grid interval where the overshoot factor ``k`` is measured
+CHECK_PER_INTERVAL = 16
+#: TOPP-RA grid intervals per spline interval (besides ``n_grid`` even steps)
+SUBDIVIDE = 2
 
 
 #: at most this many points after densifying a curve's long segments
@@ -58,24 +60,26 @@ def _clean(samples) -> np.ndarray:
 class SmoothPiece:
     """The time-optimal rest-to-rest motion along the curve through ``samples``.
 
-    ``duration`` is TOPP-RA's, times the slow-down factor ``k >= 1``; ``at(t)`` gives
+    ``duration`` is TOPP-RA's times the slow-down factor ``k >= 1``; ``at(t)`` gives
     positions, speeds and accelerations ``(n, m)``. ``jmax`` is not modelled (TOPP-RA limits
-    speed and acceleration only).
+    speed and acceleration only). TOPP-RA's grid holds every sample (spline knot) and
+    ``n_grid`` even steps.
     """
 
     def __init__(self, samples: np.ndarray, limits: DriveLimits, n_grid: int = 1000) -> None:
         self.limits = limits
         q = _clean(samples)
         self.first, self.last = q[0], q[-1]
+        self.traj, self.T0, self.k, self.duration = None, 0.0, 1.0, 0.0
         if len(q) < 2:
-            self.traj, self.T0, self.k, self.duration = None, 0.0, 1.0, 0.0
             return
-        self.traj = _toppra(q, limits, int(n_grid))
+        self.traj, ratio_v, ratio_a = _toppra(q, limits, int(n_grid))
         self.T0 = float(self.traj.duration)
-        tau = np.linspace(0.0, self.T0, CHECK_PER_INTERVAL * int(n_grid) + 1)
-        rv = np.abs(self.traj(tau, 1)).max() / limits.vmax
-        ra = np.abs(self.traj(tau, 2)).max() / limits.amax if limits.amax is not None else 0.0
-        self.k = float(max(1.0, rv, np.sqrt(ra)))
+        self.slow_down(max(1.0, ratio_v, np.sqrt(ratio_a)))
+
+    def slow_down(self, factor: float) -> None:
+        """Run the motion ``factor`` times slower (speeds / factor, accelerations / factor^2)."""
+        self.k *= float(factor)
         self.duration = self.k * self.T0
 
     def at(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -89,9 +93,13 @@ class SmoothPiece:
 
 
 def _toppra(q: np.ndarray, limits: DriveLimits, n_grid: int):
+    """TOPP-RA's motion and its largest speed and acceleration ratios to the limits, measured
+    on ``CHECK_PER_INTERVAL`` points of every grid interval (with the interval's own constant
+    path acceleration, so the jumps at grid points count from both sides)."""
     import toppra
     import toppra.algorithm as algo
     import toppra.constraint as constraint
+    from toppra.parametrizer import ParametrizeConstAccel
 
     logging.getLogger("toppra").setLevel(logging.WARNING)
     m = q.shape[1]
@@ -100,12 +108,26 @@ def _toppra(q: np.ndarray, limits: DriveLimits, n_grid: int):
     cons = [constraint.JointVelocityConstraint(np.tile([-limits.vmax, limits.vmax], (m, 1)))]
     if limits.amax is not None:
         cons.append(constraint.JointAccelerationConstraint(np.tile([-limits.amax, limits.amax], (m, 1))))
-    grid = np.linspace(0.0, ss[-1], max(int(n_grid), 2) + 1)
+    w = np.arange(SUBDIVIDE)[None, :] / SUBDIVIDE
+    knots = np.append((ss[:-1, None] + w * np.diff(ss)[:, None]).ravel(), ss[-1])
+    grid = np.union1d(knots, np.linspace(0.0, ss[-1], max(int(n_grid), 2) + 1))
+    grid = grid[np.concatenate([[True], np.diff(grid) > 1e-9 * ss[-1]])]
+    grid[-1] = ss[-1]
     inst = algo.TOPPRA(cons, path, gridpoints=grid, parametrizer="ParametrizeConstAccel")
-    traj = inst.compute_trajectory(0.0, 0.0)
-    if traj is None:
+    sd = inst.compute_parameterization(0.0, 0.0)[1]
+    if sd is None or not np.all(np.isfinite(sd)):
         raise TripodError("TOPP-RA found no feasible motion along the smooth path (limits cannot be met)")
-    return traj
+    sd = np.maximum(sd, 0.0)
+    x = sd * sd
+    u = 0.5 * np.diff(x) / np.diff(grid)
+    w = np.linspace(0.0, 1.0, CHECK_PER_INTERVAL + 1)[None, :]
+    s = grid[:-1, None] + w * np.diff(grid)[:, None]
+    xs = np.maximum(x[:-1, None] + 2 * u[:, None] * (s - grid[:-1, None]), 0.0)
+    d1, d2 = path(s.ravel(), 1), path(s.ravel(), 2)
+    vel = d1 * np.sqrt(xs.ravel())[:, None]
+    acc = d1 * np.repeat(u, w.shape[1])[:, None] + d2 * xs.ravel()[:, None]
+    ratio_a = float(np.abs(acc).max() / limits.amax) if limits.amax is not None else 0.0
+    return ParametrizeConstAccel(path, grid, sd), float(np.abs(vel).max() / limits.vmax), ratio_a
 
 
 def spline_deviation(samples: np.ndarray, per_segment: int = 8) -> float:
