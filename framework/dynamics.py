@@ -362,6 +362,10 @@ class DriveObjective(Objective):
     def path_cost(self, lengths: np.ndarray) -> float:
         return polyline_duration(lengths, self.limits)
 
+    def grid_path_cost(self, idx: np.ndarray, h: float) -> float:
+        """``path_cost`` of a grid path: its runs and travels from the integer steps."""
+        return polyline_duration(np.asarray(idx, dtype=np.int64) * float(h), self.limits)
+
     def bound(self, problem) -> float:
         return duration_bound(problem.lower_bound, self.limits)
 

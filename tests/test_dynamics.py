@@ -423,3 +423,34 @@ def test_drive_objective_on_a_problem_and_row_metrics():
         assert row["duration_dynamic"] == pytest.approx(polyline_duration(traj.lengths, lim))
         assert row["duration_bound"] == prob.objective.bound(prob) == duration_bound(prob.lower_bound, lim)
         assert 0 <= row["gap_dynamic"] == pytest.approx(row["duration_dynamic"] / row["duration_bound"] - 1)
+        ev = prob.evaluate(traj)
+        assert ev["objective"] == pytest.approx(row["duration_dynamic"], rel=1e-12)
+        assert ev["objective_bound"] == row["duration_bound"] <= ev["objective"]
+
+
+def blend_polyline(V: np.ndarray, frac: float = 0.3, n: int = 25) -> np.ndarray:
+    """Every corner of the polyline ``V`` replaced by a densely sampled quadratic Bezier."""
+    out = [V[0]]
+    for a, c, b in zip(V[:-2], V[1:-1], V[2:], strict=True):
+        p0, p2 = c + frac * (a - c), c + frac * (b - c)
+        w = np.linspace(0, 1, n)[:, None]
+        out.extend((1 - w) ** 2 * p0 + 2 * w * (1 - w) * c + w**2 * p2)
+    out.append(V[-1])
+    return np.array(out)
+
+
+def test_smooth_schedules_on_random_blended_paths():
+    from framework.dynamics import path_pieces, path_schedule
+
+    rng = np.random.default_rng(21)
+    for _ in range(4):
+        V = random_path(rng, 5, 3, collinear=0.0)
+        q = blend_polyline(V, n=200)
+        assert len(path_pieces(q)) == 1  # dense enough: every turn between samples is gentle
+        lim = DriveLimits(float(rng.uniform(0.05, 0.2)), float(rng.uniform(0.1, 1.0)))
+        df = path_schedule(q, lim, rate=200.0)
+        r = schedule_limits_ratio(df, lim)
+        assert r["v"] <= 1 + 1e-9 and r["a"] <= 1 + 1e-9
+        np.testing.assert_array_equal(df[["l1", "l2", "l3"]].to_numpy()[[0, -1]], q[[0, -1]])
+        s_inf = float(np.abs(np.diff(q, axis=0)).max(axis=1).sum())
+        assert df.t.iloc[-1] >= duration_bound(s_inf, lim)
