@@ -454,3 +454,11 @@ def test_smooth_schedules_on_random_blended_paths():
         np.testing.assert_array_equal(df[["l1", "l2", "l3"]].to_numpy()[[0, -1]], q[[0, -1]])
         s_inf = float(np.abs(np.diff(q, axis=0)).max(axis=1).sum())
         assert df.t.iloc[-1] >= duration_bound(s_inf, lim)
+
+
+def test_plot_schedule(tmp_path):
+    from framework.figures.schedule import plot_schedule
+
+    lim = DriveLimits(0.1, 0.5)
+    out = plot_schedule(polyline_schedule(FIVE, lim, rate=100.0), tmp_path / "s.png", lim, "five")
+    assert out.exists() and out.stat().st_size > 1000
