@@ -303,11 +303,18 @@ def schedule_for(problem, traj, rate: float = 1000.0) -> pd.DataFrame:
                          smooth_tol=SMOOTH_TOL_STEPS * problem.grid.h)
 
 
-def dynamics_metrics(problem, traj, rate: float = 1000.0) -> dict:
-    """The drive-dynamics columns of a result row: ``duration_dynamic`` (the last ``t`` of
-    ``schedule_for``: ``polyline_duration`` for a grid path), ``duration_bound`` (of the
-    problem's wavefront bound) and ``gap_dynamic = duration_dynamic / duration_bound - 1``."""
-    T = float(schedule_for(problem, traj, rate)["t"].iloc[-1])
+def duration_for(problem, traj) -> float:
+    """``duration_dynamic`` of a result row: the duration of ``schedule_for``'s motion
+    (``polyline_duration`` on a grid path). A written smooth schedule can come out longer by
+    its sample-by-sample re-check (``assemble``), by about 1e-6 relative or less."""
+    return path_duration(traj.lengths, problem_limits(problem), smooth_tol=SMOOTH_TOL_STEPS * problem.grid.h)
+
+
+def dynamics_metrics(problem, traj) -> dict:
+    """The drive-dynamics columns of a result row: ``duration_dynamic`` (``duration_for``),
+    ``duration_bound`` (of the problem's wavefront bound) and
+    ``gap_dynamic = duration_dynamic / duration_bound - 1``."""
+    T = duration_for(problem, traj)
     B = duration_bound(problem.lower_bound, problem_limits(problem))
     if math.isnan(B):
         gap = math.nan
