@@ -1,4 +1,4 @@
-"""Point and segment safety against B (SPEC section 3), in index units.
+"""Point and segment safety against B (docs/method.md, section "safety"), in index units.
 
 A cell's voxel is the open unit cube around its grid point. A point is safe when the cell
 whose voxel holds it is allowed (on a face, every touching cell must be); a straight segment
@@ -28,7 +28,7 @@ def points_safe(free: np.ndarray, pts: np.ndarray, tol: float = TOL) -> np.ndarr
     """Per point ``(K, m)`` (index units, float or int): is it safe?"""
     f, shape, strides = _flat(free)
     pts = np.ascontiguousarray(np.asarray(pts, dtype=float).reshape(-1, free.ndim))
-    return kernels.points_free(f, shape, strides, pts, tol)
+    return kernels.points_free(f, shape, strides, pts, float(tol))
 
 
 def segments_safe(free: np.ndarray, a: np.ndarray, b: np.ndarray, tol: float = TOL) -> np.ndarray:
@@ -36,7 +36,7 @@ def segments_safe(free: np.ndarray, a: np.ndarray, b: np.ndarray, tol: float = T
     f, shape, strides = _flat(free)
     a = np.ascontiguousarray(np.asarray(a, dtype=float).reshape(-1, free.ndim))
     b = np.ascontiguousarray(np.asarray(b, dtype=float).reshape(-1, free.ndim))
-    return kernels.segments_free(f, shape, strides, a, b, tol)
+    return kernels.segments_free(f, shape, strides, a, b, float(tol))
 
 
 def path_safety(free: np.ndarray, idx: np.ndarray, tol: float = TOL) -> tuple[np.ndarray, np.ndarray]:
