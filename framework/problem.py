@@ -2,7 +2,7 @@
 
 Plug-ins read ``problem.mechanism, .grid, .free, .start, .goal, .dist, .lower_bound,
 .workpiece, .clearance, .objective, .m`` and call ``problem.evaluate(traj)`` and
-``problem.trajectory(idx)``. The lower bound is derived in docs/method.md (section "bound").
+``problem.trajectory(idx)``. The lower bound is derived in docs/method.md#the-lower-bound.
 """
 
 from __future__ import annotations
@@ -174,7 +174,7 @@ class Problem:
         idx = traj.index_coords(self.grid)
         pt_ok, seg_ok = self.space.path_safety(idx)
         lb = self.lower_bound
-        ends = np.allclose(idx[0], self.start, atol=1e-6) and np.allclose(idx[-1], self.goal, atol=1e-6)
+        ends = self.joins_endpoints(idx)
         out.update(
             point_safe=bool(pt_ok.all()),
             segment_safe=bool(seg_ok.all() and pt_ok.all()),
@@ -185,9 +185,22 @@ class Problem:
             gap=out["chebyshev_length"] / lb - 1.0 if lb and lb > 0 else (0.0 if lb == 0 else math.nan),
             on_grid=traj.on_grid,
         )
+        from framework.dynamics import dynamics_metrics
+
+        out.update(dynamics_metrics(self, traj))
         if continuous:
             out.update(self.continuous_check(traj))
         return out
+
+    def joins_endpoints(self, idx: np.ndarray) -> bool:
+        """Whether a path (index units) starts at C0 and ends at CK: at the snapped cells or
+        at the requested lengths (docs/dynamics.md, exact endpoints)."""
+        def at(p: np.ndarray, cell: tuple[int, ...], request: np.ndarray | None) -> bool:
+            if np.allclose(p, cell, atol=1e-6):
+                return True
+            return request is not None and np.allclose(p, self.grid.index(request), atol=1e-6)
+
+        return at(idx[0], self.start, self.start_request) and at(idx[-1], self.goal, self.goal_request)
 
 
 def write_trajectory(problem: Problem, traj: Trajectory, path: str | Path) -> None:
@@ -212,7 +225,13 @@ def warm_wavefront() -> None:
 
 
 def objective_of_scene(spec: SceneSpec) -> Objective:
-    """The scene's objective (eq. 3 with the scene's alpha and vmax)."""
+    """The scene's objective: the real duration under ``drives`` when the scene sets an
+    acceleration limit (docs/dynamics.md), else eq. 3 with the scene's alpha and vmax."""
+    limits = spec.drive_limits()
+    if limits.amax is not None:
+        from framework.dynamics import DriveObjective
+
+        return DriveObjective(limits)
     return PaperObjective(spec.alpha, spec.vmax)
 
 

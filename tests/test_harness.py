@@ -289,8 +289,15 @@ def test_plan_writes_a_trajectory_that_check_accepts(tmp_path, capsys):
     planned = json.loads(capsys.readouterr().out)
     assert out.exists() and (tmp_path / "traj_schedule.csv").exists()
     sched = pd.read_csv(tmp_path / "traj_schedule.csv")
-    assert {"duration", "v1", "v2", "v3"} <= set(sched.columns)
-    assert np.isclose(sched["duration"].sum(), planned["duration"])
+    assert ["t", "l1", "l2", "l3", "v1", "v2", "v3", "a1", "a2", "a3"] == list(sched.columns)
+    # the paper's model (no amax): the schedule lasts the paper's duration, and it starts and
+    # ends at the requested lengths, which are the trajectory's first and last rows
+    assert sched["t"].iloc[-1] == pytest.approx(planned["duration"], rel=1e-9)
+    assert planned["duration_dynamic"] == pytest.approx(planned["duration"], rel=1e-12)
+    traj = pd.read_csv(out)
+    for j in (1, 2, 3):
+        assert sched[f"l{j}"].iloc[0] == pytest.approx(traj[f"l{j}"].iloc[0], abs=1e-12)
+        assert sched[f"l{j}"].iloc[-1] == pytest.approx(traj[f"l{j}"].iloc[-1], abs=1e-12)
     assert cli(["check", str(DEFAULT), str(out), "--L", "24", "--json"]) == 0
     checked = json.loads(capsys.readouterr().out)
     # plan reports the seconds of each part on its own, then exactly the keys of check

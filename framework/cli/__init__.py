@@ -73,9 +73,10 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:  # output piped into e.g. `head`, which stopped reading
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         code = 0
-    if "ompl" in sys.modules and os.environ.get("TRIPOD_KEEP_EXIT") != "1":
-        # nanobind prints leak warnings at interpreter exit once OMPL is loaded: users
-        # should not see them, so leave without the interpreter's teardown
+    if argv is None and "ompl" in sys.modules:
+        # nanobind prints leak warnings at interpreter exit once OMPL is loaded: users of the
+        # console script should not see them, so it leaves without the interpreter's
+        # teardown (a caller that passes argv, such as a test, gets the code back)
         sys.stdout.flush()
         sys.stderr.flush()
         os._exit(code)

@@ -26,15 +26,18 @@ def _make_refiners(text: str | None) -> list:
     return [REFINERS.make(name, **params) for name, params in _refine_specs(text)]
 
 
-def _write(prob, traj, out: str) -> tuple[Path, Path]:
+def _write(prob, traj, out: str, rate: float) -> tuple[Path, Path]:
+    """The trajectory CSV and its executable schedule (``t, l1..lm, v1..vm, a1..am`` at
+    ``rate`` Hz under the scene's drive limits), both computed before either is written."""
+    from framework.dynamics import schedule_for
     from framework.problem import write_trajectory
-    from framework.trajectory import drive_schedule
 
+    sched_df = schedule_for(prob, traj, rate)
     path = Path(out)
     path.parent.mkdir(parents=True, exist_ok=True)
     write_trajectory(prob, traj, path)
     sched = path.with_name(path.stem + "_schedule.csv")
-    drive_schedule(traj.lengths, prob.vmax).to_csv(sched, index=False, float_format="%.10g")
+    sched_df.to_csv(sched, index=False, float_format="%.12g")
     return path, sched
 
 
@@ -47,10 +50,12 @@ def _stage_lines(row: dict) -> list[str]:
 
 
 def cmd_plan(args) -> int:
+    from framework.dynamics import check_rate
     from framework.pipeline import plan, require_trajectory
     from framework.problem import load_problem
     from framework.registry import SEEDERS, parse_spec
 
+    check_rate(args.rate)
     name, params = parse_spec(args.seeder)
     seeder = SEEDERS.make(name, **params)
     refiners = _make_refiners(args.refine)
@@ -63,10 +68,12 @@ def cmd_plan(args) -> int:
 
 
 def cmd_refine(args) -> int:
+    from framework.dynamics import check_rate
     from framework.pipeline import refine_trajectory
     from framework.problem import load_problem
     from framework.trajectory import read_csv
 
+    check_rate(args.rate)
     refiners = _make_refiners(args.refine)
     if not refiners:
         raise TripodError("--refine: give at least one refiner, e.g. --refine discrete_local")
@@ -83,10 +90,13 @@ def cmd_refine(args) -> int:
 
 
 def _report(prob, traj, res, args, header: str) -> int:
-    """Write the trajectory and its schedule; print what ``check`` prints, and the seconds."""
+    """Write the trajectory, from the requested start to the requested goal (exact
+    endpoints), and its schedule; print what ``check`` prints, and the seconds."""
     from framework.cli.grid import check_report
+    from framework.endpoints import attach_endpoints
 
-    path, sched = _write(prob, traj, args.out)
+    traj = attach_endpoints(prob, traj)
+    path, sched = _write(prob, traj, args.out, args.rate)
     ev = check_report(prob, traj)
     ev["seconds"] = dict(res.seconds)
     s = res.seconds
@@ -107,6 +117,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", action="store_true",
                    help="one JSON object: the keys of tripod check --json and 'seconds' (seeding, refining, wavefront)")
     p.add_argument("--out", required=True, help="trajectory CSV; the drive schedule goes beside it (*_schedule.csv)")
+    p.add_argument("--rate", type=float, default=1000.0, help="schedule sample rate in Hz (default 1000)")
     p.set_defaults(func=cmd_plan)
 
     f = sub.add_parser("refine", help="refine a trajectory CSV that came from anywhere")
@@ -116,4 +127,5 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     f.add_argument("--L", type=int, default=None)
     f.add_argument("--json", action="store_true", help="as plan --json")
     f.add_argument("--out", required=True)
+    f.add_argument("--rate", type=float, default=1000.0, help="schedule sample rate in Hz (default 1000)")
     f.set_defaults(func=cmd_refine)
