@@ -1,0 +1,30 @@
+"""What the duration refiners share: the drive limits of a problem and the input checks."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from framework.problem import Problem
+from framework.safety import path_safety
+from framework.trajectory import Trajectory
+from optimisers._drive_time import DriveLimits
+
+
+def drive_limits(problem: Problem) -> DriveLimits:
+    """The scene's drive limits (``drives: {vmax, amax, jmax}``)."""
+    lim = getattr(problem, "drives", None)
+    return lim if lim is not None else DriveLimits(problem.vmax)
+
+
+def input_problem(problem: Problem, trajectory: Trajectory) -> str:
+    """Why a trajectory cannot be refined ('' when it can): it must join C0 to CK and be
+    segment-safe (the exact test of ``framework.safety``)."""
+    fidx = trajectory.index_coords(problem.grid)
+    ends = np.rint(fidx[[0, -1]]).astype(np.int64)
+    if tuple(ends[0]) != tuple(problem.start) or tuple(ends[1]) != tuple(problem.goal):
+        return "input does not start at C0 and end at CK"
+    pt_ok, seg_ok = path_safety(problem.free, fidx)
+    if not (pt_ok.all() and seg_ok.all()):
+        return (f"input is not segment-safe ({int((~pt_ok).sum())} unsafe points, "
+                f"{int((~seg_ok).sum())} unsafe segments)")
+    return ""

@@ -1,0 +1,197 @@
+"""The turn-penalised wavefront: the fastest grid path under rest-at-corners drives.
+
+Under exact path following with an acceleration limit every drive comes to rest at each
+corner of a piecewise-linear joint path, so a path's duration is the sum over its maximal
+straight runs of the rest-to-rest time of the run's leading-drive travel (docs/dynamics.md).
+For grid paths made of unit steps that is a shortest-path problem over states
+(cell, incoming direction, length of the current run): a run of ``k`` steps costs
+``t(k h)``, charged step by step as increments ``t((k+1) h) - t(k h)``. Once the run is long
+enough for the drive to reach ``vmax`` the increment is ``h / vmax``, so run lengths are
+tracked only up to that ``K`` and the search is exact.
+
+The search is A* (heuristic: wavefront distance to the goal times the cheapest step, which
+is consistent) restricted to a band of cells with ``d_start + d_goal <= n``. Any path
+through a cell outside the band has at least ``n + 1`` steps, so it takes at least
+``duration_bound((n + 1) h)`` (the certified bound); with ``n`` the largest step count whose
+bound does not exceed a known duration, the band holds every path that is at least as fast,
+and the result is the optimum over all grid paths of unit steps (``info["certified"]``).
+When that band does not fit ``max_states``, the widest band that fits is searched (exact
+within it) and the result says so.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from framework.errors import TripodError
+from framework.paths import merge_collinear
+from framework.problem import Problem
+from framework.safety import path_safety
+from framework.trajectory import Trajectory
+from framework.wavefront import distance_field, neighbour_steps
+from optimisers._drive_time import duration_bound, polyline_duration, rest_to_rest_time
+from optimisers.base import Refiner, RefineResult
+from optimisers.duration_common import drive_limits, input_problem
+from optimisers.turn_kernels import turn_astar
+
+
+def run_increments(limits, h: float, kmax: int = 1 << 16) -> np.ndarray:
+    """``inc[0] = t(h)``, ``inc[k] = t((k+1) h) - t(k h)`` for ``k = 1..K``: the cost of a
+    run's first step and of each further step, with ``inc[k] = inc[K]`` for every ``k > K``.
+
+    ``t`` is the rest-to-rest time of the drives (``framework.dynamics.rest_to_rest_time``);
+    ``K`` is found by doubling the horizon until its second half has constant increments.
+    """
+    n = 64
+    while n <= kmax:
+        t = np.array([rest_to_rest_time(k * h, limits) for k in range(n + 1)])
+        d = np.diff(t)  # d[k] = t((k+1) h) - t(k h)
+        last = d[-1]
+        off = np.flatnonzero(np.abs(d - last) > 1e-9 * last)
+        K = int(off[-1]) + 1 if len(off) else 1
+        if K <= n // 2:
+            out = d[: K + 1].copy()
+            out[K] = h / limits.vmax if abs(last - h / limits.vmax) <= 1e-9 * last else last
+            return out
+        n *= 2
+    raise TripodError(f"turn_wavefront: runs need more than {kmax} steps to reach vmax; grid too fine")
+
+
+def corner_penalty(inc: np.ndarray) -> float:
+    """The most a corner costs, ``max over a, b >= 1`` of ``t(a h) + t(b h) - t((a + b) h)``.
+
+    With increments constant from ``K`` on, ``a`` or ``b`` beyond ``K + 1`` changes nothing."""
+    K = len(inc) - 1
+    n = 2 * K + 4
+    d = np.concatenate([inc, np.full(n, inc[-1])])
+    t = np.concatenate([[0.0], np.cumsum(d)])
+    a = np.arange(1, K + 2)
+    return float((t[a][:, None] + t[a][None, :] - t[a[:, None] + a[None, :]]).max())
+
+
+def step_limit(limits, h: float, t_ref: float, lo: int, hi: int) -> int:
+    """The largest step count ``n`` in ``[lo, hi]`` with ``duration_bound(n h) <= t_ref``
+    (``lo - 1`` when there is none): paths with more steps are slower than ``t_ref``."""
+    n = lo - 1
+    while n < hi and duration_bound((n + 1) * h, limits) <= t_ref * (1 + 1e-12):
+        n += 1
+    return n
+
+
+class _Band:
+    """Cells with ``d_start + d_goal <= n`` as compact ids over the padded flat grid."""
+
+    def __init__(self, problem: Problem, total: np.ndarray, n: int) -> None:
+        free = problem.free
+        pshape = np.array(free.shape) + 2
+        self.pshape = pshape
+        mask = np.zeros(tuple(pshape), dtype=bool)
+        mask[tuple(slice(1, -1) for _ in free.shape)] = (total >= 0) & (total <= n)
+        self.cells = np.flatnonzero(mask).astype(np.int64)
+        self.band_id = np.full(mask.size, -1, dtype=np.int64)
+        self.band_id[self.cells] = np.arange(len(self.cells))
+        strides = np.cumprod(np.concatenate([[1], pshape[::-1][:-1]]))[::-1]
+        self.offsets = (neighbour_steps(free.ndim) @ strides).astype(np.int64)
+        self.strides = strides
+
+    def id_of(self, cell) -> int:
+        return int(self.band_id[int(np.dot(np.asarray(cell) + 1, self.strides))])
+
+    def cell_of(self, ids: np.ndarray) -> np.ndarray:
+        return np.stack(np.unravel_index(self.cells[ids], tuple(self.pshape)), axis=1) - 1
+
+
+def turn_search(problem: Problem, limits, total: np.ndarray, n: int) -> dict:
+    """A* over (cell, direction, run length) inside the band ``d_start + d_goal <= n``."""
+    h = problem.grid.h
+    inc = run_increments(limits, h)
+    K = len(inc) - 1
+    band = _Band(problem, total, n)
+    hcost = problem.dist.reshape(-1)[_unpadded(band, problem)] * float(inc.min())
+    s, cost, parent, pops = turn_astar(band.band_id, band.cells, band.offsets, hcost.astype(float),
+                                       inc, K, band.id_of(problem.start), band.id_of(problem.goal),
+                                       corner_penalty(inc) * (1 + 1e-12) + 1e-12)
+    out = {"band_cells": len(band.cells), "states": len(band.cells) * len(band.offsets) * K,
+           "pops": int(pops), "run_states": K}
+    if s < 0:
+        return {**out, "path": None, "cost": np.inf}
+    ids = []
+    while s >= 0:
+        ids.append(s // (K * len(band.offsets)))
+        s = int(parent[s])
+    cells = band.cell_of(np.array(ids[::-1], dtype=np.int64))
+    path = np.vstack([np.array(problem.start, dtype=np.int64)[None], cells])
+    return {**out, "path": path, "cost": float(cost)}
+
+
+def _unpadded(band: _Band, problem: Problem) -> np.ndarray:
+    """Flat unpadded indices of the band's cells (to read fields of the grid's shape)."""
+    coords = band.cell_of(np.arange(len(band.cells)))
+    return np.ravel_multi_index(tuple(coords.T), problem.free.shape)
+
+
+class TurnWavefrontRefiner(Refiner):
+    """The fastest grid path under rest-at-corners drives, never slower than the input.
+
+    Parameters
+    ----------
+    max_states: memory guard: at most this many (cell, direction, run length) states
+        (17 bytes each). The band is widened until it holds every path at least as fast as
+        the input (or the first result), or until it would exceed this.
+    """
+
+    name = "turn_wavefront"
+
+    def __init__(self, max_states: int = 16_000_000) -> None:
+        if not isinstance(max_states, int | np.integer) or isinstance(max_states, bool) or max_states < 1:
+            raise TripodError(f"turn_wavefront.max_states: must be a positive integer (got {max_states!r})")
+        if max_states >= 2**31:
+            raise TripodError(f"turn_wavefront.max_states: must be below 2^31 (got {max_states})")
+        self.max_states = int(max_states)
+
+    def refine(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
+        why = input_problem(problem, trajectory)
+        if why:
+            return RefineResult(trajectory, success=False, status=f"input returned unchanged: {why}")
+        limits = drive_limits(problem)
+        h, D = problem.grid.h, problem.bound_steps
+        t_in = polyline_duration(trajectory.lengths, limits)
+        d_s = distance_field(problem.free, problem.start)
+        total = np.where((d_s >= 0) & (problem.dist >= 0), d_s + problem.dist, -1)
+        nd_k = len(neighbour_steps(problem.m)) * (len(run_increments(limits, h)) - 1)
+        counts = np.cumsum(np.bincount(total[total >= 0]))  # cells with total <= n
+        fits = int(np.searchsorted(counts, self.max_states // nd_k, side="right")) - 1
+        if fits < D:
+            return RefineResult(trajectory, success=False, status="not_improved: even the band of "
+                                "shortest paths exceeds max_states", info={"duration_input": t_in})
+        info: dict = {"duration_input": t_in, "searches": 0}
+        n_need = step_limit(limits, h, t_in, D, len(counts) - 1)
+        best = None
+        while True:
+            n = min(n_need, fits)
+            res = turn_search(problem, limits, total, n)
+            info["searches"] += 1
+            info.update(band_steps=n, **{k: res[k] for k in ("band_cells", "states", "pops", "run_states")})
+            if res["path"] is not None and (best is None or res["cost"] < best["cost"]):
+                best = res
+            if best is None:
+                break
+            n_need = step_limit(limits, h, best["cost"], D, len(counts) - 1)
+            if n_need <= n or n >= fits:
+                break
+        info["certified"] = best is not None and n_need <= info["band_steps"]
+        return self._result(problem, trajectory, best, limits, info)
+
+    def _result(self, problem: Problem, trajectory: Trajectory, best: dict | None, limits, info: dict) -> RefineResult:
+        if best is None:
+            return RefineResult(trajectory, success=False, status="not_improved: no path in the band", info=info)
+        idx = merge_collinear(best["path"])
+        out = problem.trajectory(idx)
+        pt_ok, seg_ok = path_safety(problem.free, idx)
+        t_out = polyline_duration(out.lengths, limits)
+        info.update(duration_search=best["cost"], duration_output=t_out, runs=len(idx) - 1)
+        if not (pt_ok.all() and seg_ok.all()):  # cannot happen: unit steps between allowed cells
+            return RefineResult(trajectory, success=False, status="result not segment-safe; input returned unchanged", info=info)
+        if t_out >= info["duration_input"] * (1 - 1e-12):
+            return RefineResult(trajectory, success=True, status="not_improved: the input is at least as fast", info=info)
+        return RefineResult(out, info=info, iterations=info["searches"])
