@@ -113,6 +113,9 @@ REFINERS = Registry(
     {
         "discrete_local": "optimisers.discrete_local:DiscreteLocalRefiner",
         "casadi": "optimisers.casadi_relaxation:CasadiRefiner",
+        # duration under the drive limits (docs/dynamics.md)
+        "turn_wavefront": "optimisers.turn_wavefront:TurnWavefrontRefiner",
+        "blend": "optimisers.blend:BlendRefiner",
     },
 )
 

@@ -1,61 +1,13 @@
-"""Temporary private duration helpers (rest-to-rest trapezoid / triangle, certified bound,
-TOPP-RA); replaced by ``framework.dynamics`` once it lands."""
+"""Temporary private TOPP-RA timing of a smooth path; replaced by the dynamics module's
+``smooth_duration`` once it lands."""
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
-
-@dataclass(frozen=True)
-class DriveLimits:
-    vmax: float
-    amax: float | None = None
-    jmax: float | None = None
-
-
-def rest_to_rest_time(s: float, limits: DriveLimits) -> float:
-    v, a = limits.vmax, limits.amax
-    if a is None:
-        return s / v
-    if s >= v * v / a:
-        return s / v + v / a
-    return 2.0 * math.sqrt(s / a)
-
-
-def straight_runs(lengths: np.ndarray, tol: float = 1e-9) -> list[tuple[int, int]]:
-    L = np.asarray(lengths, dtype=float)
-    d = np.diff(L, axis=0)
-    n = np.linalg.norm(d, axis=1)
-    keep = n > 0
-    runs: list[tuple[int, int]] = []
-    i0 = 0
-    for k in range(1, len(d)):
-        if not keep[k] or not keep[k - 1]:
-            continue
-        c = float(d[k] @ d[k - 1]) / (n[k] * n[k - 1])
-        if c < 1 - tol:
-            runs.append((i0, k))
-            i0 = k
-    runs.append((i0, len(L) - 1))
-    return runs
-
-
-def polyline_duration(lengths: np.ndarray, limits: DriveLimits) -> float:
-    L = np.asarray(lengths, dtype=float)
-    return float(sum(rest_to_rest_time(float(np.abs(L[i1] - L[i0]).max()), limits)
-                     for i0, i1 in straight_runs(L)))
-
-
-def duration_bound(s_min: float, limits: DriveLimits) -> float:
-    v, a = limits.vmax, limits.amax
-    if a is None:
-        return s_min / v
-    if s_min >= v * v / a:
-        return s_min / v + v / a
-    return 2.0 * math.sqrt(s_min / a)
+from framework.drives import DriveLimits
 
 
 def smooth_duration(samples: np.ndarray, limits: DriveLimits) -> float:

@@ -24,11 +24,12 @@ import math
 
 import numpy as np
 
+from framework.dynamics import polyline_duration, straight_runs
 from framework.errors import TripodError
 from framework.problem import Problem
 from framework.safety import segments_safe
 from framework.trajectory import Trajectory
-from optimisers._drive_time import polyline_duration, smooth_duration, straight_runs
+from optimisers._drive_time import smooth_duration
 from optimisers.base import Refiner, RefineResult
 from optimisers.duration_common import drive_limits, input_problem
 

@@ -4,16 +4,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from framework.drives import DriveLimits
 from framework.problem import Problem
 from framework.safety import path_safety
 from framework.trajectory import Trajectory
-from optimisers._drive_time import DriveLimits
 
 
 def drive_limits(problem: Problem) -> DriveLimits:
     """The scene's drive limits (``drives: {vmax, amax, jmax}``)."""
-    lim = getattr(problem, "drives", None)
-    return lim if lim is not None else DriveLimits(problem.vmax)
+    return problem.spec.drive_limits() if problem.spec is not None else DriveLimits(problem.vmax)
 
 
 def input_problem(problem: Problem, trajectory: Trajectory) -> str:

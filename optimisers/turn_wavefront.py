@@ -23,13 +23,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from framework.dynamics import duration_bound, polyline_duration, rest_to_rest_time
 from framework.errors import TripodError
 from framework.paths import merge_collinear
 from framework.problem import Problem
 from framework.safety import path_safety
 from framework.trajectory import Trajectory
 from framework.wavefront import distance_field, neighbour_steps
-from optimisers._drive_time import duration_bound, polyline_duration, rest_to_rest_time
 from optimisers.base import Refiner, RefineResult
 from optimisers.duration_common import drive_limits, input_problem
 from optimisers.turn_kernels import turn_astar
@@ -44,7 +44,7 @@ def run_increments(limits, h: float, kmax: int = 1 << 16) -> np.ndarray:
     """
     n = 64
     while n <= kmax:
-        t = np.array([rest_to_rest_time(k * h, limits) for k in range(n + 1)])
+        t = rest_to_rest_time(np.arange(n + 1) * h, limits)
         d = np.diff(t)  # d[k] = t((k+1) h) - t(k h)
         last = d[-1]
         off = np.flatnonzero(np.abs(d - last) > 1e-9 * last)
