@@ -1,0 +1,222 @@
+"""The refiners whose objective is the duration under the drive limits: turn_wavefront, blend."""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+
+import numpy as np
+import pytest
+
+from framework.dynamics import duration_bound, polyline_duration, rest_to_rest_time
+from framework.errors import TripodError
+from framework.problem import Problem, build_problem, load_problem
+from framework.registry import REFINERS
+from framework.safety import path_safety
+from framework.scene import parse_scene
+from framework.trajectory import Trajectory
+from framework.wavefront import neighbour_steps
+from optimisers.blend import BlendRefiner, blend_safe, choose_deltas, corner_vertices, delta_caps
+from optimisers.duration_common import drive_limits
+from optimisers.turn_wavefront import TurnWavefrontRefiner, corner_penalty, run_increments
+from seeders.wave import descend
+from tests.conftest import SCENES
+
+
+def _tripod(L: int, **drives) -> Problem:
+    return load_problem(SCENES / "default.yaml", L=L, overrides={f"drives.{k}": v for k, v in drives.items()})
+
+
+def _block(L: int = 16, **drives) -> Problem:
+    """2-D joint space, one block between C0 and CK (vmax 1 per unit length)."""
+    spec = parse_scene({
+        "name": "block", "mechanism": {"kind": "joint_space", "m": 2, "lmin": 0.0, "lmax": 16.0},
+        "forbidden": {"shapes": [{"rect": [5.0, 9.0, 2.0, 12.0]}]},
+        "grid": {"L": L}, "start": {"lengths": [1.0, 7.0]}, "goal": {"lengths": [14.0, 9.0]},
+        "alpha": 0.001, "drives": {"vmax": 1.0, **drives},
+    })
+    return build_problem(spec, ".", L=L, use_cache=False)
+
+
+def _wave(problem: Problem, seed: int = 1) -> Trajectory:
+    return problem.trajectory(descend(problem, np.random.default_rng(seed)))
+
+
+def _reference_duration(problem: Problem) -> float:
+    """Plain Dijkstra over (cell, direction, exact run length) on the whole grid, charging
+    each run its rest-to-rest time: the faithful reference of the turn wavefront."""
+    limits, h = drive_limits(problem), problem.grid.h
+    ok = {tuple(int(x) for x in c) for c in np.argwhere(problem.free)}
+    steps = [tuple(int(x) for x in s) for s in neighbour_steps(problem.m)]
+    t = [float(v) for v in rest_to_rest_time(np.arange(problem.grid.L * 4) * h, limits)]
+    start, goal = tuple(problem.start), tuple(problem.goal)
+    done: set = set()
+    heap = [(t[1], tuple(a + b for a, b in zip(start, d, strict=True)), d, 1) for d in steps]
+    heap = [e for e in heap if e[1] in ok]
+    heapq.heapify(heap)
+    while heap:
+        g, c, d, k = heapq.heappop(heap)
+        if c == goal:
+            return g
+        if (c, d, k) in done:
+            continue
+        done.add((c, d, k))
+        for d2 in steps:
+            c2 = tuple(a + b for a, b in zip(c, d2, strict=True))
+            if c2 in ok:
+                k2 = k + 1 if d2 == d else 1
+                if (c2, d2, k2) not in done:
+                    heapq.heappush(heap, (g + (t[k + 1] - t[k] if d2 == d else t[1]), c2, d2, k2))
+    return np.inf
+
+
+# --- turn_wavefront ------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("drives", [{"amax": 0.5}, {"amax": 3.0}, {"amax": 1.0, "jmax": 2.0}])
+def test_turn_wavefront_equals_reference(drives):
+    p = _block(**drives)
+    res = TurnWavefrontRefiner()(p, _wave(p))
+    assert res.success and res.info["certified"]
+    out = res.trajectory
+    assert out.on_grid and tuple(out.idx[0]) == p.start and tuple(out.idx[-1]) == p.goal
+    ref = _reference_duration(p)
+    T = polyline_duration(out.lengths, drive_limits(p))
+    assert T == pytest.approx(ref, rel=1e-9)
+    assert res.info["duration_search"] == pytest.approx(ref, rel=1e-9)
+
+
+@pytest.mark.parametrize("amax", [0.1, 0.5])
+def test_turn_wavefront_tripod_safe_faster_reproducible(amax):
+    p = _tripod(24, amax=amax)
+    traj = _wave(p)
+    res = TurnWavefrontRefiner()(p, traj)
+    pt, seg = path_safety(p.free, res.trajectory.idx)
+    assert pt.all() and seg.all()
+    lim = drive_limits(p)
+    t_in, t_out = polyline_duration(traj.lengths, lim), polyline_duration(res.trajectory.lengths, lim)
+    assert t_out <= t_in
+    assert t_out >= duration_bound(p.lower_bound, lim) - 1e-9
+    again = TurnWavefrontRefiner()(p, traj)
+    assert np.array_equal(again.trajectory.idx, res.trajectory.idx)
+    # its own output cannot be improved: the input comes back unchanged
+    second = TurnWavefrontRefiner()(p, res.trajectory)
+    assert second.trajectory is res.trajectory and second.status.startswith("not_improved")
+
+
+def test_turn_wavefront_small_budget_still_exact_within_band():
+    p = _tripod(24, amax=0.1)
+    traj = _wave(p)
+    full = TurnWavefrontRefiner()(p, traj)
+    nd_k = 26 * (len(run_increments(drive_limits(p), p.grid.h)) - 1)
+    small = TurnWavefrontRefiner(max_states=nd_k * int((p.dist >= 0).sum() // 20))(p, traj)
+    lim = drive_limits(p)
+    assert polyline_duration(small.trajectory.lengths, lim) >= polyline_duration(full.trajectory.lengths, lim) - 1e-9
+    assert polyline_duration(small.trajectory.lengths, lim) <= polyline_duration(traj.lengths, lim)
+
+
+def test_turn_wavefront_paper_model_is_chebyshev_optimal():
+    p = _tripod(24)  # no amax: corners cost nothing, every wave path is already optimal
+    traj = _wave(p)
+    res = TurnWavefrontRefiner()(p, traj)
+    assert res.trajectory is traj and res.status.startswith("not_improved")
+    assert res.info["duration_search"] == pytest.approx(p.lower_bound / p.vmax)
+
+
+def test_run_increments_and_corner_penalty():
+    from framework.drives import DriveLimits
+
+    lim = DriveLimits(0.05, 0.1)
+    inc = run_increments(lim, 1 / 128)
+    t = rest_to_rest_time(np.arange(12) / 128, lim)
+    assert len(inc) == 5  # v^2/a = 0.025 = 3.2 steps: runs of 4 steps reach vmax
+    assert np.allclose(np.cumsum(inc)[:4], t[1:5]) and inc[-1] == pytest.approx((1 / 128) / 0.05)
+    pen = max(t[a] + t[b] - t[a + b] for a, b in itertools.product(range(1, 6), repeat=2))
+    assert corner_penalty(inc) == pytest.approx(pen) and pen == pytest.approx(0.05 / 0.1)
+
+
+def test_turn_wavefront_unsafe_input_unchanged():
+    p = _block(amax=0.5)
+    bad = p.trajectory(np.array([p.start, p.goal]))  # the straight line crosses the block
+    res = TurnWavefrontRefiner()(p, bad)
+    assert not res.success and res.trajectory is bad and "not segment-safe" in res.status
+
+
+# --- blend ---------------------------------------------------------------------------------
+
+
+def _continuous(p: Problem, traj: Trajectory) -> dict:
+    return p.continuous_check(traj, per_cell=4)
+
+
+@pytest.mark.parametrize("amax", [0.1, 0.5])
+def test_blend_safe_and_faster(amax):
+    p = _tripod(32, amax=amax)
+    src = TurnWavefrontRefiner()(p, _wave(p)).trajectory
+    res = BlendRefiner()(p, src)
+    out = res.trajectory
+    assert res.success and not out.on_grid and res.info["blended"] >= 1
+    lim = drive_limits(p)
+    assert res.info["duration_output"] < polyline_duration(src.lengths, lim)
+    assert res.info["duration_output"] >= 0.98 * duration_bound(p.lower_bound, lim)
+    ev = p.evaluate(out)
+    assert ev["segment_safe"] and ev["endpoints_match"]
+    # the straight parts are pieces of the input's segments (sampled elsewhere: 1 % slack)
+    cin = _continuous(p, src)
+    assert ev["min_clearance"] >= 0.99 * min(p.clearance, cin["min_clearance"])
+    assert ev["min_jacobian"] >= 0.99 * min(p.mechanism.jmin, cin["min_jacobian"])
+    # every blend on its own passes the continuous check at its chosen delta
+    V = corner_vertices(src.lengths)
+    for i, d in enumerate(res.info["deltas"]):
+        if d > 0:
+            from optimisers.blend import blend_points
+
+            assert blend_safe(p, blend_points(V, i + 1, d, p.grid.h, 4.0), 4.0)
+    again = BlendRefiner()(p, src)
+    assert np.array_equal(again.trajectory.lengths, out.lengths)
+
+
+def test_blend_shrinks_delta_around_an_obstacle():
+    p = _block(amax=0.5)
+    # around the block's corner (5, 12)-(9, 12): C0 -> (4, 13) -> (10, 13) -> CK
+    idx = np.array([p.start, (4, 7), (4, 13), (10, 13), (10, 9), p.goal])
+    src = p.trajectory(idx)
+    assert path_safety(p.free, idx)[1].all()
+    V = corner_vertices(src.lengths)
+    caps = delta_caps(V, 10.0)
+    deltas, _ = choose_deltas(p, V, caps, 0.01, 0.7, 4.0)
+    assert (deltas < caps).any()  # the largest blend would cut into the block
+    res = BlendRefiner(delta_max=10.0)(p, src)
+    assert p.evaluate(res.trajectory)["segment_safe"]
+    assert res.info["duration_output"] < polyline_duration(src.lengths, drive_limits(p))
+
+
+def test_blend_without_amax_returns_input():
+    p = _tripod(24)
+    src = _wave(p)
+    res = BlendRefiner()(p, src)
+    assert res.trajectory is src and res.status.startswith("not_improved")
+
+
+def test_blend_unsafe_input_unchanged():
+    p = _block(amax=0.5)
+    bad = p.trajectory(np.array([p.start, p.goal]))
+    res = BlendRefiner()(p, bad)
+    assert not res.success and res.trajectory is bad
+
+
+@pytest.mark.parametrize("name, params", [
+    ("turn_wavefront", {"max_states": 0}),
+    ("turn_wavefront", {"max_states": "many"}),
+    ("turn_wavefront", {"max_states": 2**31}),
+    ("turn_wavefront", {"budget": 3}),
+    ("blend", {"delta_max": -0.01}),
+    ("blend", {"delta_max": float("nan")}),
+    ("blend", {"delta_min": 0}),
+    ("blend", {"shrink": 1.0}),
+    ("blend", {"samples_per_cell": 0.5}),
+    ("blend", {"radius": 1}),
+])
+def test_bad_params(name, params):
+    with pytest.raises(TripodError):
+        REFINERS.make(name, **params)
