@@ -27,7 +27,7 @@ import numpy as np
 from framework.dynamics import polyline_duration, straight_runs
 from framework.errors import TripodError
 from framework.problem import Problem
-from framework.safety import segments_safe
+from framework.safety import path_safety
 from framework.trajectory import Trajectory
 from optimisers._drive_time import smooth_duration
 from optimisers.base import Refiner, RefineResult
@@ -42,10 +42,11 @@ def corner_vertices(lengths: np.ndarray) -> np.ndarray:
 
 
 def delta_caps(V: np.ndarray, delta_max: float) -> np.ndarray:
-    """Largest ``delta`` per inner corner: ``delta_max``, half a segment between two corners,
-    90 % of the first and last segments (blends never overlap nor reach an end)."""
+    """Largest ``delta`` per inner corner: ``delta_max``, 49.9 % of a segment between two
+    corners, 90 % of the first and last segments (blends never overlap nor reach an end, and
+    a straight piece, however short, is left between two blends)."""
     seg = np.linalg.norm(np.diff(V, axis=0), axis=1)
-    frac = np.full(len(seg), 0.5)
+    frac = np.full(len(seg), 0.499)
     frac[0] = frac[-1] = 0.9
     if len(seg) == 2:
         frac[:] = 0.9
@@ -68,18 +69,22 @@ def blend_points(V: np.ndarray, i: int, delta: float, h: float, per_cell: float)
 
 
 def straight_points(a: np.ndarray, b: np.ndarray, h: float, per_cell: float) -> np.ndarray:
-    """Samples of the segment ``a -> b`` (both ends), about ``per_cell`` per grid step."""
-    n = max(2, int(math.ceil(np.abs(b - a).max() / h * per_cell)) + 1)
-    t = np.linspace(0.0, 1.0, n)[:, None]
+    """Samples of the segment ``a -> b`` (both ends), about ``per_cell`` per grid step.
+
+    The inner samples sit at ``(k + 0.37) / n`` of the way, not at multiples of ``1 / n``: a
+    diagonal grid segment passes through voxel corners at half-integer points, where a
+    sample would touch forbidden neighbours that the segment itself does not enter."""
+    n = max(1, int(math.ceil(np.abs(b - a).max() / h * per_cell)))
+    t = np.concatenate([[0.0], (np.arange(n) + 0.37) / n, [1.0]])[:, None]
     return a + t * (b - a)
 
 
 def blend_safe(problem: Problem, pts: np.ndarray, per_cell: float) -> bool:
-    """Dense samples ``pts`` of a curve: every chord passes the exact segment test and the
+    """Dense samples ``pts`` of a curve: every sample and chord passes the exact test and the
     forward-kinematics check (clearance ``>= R``, ``aspect * J >= jmin``) holds on the
     samples and on ``per_cell`` further points per grid step of every chord."""
-    fidx = problem.grid.index(pts)
-    if not segments_safe(problem.free, fidx[:-1], fidx[1:]).all():
+    pt_ok, seg_ok = path_safety(problem.free, problem.grid.index(pts))
+    if not (pt_ok.all() and seg_ok.all()):
         return False
     if not problem.mechanism.has_fk:
         return True
@@ -185,6 +190,10 @@ class BlendRefiner(Refiner):
         dmin = h / 8 if self.delta_min is None else float(self.delta_min)
         deltas, checked = choose_deltas(problem, V, delta_caps(V, self.delta_max), dmin, self.shrink, self.per_cell)
         samples, rests, has_blend = assemble(V, deltas, h, self.per_cell)
+        pt_ok, seg_ok = path_safety(problem.free, problem.grid.index(samples))
+        if not (pt_ok.all() and seg_ok.all()):  # the blends and the input are safe: not expected
+            return RefineResult(trajectory, success=False, status=f"result not segment-safe ({int((~pt_ok).sum())} "
+                                f"points, {int((~seg_ok).sum())} chords); input returned unchanged", info=info)
         t_out = blended_duration(samples, rests, has_blend, limits)
         info.update(corners=len(V) - 2, blended=int((deltas > 0).sum()), sharp=int((deltas == 0).sum()),
                     deltas=[float(d) for d in deltas], blends_checked=checked, samples=len(samples),

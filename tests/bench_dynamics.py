@@ -1,0 +1,94 @@
+"""Benchmark of the duration refiners: ``python tests/bench_dynamics.py [--L 128] [--seeds 0 1 2]``.
+
+For each scene, ``amax`` and seed: a wave path (one random descent), then the pipelines
+``turn_wavefront``, ``turn_wavefront,blend``, ``discrete_local,blend``,
+``discrete_local,turn_wavefront,blend`` (turn_wavefront uses its input only as the duration
+to beat). Reported per row: ``gap_dynamic = duration / duration_bound - 1`` (the blended
+path's TOPP-RA duration, else the rest-at-corners one), planning seconds (seeding + refiners;
+B and the wavefront are built before the clock starts), whether the output is segment-safe
+and its smallest clearance and ``aspect * J`` along dense samples. Then the best pipeline per
+scene and ``amax``. Not collected by pytest.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from framework.dynamics import duration_bound, polyline_duration  # noqa: E402
+from framework.problem import load_problem  # noqa: E402
+from framework.registry import REFINERS  # noqa: E402
+from optimisers.duration_common import drive_limits  # noqa: E402
+from seeders.wave import descend  # noqa: E402
+
+SCENES = {"default": "default.yaml", "narrow": "narrow.yaml", "two_rod": "two_rod.yaml"}
+PIPELINES = {
+    "turn": ["turn_wavefront"],
+    "turn+blend": ["turn_wavefront", "blend"],
+    "dl+blend": ["discrete_local", "blend"],
+    "dl+turn+blend": ["discrete_local", "turn_wavefront", "blend"],
+}
+
+
+def run(problem, pipeline: list[str], seed: int) -> dict:
+    limits = drive_limits(problem)
+    t0 = time.perf_counter()
+    traj = problem.trajectory(descend(problem, np.random.default_rng(seed)))
+    duration = polyline_duration(traj.lengths, limits)
+    statuses = []
+    for name in pipeline:
+        res = REFINERS.make(name)(problem, traj)
+        statuses.append(res.status)
+        if res.trajectory is not traj:
+            traj = res.trajectory
+            duration = res.info.get("duration_output", polyline_duration(traj.lengths, limits))
+    seconds = time.perf_counter() - t0
+    ev = problem.evaluate(traj)
+    bound = duration_bound(problem.lower_bound, limits)
+    return {"gap_dynamic": duration / bound - 1, "duration": duration, "bound": bound, "seconds": seconds,
+            "segment_safe": ev["segment_safe"], "min_clearance": ev["min_clearance"],
+            "min_jacobian": ev["min_jacobian"], "status": "; ".join(statuses)}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--L", type=int, default=128)
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    ap.add_argument("--amax", type=float, nargs="+", default=[0.1, 0.5, 2.0])
+    ap.add_argument("--scenes", nargs="+", default=list(SCENES))
+    ap.add_argument("--pipelines", nargs="+", default=list(PIPELINES))
+    ap.add_argument("--out", type=Path, default=None, help="also write the rows as CSV")
+    args = ap.parse_args()
+    rows = []
+    for scene in args.scenes:
+        for amax in args.amax:
+            p = load_problem(ROOT / "experiments" / "scenes" / SCENES[scene], L=args.L,
+                             overrides={"drives.amax": amax})
+            p.dist  # noqa: B018
+            for seed in args.seeds:
+                for name in args.pipelines:
+                    r = run(p, PIPELINES[name], seed)
+                    rows.append({"scene": scene, "amax": amax, "seed": seed, "pipeline": name, **r})
+                    print(f"{scene:8s} a={amax:<4} seed={seed} {name:14s} gap={r['gap_dynamic']:+.4%} "
+                          f"t={r['seconds']:.2f}s safe={r['segment_safe']} clr={r['min_clearance']:.4f}", flush=True)
+    df = pd.DataFrame(rows)
+    if args.out:
+        df.to_csv(args.out, index=False)
+    g = df.groupby(["scene", "amax", "pipeline"]).agg(gap_mean=("gap_dynamic", "mean"), gap_max=("gap_dynamic", "max"),
+                                                       seconds_max=("seconds", "max"), safe=("segment_safe", "all"))
+    print(g.to_string(float_format=lambda v: f"{v:.4f}"))
+    best = g.reset_index().sort_values("gap_max").groupby(["scene", "amax"]).head(1)
+    print("\nbest pipeline per scene and amax (by the worst seed):")
+    print(best.sort_values(["scene", "amax"]).to_string(index=False, float_format=lambda v: f"{v:.4f}"))
+
+
+if __name__ == "__main__":
+    main()
