@@ -60,57 +60,61 @@ def _pop(keys, vals, n):
 
 
 @njit(cache=True)
-def turn_astar(band_id, cells, offsets, hcost, inc, K, start, goal, penalty):
+def turn_astar(band_id, cells, offsets, hcost, inc, K, start, goal, penalty, upper):
     """Least-cost path from band cell ``start`` to band cell ``goal``.
 
-    Returns ``(goal_state, cost, parent, pops)``; ``goal_state`` is -1 when the goal cannot
-    be reached inside the band. A state id is ``(cell * nd + direction) * K + r``.
+    Returns ``(goal_state, cost, parent, pops, pushes)``; ``goal_state`` is -1 when the
+    goal cannot be reached inside the band at a cost of at most ``upper``. A state id is
+    ``(cell * nd + direction) * K + r``.
 
     Dominance: ``penalty`` is the most a corner can cost, ``max t(a) + t(b) - t(a + b)`` over
-    run lengths ``a, b >= 1``. All states of a cell share its heuristic, so the first one
-    popped has the cell's least cost ``g0``; from it every continuation of another state of
-    the cell costs at most ``penalty`` more (turn into that state's direction: the first run
-    costs ``t(k)`` instead of ``t(r + k) - t(r)``), so states with ``g > g0 + penalty`` are
-    never needed and are dropped.
+    run lengths ``a, b >= 1``. From a state of cost ``g0`` at a cell, every continuation of
+    another state of that cell costs at most ``penalty`` more (turn into that state's
+    direction: the first run costs ``t(k)`` instead of ``t(r + k) - t(r)``). So a state with
+    ``g > g0 + penalty`` (``g0`` the least cost reached at its cell so far) lies on no
+    optimal path: replacing its start by the other state gives a strictly cheaper one. Such
+    states are never pushed, nor expanded; neither are states whose ``g + heuristic``
+    exceeds ``upper`` (a known duration).
     """
     nb = cells.shape[0]
     nd = offsets.shape[0]
+    nbr = np.empty((nb, nd), dtype=np.int32)  # band id of each neighbour, -1 outside
+    for c in range(nb):
+        for d in range(nd):
+            nbr[c, d] = band_id[cells[c] + offsets[d]]
+    gh = np.empty((nb, 2))  # per cell: least cost reached so far (g0), heuristic
+    gh[:, 0] = np.inf
+    gh[:, 1] = hcost
     ns = nb * nd * K
     g = np.full(ns, np.inf)
     parent = np.full(ns, -1, dtype=np.int32)
-    closed = np.zeros(ns, dtype=np.uint8)
-    g0 = np.full(nb, np.inf)
     keys = np.empty(1 << 14, dtype=np.float64)
     vals = np.empty(1 << 14, dtype=np.int64)
     n = 0
     for d in range(nd):
-        c = band_id[cells[start] + offsets[d]]
+        c = nbr[start, d]
         if c < 0:
             continue
         s = (c * nd + d) * K
         g[s] = inc[0]
-        keys, vals, n = _push(keys, vals, n, inc[0] + hcost[c], s)
+        gh[c, 0] = min(gh[c, 0], inc[0])
+        keys, vals, n = _push(keys, vals, n, inc[0] + gh[c, 1], s)
     pops = 0
+    pushes = n
     while n > 0:
-        _, s, n = _pop(keys, vals, n)
-        if closed[s]:
-            continue
-        closed[s] = 1
+        key, s, n = _pop(keys, vals, n)
         r = s % K
         cd = s // K
         d = cd % nd
         c = cd // nd
-        if g[s] > g0[c] + penalty:
-            continue
-        if g[s] < g0[c]:
-            g0[c] = g[s]
+        gs = g[s]
+        if key > gs + gh[c, 1] or gs > gh[c, 0] + penalty:
+            continue  # stale (the state was reached cheaper since) or dominated
         pops += 1
         if c == goal:
-            return s, g[s], parent, pops
-        base = cells[c]
-        gs = g[s]
+            return s, gs, parent, pops, pushes
         for d2 in range(nd):
-            c2 = band_id[base + offsets[d2]]
+            c2 = nbr[c, d2]
             if c2 < 0:
                 continue
             if d2 == d:
@@ -119,11 +123,15 @@ def turn_astar(band_id, cells, offsets, hcost, inc, K, start, goal, penalty):
             else:
                 r2 = 0
                 ng = gs + inc[0]
-            if ng > g0[c2] + penalty:
+            f = ng + gh[c2, 1]
+            if ng > gh[c2, 0] + penalty or f > upper:
                 continue
             s2 = (c2 * nd + d2) * K + r2
             if ng < g[s2]:
                 g[s2] = ng
                 parent[s2] = s
-                keys, vals, n = _push(keys, vals, n, ng + hcost[c2], s2)
-    return -1, np.inf, parent, pops
+                if ng < gh[c2, 0]:
+                    gh[c2, 0] = ng
+                keys, vals, n = _push(keys, vals, n, f, s2)
+                pushes += 1
+    return -1, np.inf, parent, pops, pushes

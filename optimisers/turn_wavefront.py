@@ -88,7 +88,7 @@ class _Band:
         mask = np.zeros(tuple(pshape), dtype=bool)
         mask[tuple(slice(1, -1) for _ in free.shape)] = (total >= 0) & (total <= n)
         self.cells = np.flatnonzero(mask).astype(np.int64)
-        self.band_id = np.full(mask.size, -1, dtype=np.int64)
+        self.band_id = np.full(mask.size, -1, dtype=np.int32)
         self.band_id[self.cells] = np.arange(len(self.cells))
         strides = np.cumprod(np.concatenate([[1], pshape[::-1][:-1]]))[::-1]
         self.offsets = (neighbour_steps(free.ndim) @ strides).astype(np.int64)
@@ -101,18 +101,18 @@ class _Band:
         return np.stack(np.unravel_index(self.cells[ids], tuple(self.pshape)), axis=1) - 1
 
 
-def turn_search(problem: Problem, limits, total: np.ndarray, n: int) -> dict:
+def turn_search(problem: Problem, limits, total: np.ndarray, n: int, upper: float = np.inf) -> dict:
     """A* over (cell, direction, run length) inside the band ``d_start + d_goal <= n``."""
     h = problem.grid.h
     inc = run_increments(limits, h)
     K = len(inc) - 1
     band = _Band(problem, total, n)
     hcost = problem.dist.reshape(-1)[_unpadded(band, problem)] * float(inc.min())
-    s, cost, parent, pops = turn_astar(band.band_id, band.cells, band.offsets, hcost.astype(float),
+    s, cost, parent, pops, pushes = turn_astar(band.band_id, band.cells, band.offsets, hcost.astype(float),
                                        inc, K, band.id_of(problem.start), band.id_of(problem.goal),
-                                       corner_penalty(inc) * (1 + 1e-12) + 1e-12)
+                                       corner_penalty(inc) * (1 + 1e-12) + 1e-12, upper * (1 + 1e-12))
     out = {"band_cells": len(band.cells), "states": len(band.cells) * len(band.offsets) * K,
-           "pops": int(pops), "run_states": K}
+           "pops": int(pops), "pushes": int(pushes), "run_states": K}
     if s < 0:
         return {**out, "path": None, "cost": np.inf}
     ids = []
@@ -169,9 +169,9 @@ class TurnWavefrontRefiner(Refiner):
         best = None
         while True:
             n = min(n_need, fits)
-            res = turn_search(problem, limits, total, n)
+            res = turn_search(problem, limits, total, n, t_in if best is None else best["cost"])
             info["searches"] += 1
-            info.update(band_steps=n, **{k: res[k] for k in ("band_cells", "states", "pops", "run_states")})
+            info.update(band_steps=n, **{k: res[k] for k in ("band_cells", "states", "pops", "pushes", "run_states")})
             if res["path"] is not None and (best is None or res["cost"] < best["cost"]):
                 best = res
             if best is None:
