@@ -159,7 +159,7 @@ class BlendRefiner(Refiner):
 
     name = "blend"
 
-    def __init__(self, delta_max: float = 0.05, delta_min: float | None = None, shrink: float = 0.7,
+    def __init__(self, delta_max: float = 0.1, delta_min: float | None = None, shrink: float = 0.7,
                  samples_per_cell: float = 4.0) -> None:
         for key, v in (("delta_max", delta_max), ("samples_per_cell", samples_per_cell)):
             if not _positive(v):

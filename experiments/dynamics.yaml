@@ -1,0 +1,37 @@
+# tripod run experiments/dynamics.yaml  ->  results/dynamics/
+# Real drives (docs/dynamics.md): every seeder x pipeline under an acceleration limit, on the
+# default, narrow and two-rod scenes at L = 64 and 128, amax in {0.1, 0.5, 2.0} (vmax 0.05),
+# 3 seeds. Pipelines: the seeds as they are, the paper's discrete local optimiser, and the
+# refiners whose objective is the duration: turn_wavefront (the fastest grid path when the
+# drives rest at every corner) and blend (corners replaced by safe Bezier blends, timed by
+# TOPP-RA), alone and after the others. Rows report duration_dynamic, duration_bound and
+# gap_dynamic = duration_dynamic / duration_bound - 1 beside the paper's measures, so each
+# method can be ranked under both.
+name: dynamics
+output: ../results/dynamics
+seeds: [0, 1, 2]
+scenes:
+  - {file: scenes/default.yaml, name: default_L64, set: {grid.L: 64}}
+  - {file: scenes/default.yaml, name: default_L128, set: {grid.L: 128}}
+  - {file: scenes/narrow.yaml, name: narrow_L64, set: {grid.L: 64}}
+  - {file: scenes/narrow.yaml, name: narrow_L128, set: {grid.L: 128}}
+  - {file: scenes/two_rod.yaml, name: two_rod_L64, set: {grid.L: 64}}
+  - {file: scenes/two_rod.yaml, name: two_rod_L128, set: {grid.L: 128}}
+sweep:
+  drives.amax: [0.1, 0.5, 2.0]
+seeders:
+  - {name: wave, n: 5}
+  - {name: prm, n: 5}
+  - {name: genetic, n: 5}
+  - {name: swarm, n: 5}
+  - {name: decomposition, n: 5}
+refiners:
+  - []
+  - [discrete_local]
+  - [turn_wavefront]
+  - [blend]
+  - [discrete_local, blend]
+  - [turn_wavefront, blend]
+  - [discrete_local, turn_wavefront, blend]
+executor: {kind: processes, workers: 2}
+time_limit: 600
