@@ -185,10 +185,6 @@ class SceneSpec(Strict):
         return limits_from_scene(self)
 
 
-def load_scene_dict(path: str | Path) -> dict:
-    return load_yaml(path)
-
-
 def parse_scene(data: dict, source: str = "scene") -> SceneSpec:
     return validate(SceneSpec, data, source)
 
