@@ -21,17 +21,22 @@ straight parts between blends are pieces of the input's segments, safe when the 
 from __future__ import annotations
 
 import math
+from typing import Annotated
 
 import numpy as np
+from pydantic import Field
 
-from framework.dynamics import polyline_duration, straight_runs
-from framework.errors import TripodError
+from framework.dynamics import problem_limits, straight_runs
+from framework.params import Params, check_params
 from framework.problem import Problem
 from framework.safety import path_safety
+from framework.status import Status
 from framework.trajectory import Trajectory
-from optimisers._drive_time import smooth_duration
 from optimisers.base import Refiner, RefineResult
-from optimisers.duration_common import drive_limits, input_problem
+from optimisers.duration_common import duration, input_problem
+
+#: the most the chords of a blend's samples turn from one to the next (degrees)
+MAX_TURN_DEG = 4.0
 
 
 def corner_vertices(lengths: np.ndarray) -> np.ndarray:
@@ -60,11 +65,16 @@ def bezier(p0: np.ndarray, c: np.ndarray, p2: np.ndarray, n: int) -> np.ndarray:
 
 
 def blend_points(V: np.ndarray, i: int, delta: float, h: float, per_cell: float) -> np.ndarray:
-    """Dense samples of the blend of corner ``V[i]`` (its length over ``h``, ``per_cell`` each)."""
+    """Dense samples of the blend of corner ``V[i]``: ``per_cell`` per grid step along it and
+    at most ``MAX_TURN_DEG`` of turn between consecutive chords."""
     u_in = (V[i] - V[i - 1]) / np.linalg.norm(V[i] - V[i - 1])
     u_out = (V[i + 1] - V[i]) / np.linalg.norm(V[i + 1] - V[i])
     p0, p2 = V[i] - delta * u_in, V[i] + delta * u_out
-    n = max(16, int(math.ceil(2 * delta / h * per_cell)) + 1)
+    # the tangent turns fastest at t = 1/2, by 2 tan(theta / 2) per unit of t: keep every
+    # step below MAX_TURN_DEG, so the samples read as one smooth curve, not as corners
+    theta = math.acos(float(np.clip(u_in @ u_out, -1.0, 1.0)))
+    turn = 2 * math.tan(min(theta, math.radians(179)) / 2) / math.radians(MAX_TURN_DEG)
+    n = max(16, int(math.ceil(turn)) + 1, int(math.ceil(2 * delta / h * per_cell)) + 1)
     return bezier(p0, V[i], p2, n)
 
 
@@ -110,10 +120,10 @@ def choose_deltas(problem: Problem, V: np.ndarray, caps: np.ndarray, delta_min: 
     return out, checked
 
 
-def assemble(V: np.ndarray, deltas: np.ndarray, h: float, per_cell: float) -> tuple[np.ndarray, list[int], list[bool]]:
-    """The blended path's samples, the sample indices where it rests (ends and sharp corners)
-    and, per piece between rests, whether it holds a blend."""
-    parts, rests, has_blend = [V[:1]], [0], [False]
+def assemble(V: np.ndarray, deltas: np.ndarray, h: float, per_cell: float) -> tuple[np.ndarray, list[int]]:
+    """The blended path's samples and the sample indices where it rests (its ends and the
+    corners left sharp)."""
+    parts, rests = [V[:1]], [0]
     cur = V[0]
     n = 1
     for i in range(1, len(V)):
@@ -124,25 +134,13 @@ def assemble(V: np.ndarray, deltas: np.ndarray, h: float, per_cell: float) -> tu
             parts += [s, b[1:]]
             n += len(s) + len(b) - 1
             cur = b[-1]
-            has_blend[-1] = True
         else:
             s = straight_points(cur, V[i], h, per_cell)[1:]
             parts.append(s)
             n += len(s)
             cur = V[i]
             rests.append(n - 1)
-            has_blend.append(False)
-    return np.vstack(parts), rests, has_blend[:-1]
-
-
-def blended_duration(samples: np.ndarray, rests: list[int], has_blend: list[bool], limits) -> float:
-    """Sum over the pieces between rests: TOPP-RA where a piece holds a blend, the exact
-    rest-to-rest time where it is one straight segment."""
-    total = 0.0
-    for k in range(len(rests) - 1):
-        piece = samples[rests[k]: rests[k + 1] + 1]
-        total += smooth_duration(piece, limits) if has_blend[k] else polyline_duration(piece[[0, -1]], limits)
-    return total
+    return np.vstack(parts), rests
 
 
 class BlendRefiner(Refiner):
@@ -153,55 +151,50 @@ class BlendRefiner(Refiner):
     ----------
     delta_max: largest distance (joint length units) from a corner to where its blend starts.
     delta_min: smallest one tried before a corner is left sharp (default: an eighth of a grid step).
-    shrink: factor applied to a corner's ``delta`` while its blend is not safe (0 < shrink < 1).
-    samples_per_cell: samples per grid step along blends and straight parts (>= 1).
+    shrink: factor applied to a corner's ``delta`` while its blend is not safe.
+    samples_per_cell: samples per grid step along blends and straight parts.
     """
 
     name = "blend"
 
+    class Params(Params):
+        delta_max: Annotated[float, Field(gt=0, allow_inf_nan=False)] = 0.1
+        delta_min: Annotated[float, Field(gt=0, allow_inf_nan=False)] | None = None
+        shrink: Annotated[float, Field(gt=0, lt=1)] = 0.7
+        samples_per_cell: Annotated[float, Field(ge=1, le=64)] = 4.0
+
     def __init__(self, delta_max: float = 0.1, delta_min: float | None = None, shrink: float = 0.7,
                  samples_per_cell: float = 4.0) -> None:
-        for key, v in (("delta_max", delta_max), ("samples_per_cell", samples_per_cell)):
-            if not _positive(v):
-                raise TripodError(f"blend.{key}: must be a positive number (got {v!r})")
-        if delta_min is not None and not _positive(delta_min):
-            raise TripodError(f"blend.delta_min: must be a positive number (got {delta_min!r})")
-        if not (_positive(shrink) and shrink < 1):
-            raise TripodError(f"blend.shrink: must lie in (0, 1) (got {shrink!r})")
-        if samples_per_cell < 1:
-            raise TripodError(f"blend.samples_per_cell: must be >= 1 (got {samples_per_cell!r})")
-        self.delta_max, self.delta_min = float(delta_max), delta_min
-        self.shrink, self.per_cell = float(shrink), float(samples_per_cell)
+        p = self.Params(**check_params(self.Params, {"delta_max": delta_max, "delta_min": delta_min, "shrink": shrink,
+                                                     "samples_per_cell": samples_per_cell}, "blend"))
+        self.delta_max, self.delta_min, self.shrink, self.per_cell = p.delta_max, p.delta_min, p.shrink, p.samples_per_cell
 
     def refine(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
         why = input_problem(problem, trajectory)
         if why:
-            return RefineResult(trajectory, success=False, status=f"input returned unchanged: {why}")
-        limits = drive_limits(problem)
-        t_in = polyline_duration(trajectory.lengths, limits)
+            return RefineResult(trajectory, Status.input_unsafe, f"input returned unchanged: {why}")
+        t_in = duration(problem, trajectory)
         info: dict = {"duration_input": t_in}
-        if limits.amax is None:
-            return RefineResult(trajectory, status="not_improved: without an acceleration limit "
-                                "corners cost nothing", info=info)
+        if problem_limits(problem).amax is None:
+            return RefineResult(trajectory, Status.not_improved, "without an acceleration limit corners "
+                                "cost nothing", info=info)
         V = corner_vertices(trajectory.lengths)
         if len(V) < 3:
-            return RefineResult(trajectory, status="not_improved: the input has no corner", info=info)
+            return RefineResult(trajectory, Status.not_improved, "the input has no corner", info=info)
         h = problem.grid.h
-        dmin = h / 8 if self.delta_min is None else float(self.delta_min)
+        dmin = h / 8 if self.delta_min is None else self.delta_min
         deltas, checked = choose_deltas(problem, V, delta_caps(V, self.delta_max), dmin, self.shrink, self.per_cell)
-        samples, rests, has_blend = assemble(V, deltas, h, self.per_cell)
+        samples, rests = assemble(V, deltas, h, self.per_cell)
+        info.update(corners=len(V) - 2, blended=int((deltas > 0).sum()), sharp=int((deltas == 0).sum()),
+                    deltas=[float(d) for d in deltas], blends_checked=checked, samples=len(samples), rests=rests)
         pt_ok, seg_ok = path_safety(problem.free, problem.grid.index(samples))
         if not (pt_ok.all() and seg_ok.all()):  # the blends and the input are safe: not expected
-            return RefineResult(trajectory, success=False, status=f"result not segment-safe ({int((~pt_ok).sum())} "
+            return RefineResult(trajectory, Status.gave_up, f"result not segment-safe ({int((~pt_ok).sum())} "
                                 f"points, {int((~seg_ok).sum())} chords); input returned unchanged", info=info)
-        t_out = blended_duration(samples, rests, has_blend, limits)
-        info.update(corners=len(V) - 2, blended=int((deltas > 0).sum()), sharp=int((deltas == 0).sum()),
-                    deltas=[float(d) for d in deltas], blends_checked=checked, samples=len(samples),
-                    rests=rests, duration_output=t_out)
+        out = Trajectory(samples)
+        t_out = info["duration_output"] = duration(problem, out)
         if not t_out < t_in:
-            return RefineResult(trajectory, status="not_improved: the blended path is not faster", info=info)
-        return RefineResult(Trajectory(samples), info=info, iterations=checked)
-
-
-def _positive(v) -> bool:
-    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) and v > 0
+            return RefineResult(trajectory, Status.not_improved, f"the blended path ({t_out:.6g} s) is not "
+                                f"faster than the input ({t_in:.6g} s)", info=info)
+        return RefineResult(out, Status.ok, f"{info['blended']} of {info['corners']} corners blended, "
+                            f"{t_out:.6g} s (input {t_in:.6g} s)", info=info, iterations=checked)

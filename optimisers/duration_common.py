@@ -1,18 +1,13 @@
-"""What the duration refiners share: the drive limits of a problem and the input checks."""
+"""What the duration refiners share: the input check and the duration they compare."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from framework.drives import DriveLimits
+from framework.dynamics import duration_for
 from framework.problem import Problem
 from framework.safety import path_safety
 from framework.trajectory import Trajectory
-
-
-def drive_limits(problem: Problem) -> DriveLimits:
-    """The scene's drive limits (``drives: {vmax, amax, jmax}``)."""
-    return problem.spec.drive_limits() if problem.spec is not None else DriveLimits(problem.vmax)
 
 
 def input_problem(problem: Problem, trajectory: Trajectory) -> str:
@@ -27,3 +22,9 @@ def input_problem(problem: Problem, trajectory: Trajectory) -> str:
         return (f"input is not segment-safe ({int((~pt_ok).sum())} unsafe points, "
                 f"{int((~seg_ok).sum())} unsafe segments)")
     return ""
+
+
+def duration(problem: Problem, trajectory: Trajectory) -> float:
+    """The duration a result row reports (``duration_dynamic``): rest at sharp corners,
+    TOPP-RA along blended curves (``framework.dynamics.duration_for``)."""
+    return duration_for(problem, trajectory)

@@ -21,17 +21,22 @@ within it) and the result says so.
 
 from __future__ import annotations
 
-import numpy as np
+from typing import Annotated
 
-from framework.dynamics import duration_bound, polyline_duration, rest_to_rest_time
+import numpy as np
+from pydantic import Field
+
+from framework.dynamics import duration_bound, polyline_duration, problem_limits, rest_to_rest_time
 from framework.errors import TripodError
+from framework.params import Params, check_params
 from framework.paths import merge_collinear
 from framework.problem import Problem
 from framework.safety import path_safety
+from framework.status import Status
 from framework.trajectory import Trajectory
 from framework.wavefront import distance_field, neighbour_steps
 from optimisers.base import Refiner, RefineResult
-from optimisers.duration_common import drive_limits, input_problem
+from optimisers.duration_common import duration, input_problem
 from optimisers.turn_kernels import turn_astar
 
 
@@ -136,35 +141,34 @@ class TurnWavefrontRefiner(Refiner):
     Parameters
     ----------
     max_states: memory guard: at most this many (cell, direction, run length) states
-        (17 bytes each). The band is widened until it holds every path at least as fast as
-        the input (or the first result), or until it would exceed this.
+        (12 bytes each, plus the heap). The band is widened until it holds every path at
+        least as fast as the input (or the first result), or until it would exceed this.
     """
 
     name = "turn_wavefront"
 
+    class Params(Params):
+        max_states: Annotated[int, Field(gt=0, lt=2**31)] = 16_000_000
+
     def __init__(self, max_states: int = 16_000_000) -> None:
-        if not isinstance(max_states, int | np.integer) or isinstance(max_states, bool) or max_states < 1:
-            raise TripodError(f"turn_wavefront.max_states: must be a positive integer (got {max_states!r})")
-        if max_states >= 2**31:
-            raise TripodError(f"turn_wavefront.max_states: must be below 2^31 (got {max_states})")
-        self.max_states = int(max_states)
+        self.max_states = check_params(self.Params, {"max_states": max_states}, "turn_wavefront")["max_states"]
 
     def refine(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
         why = input_problem(problem, trajectory)
         if why:
-            return RefineResult(trajectory, success=False, status=f"input returned unchanged: {why}")
-        limits = drive_limits(problem)
+            return RefineResult(trajectory, Status.input_unsafe, f"input returned unchanged: {why}")
+        limits = problem_limits(problem)
         h, D = problem.grid.h, problem.bound_steps
-        t_in = polyline_duration(trajectory.lengths, limits)
+        t_in = duration(problem, trajectory)
+        info: dict = {"duration_input": t_in, "searches": 0}
         d_s = distance_field(problem.free, problem.start)
         total = np.where((d_s >= 0) & (problem.dist >= 0), d_s + problem.dist, -1)
         nd_k = len(neighbour_steps(problem.m)) * (len(run_increments(limits, h)) - 1)
         counts = np.cumsum(np.bincount(total[total >= 0]))  # cells with total <= n
         fits = int(np.searchsorted(counts, self.max_states // nd_k, side="right")) - 1
         if fits < D:
-            return RefineResult(trajectory, success=False, status="not_improved: even the band of "
-                                "shortest paths exceeds max_states", info={"duration_input": t_in})
-        info: dict = {"duration_input": t_in, "searches": 0}
+            return RefineResult(trajectory, Status.gave_up, "even the band of shortest paths exceeds "
+                                f"max_states={self.max_states}; input returned unchanged", info=info)
         n_need = step_limit(limits, h, t_in, D, len(counts) - 1)
         best = None
         while True:
@@ -184,14 +188,17 @@ class TurnWavefrontRefiner(Refiner):
 
     def _result(self, problem: Problem, trajectory: Trajectory, best: dict | None, limits, info: dict) -> RefineResult:
         if best is None:
-            return RefineResult(trajectory, success=False, status="not_improved: no path in the band", info=info)
+            return RefineResult(trajectory, Status.not_improved, "no grid path of unit steps in the band "
+                                "is faster than the input", info=info)
         idx = merge_collinear(best["path"])
         out = problem.trajectory(idx)
         pt_ok, seg_ok = path_safety(problem.free, idx)
         t_out = polyline_duration(out.lengths, limits)
         info.update(duration_search=best["cost"], duration_output=t_out, runs=len(idx) - 1)
         if not (pt_ok.all() and seg_ok.all()):  # cannot happen: unit steps between allowed cells
-            return RefineResult(trajectory, success=False, status="result not segment-safe; input returned unchanged", info=info)
+            return RefineResult(trajectory, Status.gave_up, "result not segment-safe; input returned unchanged", info=info)
         if t_out >= info["duration_input"] * (1 - 1e-12):
-            return RefineResult(trajectory, success=True, status="not_improved: the input is at least as fast", info=info)
-        return RefineResult(out, info=info, iterations=info["searches"])
+            return RefineResult(trajectory, Status.not_improved, "the input is at least as fast", info=info)
+        how = "the optimum over all grid paths" if info["certified"] else "the optimum within the band"
+        return RefineResult(out, Status.ok, f"{len(idx) - 1} straight runs, {t_out:.6g} s ({how})",
+                            info=info, iterations=info["searches"])

@@ -4,7 +4,7 @@ For each scene, ``amax`` and seed: a wave path (one random descent), then the pi
 ``turn_wavefront``, ``turn_wavefront,blend``, ``discrete_local,blend``,
 ``discrete_local,turn_wavefront,blend`` (turn_wavefront uses its input only as the duration
 to beat). Reported per row: ``gap_dynamic = duration / duration_bound - 1`` (the blended
-path's TOPP-RA duration, else the rest-at-corners one), planning seconds (seeding + refiners;
+``duration_dynamic`` of the result rows, ``framework.dynamics.dynamics_metrics``), planning seconds (seeding + refiners;
 B and the wavefront are built before the clock starts), whether the output is segment-safe
 and its smallest clearance and ``aspect * J`` along dense samples. Then the best pipeline per
 scene and ``amax``. Not collected by pytest.
@@ -23,10 +23,9 @@ import pandas as pd
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from framework.dynamics import duration_bound, polyline_duration  # noqa: E402
+from framework.dynamics import dynamics_metrics  # noqa: E402
 from framework.problem import load_problem  # noqa: E402
 from framework.registry import REFINERS  # noqa: E402
-from optimisers.duration_common import drive_limits  # noqa: E402
 from seeders.wave import descend  # noqa: E402
 
 SCENES = {"default": "default.yaml", "narrow": "narrow.yaml", "two_rod": "two_rod.yaml"}
@@ -39,21 +38,18 @@ PIPELINES = {
 
 
 def run(problem, pipeline: list[str], seed: int) -> dict:
-    limits = drive_limits(problem)
     t0 = time.perf_counter()
     traj = problem.trajectory(descend(problem, np.random.default_rng(seed)))
-    duration = polyline_duration(traj.lengths, limits)
     statuses = []
     for name in pipeline:
         res = REFINERS.make(name)(problem, traj)
-        statuses.append(res.status)
-        if res.trajectory is not traj:
-            traj = res.trajectory
-            duration = res.info.get("duration_output", polyline_duration(traj.lengths, limits))
+        statuses.append(str(res.status))
+        traj = res.trajectory
     seconds = time.perf_counter() - t0
     ev = problem.evaluate(traj)
-    bound = duration_bound(problem.lower_bound, limits)
-    return {"gap_dynamic": duration / bound - 1, "duration": duration, "bound": bound, "seconds": seconds,
+    dm = dynamics_metrics(problem, traj)
+    return {"gap_dynamic": dm["gap_dynamic"], "duration": dm["duration_dynamic"], "bound": dm["duration_bound"],
+            "seconds": seconds,
             "segment_safe": ev["segment_safe"], "min_clearance": ev["min_clearance"],
             "min_jacobian": ev["min_jacobian"], "status": "; ".join(statuses)}
 

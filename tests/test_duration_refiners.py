@@ -9,15 +9,16 @@ import numpy as np
 import pytest
 
 from framework.dynamics import duration_bound, polyline_duration, rest_to_rest_time
+from framework.dynamics import problem_limits as drive_limits
 from framework.errors import TripodError
 from framework.problem import Problem, build_problem, load_problem
 from framework.registry import REFINERS
 from framework.safety import path_safety
 from framework.scene import parse_scene
+from framework.status import Status
 from framework.trajectory import Trajectory
 from framework.wavefront import neighbour_steps
 from optimisers.blend import BlendRefiner, blend_safe, choose_deltas, corner_vertices, delta_caps
-from optimisers.duration_common import drive_limits
 from optimisers.turn_wavefront import TurnWavefrontRefiner, corner_penalty, run_increments
 from seeders.wave import descend
 from tests.conftest import SCENES
@@ -77,7 +78,7 @@ def _reference_duration(problem: Problem) -> float:
 def test_turn_wavefront_equals_reference(drives):
     p = _block(**drives)
     res = TurnWavefrontRefiner()(p, _wave(p))
-    assert res.success and res.info["certified"]
+    assert res.status == Status.ok and res.info["certified"]
     out = res.trajectory
     assert out.on_grid and tuple(out.idx[0]) == p.start and tuple(out.idx[-1]) == p.goal
     ref = _reference_duration(p)
@@ -119,7 +120,7 @@ def test_turn_wavefront_paper_model_is_chebyshev_optimal():
     p = _tripod(24)  # no amax: corners cost nothing, every wave path is already optimal
     traj = _wave(p)
     res = TurnWavefrontRefiner()(p, traj)
-    assert res.trajectory is traj and res.status.startswith("not_improved")
+    assert res.trajectory is traj and res.status == Status.not_improved
     assert res.info["duration_search"] == pytest.approx(p.lower_bound / p.vmax)
 
 
@@ -139,7 +140,7 @@ def test_turn_wavefront_unsafe_input_unchanged():
     p = _block(amax=0.5)
     bad = p.trajectory(np.array([p.start, p.goal]))  # the straight line crosses the block
     res = TurnWavefrontRefiner()(p, bad)
-    assert not res.success and res.trajectory is bad and "not segment-safe" in res.status
+    assert res.status == Status.input_unsafe and res.trajectory is bad and "not segment-safe" in res.message
 
 
 # --- blend ---------------------------------------------------------------------------------
@@ -155,7 +156,7 @@ def test_blend_safe_and_faster(amax):
     src = TurnWavefrontRefiner()(p, _wave(p)).trajectory
     res = BlendRefiner()(p, src)
     out = res.trajectory
-    assert res.success and not out.on_grid and res.info["blended"] >= 1
+    assert res.status == Status.ok and not out.on_grid and res.info["blended"] >= 1
     lim = drive_limits(p)
     assert res.info["duration_output"] < polyline_duration(src.lengths, lim)
     assert res.info["duration_output"] >= 0.98 * duration_bound(p.lower_bound, lim)
@@ -195,14 +196,14 @@ def test_blend_without_amax_returns_input():
     p = _tripod(24)
     src = _wave(p)
     res = BlendRefiner()(p, src)
-    assert res.trajectory is src and res.status.startswith("not_improved")
+    assert res.trajectory is src and res.status == Status.not_improved
 
 
 def test_blend_unsafe_input_unchanged():
     p = _block(amax=0.5)
     bad = p.trajectory(np.array([p.start, p.goal]))
     res = BlendRefiner()(p, bad)
-    assert not res.success and res.trajectory is bad
+    assert res.status == Status.input_unsafe and res.trajectory is bad
 
 
 @pytest.mark.parametrize("name, params", [
