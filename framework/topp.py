@@ -100,7 +100,9 @@ def _toppra(q: np.ndarray, limits: DriveLimits, n_grid: int):
     cons = [constraint.JointVelocityConstraint(np.tile([-limits.vmax, limits.vmax], (m, 1)))]
     if limits.amax is not None:
         cons.append(constraint.JointAccelerationConstraint(np.tile([-limits.amax, limits.amax], (m, 1))))
-    grid = np.linspace(0.0, ss[-1], max(int(n_grid), 2) + 1)
+    # the samples' own parameters join the uniform grid: callers sample densely where the
+    # curve turns (blends), and a grid coarser than a tight blend misses its acceleration peak
+    grid = np.union1d(np.linspace(0.0, ss[-1], max(int(n_grid), 2) + 1), ss)
     inst = algo.TOPPRA(cons, path, gridpoints=grid, parametrizer="ParametrizeConstAccel")
     traj = inst.compute_trajectory(0.0, 0.0)
     if traj is None:

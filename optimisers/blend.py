@@ -21,7 +21,7 @@ straight parts between blends are pieces of the input's segments, safe when the 
 from __future__ import annotations
 
 import math
-from typing import Annotated
+from typing import Annotated, Literal
 
 import numpy as np
 from pydantic import Field
@@ -58,13 +58,19 @@ def delta_caps(V: np.ndarray, delta_max: float) -> np.ndarray:
     return np.minimum(delta_max, np.minimum(seg[:-1] * frac[:-1], seg[1:] * frac[1:]))
 
 
-def bezier(p0: np.ndarray, c: np.ndarray, p2: np.ndarray, n: int) -> np.ndarray:
-    """``n`` points of the quadratic Bezier ``(1-t)^2 p0 + 2 (1-t) t c + t^2 p2``, ends included."""
+def bezier(p0: np.ndarray, c: np.ndarray, p2: np.ndarray, n: int, shape: str = "quadratic") -> np.ndarray:
+    """``n`` points of the blend from ``p0`` to ``p2`` around the corner ``c``, ends included:
+    the quadratic Bezier ``(1-t)^2 p0 + 2 (1-t) t c + t^2 p2``, or (``"cubic"``) the cubic one
+    with both inner control points at ``c``, ``(1-t)^3 p0 + 3 (1-t) t c + t^3 p2``, whose
+    curvature is zero at both ends (curvature-continuous with the straight segments)."""
     t = np.linspace(0.0, 1.0, n)[:, None]
+    if shape == "cubic":
+        return (1 - t) ** 3 * p0 + 3 * (1 - t) * t * c + t**3 * p2
     return (1 - t) ** 2 * p0 + 2 * (1 - t) * t * c + t**2 * p2
 
 
-def blend_points(V: np.ndarray, i: int, delta: float, h: float, per_cell: float) -> np.ndarray:
+def blend_points(V: np.ndarray, i: int, delta: float, h: float, per_cell: float,
+                 shape: str = "quadratic") -> np.ndarray:
     """Dense samples of the blend of corner ``V[i]``: ``per_cell`` per grid step along it and
     at most ``MAX_TURN_DEG`` of turn between consecutive chords."""
     u_in = (V[i] - V[i - 1]) / np.linalg.norm(V[i] - V[i - 1])
@@ -73,9 +79,11 @@ def blend_points(V: np.ndarray, i: int, delta: float, h: float, per_cell: float)
     # the tangent turns fastest at t = 1/2, by 2 tan(theta / 2) per unit of t: keep every
     # step below MAX_TURN_DEG, so the samples read as one smooth curve, not as corners
     theta = math.acos(float(np.clip(u_in @ u_out, -1.0, 1.0)))
+    # (the cubic's tangent turns at most twice as fast)
     turn = 2 * math.tan(min(theta, math.radians(179)) / 2) / math.radians(MAX_TURN_DEG)
+    turn *= 2 if shape == "cubic" else 1
     n = max(16, int(math.ceil(turn)) + 1, int(math.ceil(2 * delta / h * per_cell)) + 1)
-    return bezier(p0, V[i], p2, n)
+    return bezier(p0, V[i], p2, n, shape)
 
 
 def straight_points(a: np.ndarray, b: np.ndarray, h: float, per_cell: float) -> np.ndarray:
@@ -103,7 +111,7 @@ def blend_safe(problem: Problem, pts: np.ndarray, per_cell: float) -> bool:
 
 
 def choose_deltas(problem: Problem, V: np.ndarray, caps: np.ndarray, delta_min: float,
-                  shrink: float, per_cell: float) -> tuple[np.ndarray, int]:
+                  shrink: float, per_cell: float, shape: str = "quadratic") -> tuple[np.ndarray, int]:
     """Per inner corner the largest ``caps[i] * shrink^k >= delta_min`` whose blend is safe
     (0 = no safe blend: the corner stays sharp), and the number of blends checked."""
     h = problem.grid.h
@@ -113,14 +121,15 @@ def choose_deltas(problem: Problem, V: np.ndarray, caps: np.ndarray, delta_min: 
         d = float(cap)
         while d >= delta_min:
             checked += 1
-            if blend_safe(problem, blend_points(V, i + 1, d, h, per_cell), per_cell):
+            if blend_safe(problem, blend_points(V, i + 1, d, h, per_cell, shape), per_cell):
                 out[i] = d
                 break
             d *= shrink
     return out, checked
 
 
-def assemble(V: np.ndarray, deltas: np.ndarray, h: float, per_cell: float) -> tuple[np.ndarray, list[int]]:
+def assemble(V: np.ndarray, deltas: np.ndarray, h: float, per_cell: float,
+             shape: str = "quadratic") -> tuple[np.ndarray, list[int]]:
     """The blended path's samples and the sample indices where it rests (its ends and the
     corners left sharp)."""
     parts, rests = [V[:1]], [0]
@@ -129,7 +138,7 @@ def assemble(V: np.ndarray, deltas: np.ndarray, h: float, per_cell: float) -> tu
     for i in range(1, len(V)):
         d = deltas[i - 1] if i < len(V) - 1 else 0.0
         if d > 0:
-            b = blend_points(V, i, d, h, per_cell)
+            b = blend_points(V, i, d, h, per_cell, shape)
             s = straight_points(cur, b[0], h, per_cell)[1:]
             parts += [s, b[1:]]
             n += len(s) + len(b) - 1
@@ -162,12 +171,14 @@ class BlendRefiner(Refiner):
         delta_min: Annotated[float, Field(gt=0, allow_inf_nan=False)] | None = None
         shrink: Annotated[float, Field(gt=0, lt=1)] = 0.7
         samples_per_cell: Annotated[float, Field(ge=1, le=64)] = 4.0
+        shape: Literal["quadratic", "cubic"] = "quadratic"
 
     def __init__(self, delta_max: float = 0.1, delta_min: float | None = None, shrink: float = 0.7,
-                 samples_per_cell: float = 4.0) -> None:
+                 samples_per_cell: float = 4.0, shape: Literal["quadratic", "cubic"] = "quadratic") -> None:
         p = self.Params(**check_params(self.Params, {"delta_max": delta_max, "delta_min": delta_min, "shrink": shrink,
-                                                     "samples_per_cell": samples_per_cell}, "blend"))
+                                                     "samples_per_cell": samples_per_cell, "shape": shape}, "blend"))
         self.delta_max, self.delta_min, self.shrink, self.per_cell = p.delta_max, p.delta_min, p.shrink, p.samples_per_cell
+        self.shape = p.shape
 
     def refine(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
         why = input_problem(problem, trajectory)
@@ -183,8 +194,9 @@ class BlendRefiner(Refiner):
             return RefineResult(trajectory, Status.not_improved, "the input has no corner", info=info)
         h = problem.grid.h
         dmin = h / 8 if self.delta_min is None else self.delta_min
-        deltas, checked = choose_deltas(problem, V, delta_caps(V, self.delta_max), dmin, self.shrink, self.per_cell)
-        samples, rests = assemble(V, deltas, h, self.per_cell)
+        caps = delta_caps(V, self.delta_max)
+        deltas, checked = choose_deltas(problem, V, caps, dmin, self.shrink, self.per_cell, self.shape)
+        samples, rests = assemble(V, deltas, h, self.per_cell, self.shape)
         info.update(corners=len(V) - 2, blended=int((deltas > 0).sum()), sharp=int((deltas == 0).sum()),
                     deltas=[float(d) for d in deltas], blends_checked=checked, samples=len(samples), rests=rests)
         pt_ok, seg_ok = path_safety(problem.free, problem.grid.index(samples))
