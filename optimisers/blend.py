@@ -73,8 +73,7 @@ def blend_points(V: np.ndarray, i: int, delta: float, h: float, per_cell: float,
                  shape: str = "quadratic") -> np.ndarray:
     """Dense samples of the blend of corner ``V[i]``: ``per_cell`` per grid step along it and
     at most ``MAX_TURN_DEG`` of turn between consecutive chords."""
-    u_in = (V[i] - V[i - 1]) / np.linalg.norm(V[i] - V[i - 1])
-    u_out = (V[i + 1] - V[i]) / np.linalg.norm(V[i + 1] - V[i])
+    u_in, u_out = _units(V, i)
     p0, p2 = V[i] - delta * u_in, V[i] + delta * u_out
     # the tangent turns fastest at t = 1/2, by 2 tan(theta / 2) per unit of t: keep every
     # step below MAX_TURN_DEG, so the samples read as one smooth curve, not as corners
@@ -97,17 +96,33 @@ def straight_points(a: np.ndarray, b: np.ndarray, h: float, per_cell: float) -> 
     return a + t * (b - a)
 
 
-def blend_safe(problem: Problem, pts: np.ndarray, per_cell: float) -> bool:
+def blend_safe(problem: Problem, pts: np.ndarray, per_cell: float, floor: tuple[float, float] | None = None) -> bool:
     """Dense samples ``pts`` of a curve: every sample and chord passes the exact test and the
-    forward-kinematics check (clearance ``>= R``, ``aspect * J >= jmin``) holds on the
-    samples and on ``per_cell`` further points per grid step of every chord."""
+    forward-kinematics check holds on the samples and on ``per_cell`` further points per
+    grid step of every chord: clearance and ``aspect * J`` at least ``floor`` (default: the
+    problem's ``R`` and ``jmin``)."""
     pt_ok, seg_ok = path_safety(problem.free, problem.grid.index(pts))
     if not (pt_ok.all() and seg_ok.all()):
         return False
     if not problem.mechanism.has_fk:
         return True
+    c_min, j_min = floor if floor is not None else (problem.clearance, problem.mechanism.jmin)
     cc = problem.continuous_check(Trajectory(pts), per_cell=max(1, int(per_cell)))
-    return bool(cc["min_clearance"] >= problem.clearance and cc["min_jacobian"] >= problem.mechanism.jmin)
+    return bool(cc["min_clearance"] >= c_min and cc["min_jacobian"] >= j_min)
+
+
+def corner_floor(problem: Problem, V: np.ndarray, i: int, delta: float, per_cell: float) -> tuple[float, float]:
+    """What the blend of corner ``V[i]`` must keep: ``R`` and ``jmin``, or the input's own
+    smallest clearance and ``aspect * J`` on the two pieces the blend replaces where those
+    are lower already (B certifies grid points; between them a straight segment can come a
+    little closer). A blend is never less safe than what it replaces."""
+    R, jmin = problem.clearance, problem.mechanism.jmin
+    if not problem.mechanism.has_fk:
+        return R, jmin
+    u_in, u_out = _units(V, i)
+    piece = np.stack([V[i] - delta * u_in, V[i], V[i] + delta * u_out])
+    cc = problem.continuous_check(Trajectory(piece), per_cell=max(1, int(per_cell)))
+    return min(R, cc["min_clearance"]), min(jmin, cc["min_jacobian"])
 
 
 def choose_deltas(problem: Problem, V: np.ndarray, caps: np.ndarray, delta_min: float,
@@ -121,11 +136,17 @@ def choose_deltas(problem: Problem, V: np.ndarray, caps: np.ndarray, delta_min: 
         d = float(cap)
         while d >= delta_min:
             checked += 1
-            if blend_safe(problem, blend_points(V, i + 1, d, h, per_cell, shape), per_cell):
+            floor = corner_floor(problem, V, i + 1, d, per_cell)
+            if blend_safe(problem, blend_points(V, i + 1, d, h, per_cell, shape), per_cell, floor):
                 out[i] = d
                 break
             d *= shrink
     return out, checked
+
+
+def _units(V: np.ndarray, i: int) -> tuple[np.ndarray, np.ndarray]:
+    u_in = (V[i] - V[i - 1]) / np.linalg.norm(V[i] - V[i - 1])
+    return u_in, (V[i + 1] - V[i]) / np.linalg.norm(V[i + 1] - V[i])
 
 
 def assemble(V: np.ndarray, deltas: np.ndarray, h: float, per_cell: float,

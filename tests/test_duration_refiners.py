@@ -18,7 +18,15 @@ from framework.scene import parse_scene
 from framework.status import Status
 from framework.trajectory import Trajectory
 from framework.wavefront import neighbour_steps
-from optimisers.blend import BlendRefiner, blend_safe, choose_deltas, corner_vertices, delta_caps
+from optimisers.blend import (
+    BlendRefiner,
+    blend_points,
+    blend_safe,
+    choose_deltas,
+    corner_floor,
+    corner_vertices,
+    delta_caps,
+)
 from optimisers.turn_wavefront import TurnWavefrontRefiner, corner_penalty, run_increments
 from seeders.wave import descend
 from tests.conftest import SCENES
@@ -166,13 +174,16 @@ def test_blend_safe_and_faster(amax):
     cin = _continuous(p, src)
     assert ev["min_clearance"] >= 0.99 * min(p.clearance, cin["min_clearance"])
     assert ev["min_jacobian"] >= 0.99 * min(p.mechanism.jmin, cin["min_jacobian"])
-    # every blend on its own passes the continuous check at its chosen delta
+    # every blend on its own passes the exact test and keeps R and jmin, or what the two
+    # input pieces it replaces keep where that is less (never below the input)
     V = corner_vertices(src.lengths)
     for i, d in enumerate(res.info["deltas"]):
         if d > 0:
-            from optimisers.blend import blend_points
-
-            assert blend_safe(p, blend_points(V, i + 1, d, p.grid.h, 4.0), 4.0)
+            pts = blend_points(V, i + 1, d, p.grid.h, 4.0)
+            floor = corner_floor(p, V, i + 1, d, 4.0)
+            assert floor[0] >= 0.99 * min(p.clearance, cin["min_clearance"])
+            assert blend_safe(p, pts, 4.0, floor)
+            assert p.evaluate(Trajectory(pts))["segment_safe"]
     again = BlendRefiner()(p, src)
     assert np.array_equal(again.trajectory.lengths, out.lengths)
 
