@@ -2,7 +2,7 @@
 
 - ``unit_line``: the cells of a straight segment joined by 3^m - 1 neighbour steps;
 - ``connect``: a shortest unit-step path between two cells through a wavefront restricted
-  to a box around them, grown until it succeeds (the repair operator of SPEC section 4);
+  to a box around them, grown until it succeeds (the seeders' repair operator);
 - ``shortcut`` (greedy farthest-visible) and ``best_shortcut`` (exact DP on the objective):
   replace runs of points by segment-safe chords; neither ever lengthens a path, since the
   triangle inequality holds for S_inf and S_2;
@@ -172,6 +172,23 @@ def connect(
         if whole or (max_margin is not None and r >= max_margin):
             return None
         r = 2 * r if max_margin is None else min(2 * r, max_margin)
+
+
+_WARM: list[bool] = []
+
+
+def warm_up() -> None:
+    """Load the compiled kernels of the path operations and of the safety tests once per
+    process, so that no seeder's or refiner's reported time holds numba's loading. The
+    kernels take flat arrays of fixed dtypes, so one small call covers every grid."""
+    if _WARM:
+        return
+    from types import SimpleNamespace
+
+    free = np.ones((3, 3), dtype=bool)
+    path = connect(SimpleNamespace(free=free), np.array([0, 0]), np.array([2, 1]), np.random.default_rng(0))
+    path_safety(free, path)
+    _WARM.append(True)
 
 
 def shortcut(free: np.ndarray, path: np.ndarray) -> np.ndarray:

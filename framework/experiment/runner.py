@@ -12,6 +12,7 @@ import pandas as pd
 from framework.errors import TripodError
 from framework.experiment.executors import run_dask, run_processes, run_serial
 from framework.experiment.jobs import Job, expand
+from framework.experiment.provenance import collect
 from framework.experiment.schema import Sweep, load_sweep
 from framework.experiment.store import ResultStore
 from framework.experiment.summary import write_summary
@@ -46,7 +47,7 @@ class ProblemCache:
             gr = prob.grid_result
             if self.log is not None and gr is not None:
                 how = "from cache" if gr.cached else f"built in {gr.build_seconds:.2f} s"
-                sw = ", ".join(f"{k}={v}" for k, v in job.swept.items())
+                sw = ", ".join(f"{k}={v}" for k, v in job.scene_swept.items())
                 self.log(f"B for {job.scene}{' (' + sw + ')' if sw else ''}: L={prob.grid.L}, "
                          f"{100 * float(prob.free.mean()):.1f} % allowed, {how}")
             self._problems[key] = prob
@@ -65,6 +66,7 @@ def run_sweep(
     """Run every job of a sweep that has no finished part yet, then write the outputs."""
     t0 = time.perf_counter()
     sw = sweep if isinstance(sweep, Sweep) else load_sweep(sweep)
+    sw.provenance = collect()
     log = log or (lambda msg: print(msg, file=sys.stderr))
     store = ResultStore(sw.output)
     if fresh:
@@ -92,23 +94,10 @@ def run_sweep(
             log(msg)
 
     problems = ProblemCache(say)
-    if kind == "dask":
-        stream = run_dask(todo, n_workers, sw.executor.address, sw.executor.processes)
-    elif kind == "processes" and n_workers > 1:
-        stream = run_processes(todo, problems, n_workers)
-    else:
-        stream = run_serial(todo, problems)
-
-    failed = 0
+    stream = _stream(kind, todo, problems, n_workers, sw)
     bar = holder["bar"] = _bar(total_rows, sum(j.n_rows for j in jobs if j.job_id in done), progress)
     try:
-        for out in stream:
-            store.write(out)
-            bad = sum(r["status"] != "ok" for r in out.rows)
-            failed += bad
-            if bar is not None:
-                bar.update(len(out.rows))
-                bar.set_postfix(failed=failed, refresh=False)
+        failed = _consume(stream, store, bar)
     finally:
         if bar is not None:
             bar.close()
@@ -117,6 +106,26 @@ def run_sweep(
     report.skipped, report.ran, report.failed_rows = skipped, len(todo), failed
     report.seconds = time.perf_counter() - t0
     return report
+
+
+def _stream(kind: str, todo: list[Job], problems: ProblemCache, n_workers: int, sw: Sweep):
+    if kind == "dask":
+        return run_dask(todo, n_workers, sw.executor.address, sw.executor.processes)
+    if kind == "processes" and n_workers > 1:
+        return run_processes(todo, problems, n_workers)
+    return run_serial(todo, problems)
+
+
+def _consume(stream, store: ResultStore, bar) -> int:
+    """Store each job's output as it arrives; returns the rows that are not ok."""
+    failed = 0
+    for out in stream:
+        store.write(out)
+        failed += sum(r["status"] != "ok" for r in out.rows)
+        if bar is not None:
+            bar.update(len(out.rows))
+            bar.set_postfix(failed=failed, refresh=False)
+    return failed
 
 
 def _bar(total: int, initial: int, enabled: bool):
