@@ -35,6 +35,8 @@ from framework.trajectory import Trajectory
 from optimisers.base import Refiner, RefineResult
 from optimisers.duration_common import duration, input_problem
 
+#: blend shapes; ``auto`` tries each and keeps the fastest safe path
+SHAPES = ("quadratic", "cubic")
 #: the most the chords of a blend's samples turn from one to the next (degrees)
 MAX_TURN_DEG = 4.0
 
@@ -183,6 +185,8 @@ class BlendRefiner(Refiner):
     delta_min: smallest one tried before a corner is left sharp (default: an eighth of a grid step).
     shrink: factor applied to a corner's ``delta`` while its blend is not safe.
     samples_per_cell: samples per grid step along blends and straight parts.
+    shape: ``quadratic`` or ``cubic`` blends (see ``bezier``), or ``auto``: both, and the
+        faster safe path under the drive limits is kept.
     """
 
     name = "blend"
@@ -192,10 +196,10 @@ class BlendRefiner(Refiner):
         delta_min: Annotated[float, Field(gt=0, allow_inf_nan=False)] | None = None
         shrink: Annotated[float, Field(gt=0, lt=1)] = 0.7
         samples_per_cell: Annotated[float, Field(ge=1, le=64)] = 4.0
-        shape: Literal["quadratic", "cubic"] = "quadratic"
+        shape: Literal["quadratic", "cubic", "auto"] = "auto"
 
     def __init__(self, delta_max: float = 0.1, delta_min: float | None = None, shrink: float = 0.7,
-                 samples_per_cell: float = 4.0, shape: Literal["quadratic", "cubic"] = "quadratic") -> None:
+                 samples_per_cell: float = 4.0, shape: Literal["quadratic", "cubic", "auto"] = "auto") -> None:
         p = self.Params(**check_params(self.Params, {"delta_max": delta_max, "delta_min": delta_min, "shrink": shrink,
                                                      "samples_per_cell": samples_per_cell, "shape": shape}, "blend"))
         self.delta_max, self.delta_min, self.shrink, self.per_cell = p.delta_max, p.delta_min, p.shrink, p.samples_per_cell
@@ -213,21 +217,32 @@ class BlendRefiner(Refiner):
         V = corner_vertices(trajectory.lengths)
         if len(V) < 3:
             return RefineResult(trajectory, Status.not_improved, "the input has no corner", info=info)
+        shapes = SHAPES if self.shape == "auto" else (self.shape,)
+        cands = [self._candidate(problem, V, shape) for shape in shapes]
+        info["candidates"] = {c["shape"]: c["duration"] for c in cands}
+        best = min(cands, key=lambda c: c["duration"])
+        out = best.pop("trajectory")
+        info.update(best, corners=len(V) - 2, duration_output=best["duration"])
+        if out is None:  # the blends and the input are safe: not expected
+            return RefineResult(trajectory, Status.gave_up, "no blended path is segment-safe; input returned "
+                                "unchanged", info=info)
+        if not best["duration"] < t_in:
+            return RefineResult(trajectory, Status.not_improved, f"the blended path ({best['duration']:.6g} s) is "
+                                f"not faster than the input ({t_in:.6g} s)", info=info)
+        return RefineResult(out, Status.ok, f"{best['blended']} of {len(V) - 2} corners blended ({best['shape']}), "
+                            f"{best['duration']:.6g} s (input {t_in:.6g} s)", info=info, iterations=best["blends_checked"])
+
+    def _candidate(self, problem: Problem, V: np.ndarray, shape: str) -> dict:
+        """Every corner blended with ``shape`` at its largest safe ``delta``, checked whole, timed."""
         h = problem.grid.h
         dmin = h / 8 if self.delta_min is None else self.delta_min
-        caps = delta_caps(V, self.delta_max)
-        deltas, checked = choose_deltas(problem, V, caps, dmin, self.shrink, self.per_cell, self.shape)
-        samples, rests = assemble(V, deltas, h, self.per_cell, self.shape)
-        info.update(corners=len(V) - 2, blended=int((deltas > 0).sum()), sharp=int((deltas == 0).sum()),
-                    deltas=[float(d) for d in deltas], blends_checked=checked, samples=len(samples), rests=rests)
+        deltas, checked = choose_deltas(problem, V, delta_caps(V, self.delta_max), dmin, self.shrink,
+                                        self.per_cell, shape)
+        samples, rests = assemble(V, deltas, h, self.per_cell, shape)
         pt_ok, seg_ok = path_safety(problem.free, problem.grid.index(samples))
-        if not (pt_ok.all() and seg_ok.all()):  # the blends and the input are safe: not expected
-            return RefineResult(trajectory, Status.gave_up, f"result not segment-safe ({int((~pt_ok).sum())} "
-                                f"points, {int((~seg_ok).sum())} chords); input returned unchanged", info=info)
-        out = Trajectory(samples)
-        t_out = info["duration_output"] = duration(problem, out)
-        if not t_out < t_in:
-            return RefineResult(trajectory, Status.not_improved, f"the blended path ({t_out:.6g} s) is not "
-                                f"faster than the input ({t_in:.6g} s)", info=info)
-        return RefineResult(out, Status.ok, f"{info['blended']} of {info['corners']} corners blended, "
-                            f"{t_out:.6g} s (input {t_in:.6g} s)", info=info, iterations=checked)
+        safe = bool(pt_ok.all() and seg_ok.all())
+        out = Trajectory(samples) if safe else None
+        return {"shape": shape, "trajectory": out, "duration": duration(problem, out) if safe else np.inf,
+                "blended": int((deltas > 0).sum()), "sharp": int((deltas == 0).sum()),
+                "deltas": [float(d) for d in deltas], "blends_checked": checked, "samples": len(samples),
+                "rests": rests}
