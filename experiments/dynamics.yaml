@@ -20,11 +20,11 @@ scenes:
 sweep:
   drives.amax: [0.1, 0.5, 2.0]
 seeders:
-  - {name: wave, n: 5}
-  - {name: prm, n: 5}
-  - {name: genetic, n: 5}
-  - {name: swarm, n: 5}
-  - {name: decomposition, n: 5}
+  - {name: wave, n: 3}
+  - {name: prm, n: 3}
+  - {name: genetic, n: 3}
+  - {name: swarm, n: 3}
+  - {name: decomposition, n: 3}
 refiners:
   - []
   - [discrete_local]

@@ -228,6 +228,7 @@ def test_blend_unsafe_input_unchanged():
     ("blend", {"shrink": 1.0}),
     ("blend", {"samples_per_cell": 0.5}),
     ("blend", {"radius": 1}),
+    ("blend", {"shape": "spline"}),
 ])
 def test_bad_params(name, params):
     with pytest.raises(TripodError):
