@@ -1,0 +1,107 @@
+"""Certified B (scene key ``safety: certified``): a cell is allowed only if every joint vector
+of its closed voxel is safe. The argument is in ``docs/certified.md``."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from framework.errors import TripodError
+from framework.mechanisms import JointSpace, Mechanism, Planar3RPR, TwoRod
+from framework.workpiece import Workpiece
+
+#: sub-voxel pieces are bisected until they are at most this fraction of the drive range wide
+#: (so the bisection depth is 3 at L = 64, 2 at L = 128, 1 at L = 256)
+PIECE = 1.0 / 512.0
+#: tiles of this many cells per axis are tried as one box first (a power of two)
+TILE = 8
+
+
+def default_depth(L: int) -> int:
+    """Bisections of a voxel: enough to bring a piece down to ``PIECE`` of the range."""
+    return max(0, math.ceil(math.log2(1.0 / (L * PIECE)) - 1e-9))
+
+
+def mechanism_args(mech: Mechanism):
+    """``(kind, fp, cmin, cmax, on)`` for the box kernels (``framework/certified/kernels.py``)."""
+    from framework.certified.kernels import KIND_3RPR, KIND_TWO_ROD
+
+    if isinstance(mech, Planar3RPR):
+        fp = np.array([mech.theta, mech.r, mech.jmin, float(mech.aspect)])
+        lo, hi = mech.phi_bounds_rad
+        cmin, cmax, on = np.zeros(2), np.zeros(2), np.zeros(2, dtype=np.int64)
+        # label j = 0 has phi = acos(c) in [0, pi], j = 1 has phi = -acos(c): the range as
+        # an interval [u0, u1] of acos(c), i.e. c in [cos u1, cos u0]
+        for j, (u0, u1) in enumerate(((max(lo, 0.0), min(hi, math.pi)), (max(-hi, 0.0), min(-lo, math.pi)))):
+            if u0 <= u1:
+                on[j] = 1
+                cmin[j] = -2.0 if u1 >= math.pi else math.cos(u1)
+                cmax[j] = 2.0 if u0 <= 0.0 else math.cos(u0)
+        return KIND_3RPR, fp, cmin, cmax, on
+    if isinstance(mech, TwoRod):
+        fp = np.array([mech.d, 0.0, mech.jmin, float(mech.aspect)])
+        return KIND_TWO_ROD, fp, np.zeros(2), np.zeros(2), np.zeros(2, dtype=np.int64)
+    raise TripodError(f"safety: certified: mechanism '{mech.kind}' has no certified voxel test")
+
+
+def workpiece_args(workpiece: Workpiece | None, clearance: float):
+    """``(A, extent, D, pad, R)`` with a padded distance transform (R = 0: no workpiece)."""
+    from framework.grid import _workpiece_args
+
+    A, ext, R, D, pad = _workpiece_args(workpiece, clearance)
+    return A, np.array(ext, dtype=float), D, int(pad), float(R)
+
+
+def certified_free(
+    mech: Mechanism,
+    grid,
+    workpiece: Workpiece | None,
+    clearance: float,
+    grid_free: np.ndarray,
+    joint_shapes: list[dict] | None = None,
+    depth: int | None = None,
+) -> tuple[np.ndarray, dict]:
+    """The certified B from the grid-mode B ``grid_free``: ``(free, info)``.
+
+    ``info`` has the number of box tests and the bisection depth. For ``joint_space`` the
+    forbidden shapes are tested against whole voxels; a forbidden file defines cells, so
+    it is kept as it is.
+    """
+    if isinstance(mech, JointSpace):
+        from framework.certified.joint import voxels_hit
+
+        free = grid_free.copy()
+        if joint_shapes:
+            free &= ~voxels_hit(joint_shapes, grid)
+        return free, {"tests": int(free.size), "depth": 0}
+    from framework.certified.kernels import certify_grid
+
+    kind, fp, cmin, cmax, on = mechanism_args(mech)
+    A, ext, D, pad, R = workpiece_args(workpiece, clearance)
+    depth = default_depth(grid.L) if depth is None else int(depth)
+    flat = np.ascontiguousarray(grid_free, dtype=bool).reshape(-1).view(np.uint8)
+    import numba
+
+    from framework.grid import _threads_for
+
+    before = numba.get_num_threads()
+    numba.set_num_threads(min(before, _threads_for(int(flat.size))))
+    try:
+        out, tests = certify_grid(flat, grid.m, grid.L, grid.lmin, grid.lmax, kind, fp, cmin, cmax, on,
+                                  A, ext, D, pad, R, TILE, depth)
+    finally:
+        numba.set_num_threads(before)
+    return out.view(bool).reshape(grid.shape), {"tests": int(tests), "depth": depth}
+
+
+def warm_up() -> None:
+    """Load (or compile) the kernels once, before a build is timed."""
+    from framework.certified.kernels import certify_grid
+
+    for kind, fp in ((0, np.array([1.0, 0.4, 0.5, 1.0])), (1, np.array([1.0, 0.0, 0.05, 1.0]))):
+        m = 3 if kind == 0 else 2
+        free = np.ones(3**m, dtype=np.uint8)
+        certify_grid(free, m, 2, 0.3, 1.3, kind, fp, np.array([0.0, 1.0]), np.array([2.0, 1.0]),
+                     np.array([1, 1]), np.zeros((2, 2), dtype=np.bool_), np.array([0.0, 1.0, 0.0, 1.0]),
+                     np.zeros((1, 1)), 0, 0.0, TILE, 1)
