@@ -25,7 +25,7 @@ from framework.workpiece import Workpiece
 #: the wavefront queue holds int32 cell indices
 MAX_CELLS = 2**31 - 1
 
-BUILDER_VERSION = 4
+BUILDER_VERSION = 5
 
 #: what the last ``build_free`` call of this process did (for reports and benchmarks)
 LAST_BUILD: dict = {}
@@ -86,6 +86,8 @@ class GridResult:
     cached: bool = False
     key: str = ""
     meta: dict = field(default_factory=dict)
+    #: "grid" (the paper's B) or "certified" (docs/certified.md)
+    safety: str = "grid"
 
     @property
     def B(self) -> np.ndarray:
@@ -103,7 +105,11 @@ class GridResult:
             "m": self.grid.m,
             "h": self.grid.h,
             "key": self.key,
+            "safety": self.safety,
         }
+        for k in ("grid_allowed", "grid_seconds", "certify_seconds"):
+            if k in self.meta:
+                out[k] = self.meta[k]
         if "warmup_seconds" in self.meta and not self.cached:
             out["warmup_seconds"] = float(self.meta["warmup_seconds"])
         if self.pose_counts is not None:
@@ -333,12 +339,15 @@ def grid_key(
     workpiece: Workpiece | None,
     clearance: float,
     joint_forbidden: np.ndarray | None,
+    safety: str = "grid",
+    joint_shapes: list | None = None,
 ) -> str:
-    """A hash of everything B depends on, including the builder's version."""
+    """A hash of everything B depends on, including the builder's version and the safety mode."""
     h = hashlib.sha256()
     h.update(json.dumps({"kind": mech.kind, "params": mech.params(), "L": grid.L,
-                         "clearance": float(clearance), "builder": BUILDER_VERSION},
-                        sort_keys=True).encode())
+                         "clearance": float(clearance), "builder": BUILDER_VERSION, "safety": safety,
+                         "shapes": joint_shapes if safety == "certified" else None},
+                        sort_keys=True, default=str).encode())
     if workpiece is not None:
         h.update(workpiece.digest().encode())
     if joint_forbidden is not None:
@@ -353,11 +362,18 @@ def build_grid(
     clearance: float = 0.0,
     joint_forbidden: np.ndarray | None = None,
     use_cache: bool = True,
+    safety: str = "grid",
+    joint_shapes: list | None = None,
 ) -> GridResult:
-    """B for a scene, loaded from the on-disk cache when it was built before."""
+    """B for a scene, loaded from the on-disk cache when it was built before.
+
+    ``safety="certified"`` keeps only the cells whose whole voxel is safe
+    (``framework.certified``, docs/certified.md); ``joint_shapes`` are a joint_space scene's
+    forbidden shapes, tested against whole voxels there.
+    """
     lo, hi = mech.joint_limits()
     grid = JointGrid(mech.m, float(lo.min()), float(hi.max()), int(L))
-    key = grid_key(mech, grid, workpiece, clearance, joint_forbidden)
+    key = grid_key(mech, grid, workpiece, clearance, joint_forbidden, safety, joint_shapes)
     path = cache_dir() / f"B-{key}.npz"
     if use_cache and path.exists():
         try:
@@ -365,20 +381,36 @@ def build_grid(
                 free = np.unpackbits(z["packed"], count=int(np.prod(grid.shape))).reshape(grid.shape).astype(bool)
                 pc = tuple(int(c) for c in z["pose_counts"]) if z["pose_counts"].size else None
                 secs = float(z["build_seconds"])
-            return GridResult(free, grid, pc, secs, cached=True, key=key)
+                meta = json.loads(str(z["meta"])) if "meta" in z else {}
+            return GridResult(free, grid, pc, secs, cached=True, key=key, meta=meta, safety=safety)
         except Exception:
             pass  # a damaged cache entry is rebuilt
     warm = warm_up(mech)
+    meta: dict = {}
+    if safety == "certified":
+        from framework.certified.build import warm_up as warm_certified
+
+        warm += warm_certified()
     t0 = time.perf_counter()
     free, pc = build_free(mech, grid, workpiece, clearance, joint_forbidden)
     secs = time.perf_counter() - t0
+    if safety == "certified":
+        from framework.certified.build import certified_free
+
+        t1 = time.perf_counter()
+        meta = {"grid_allowed": int(free.sum()), "grid_seconds": secs}
+        free, info = certified_free(mech, grid, workpiece, clearance, free, joint_shapes)
+        meta["certify_seconds"] = time.perf_counter() - t1
+        meta["certify_depth"] = info["depth"]
+        secs += meta["certify_seconds"]
     if use_cache:
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
             tmp = path.with_suffix(f".{os.getpid()}.tmp.npz")
-            np.savez_compressed(tmp, packed=np.packbits(free), build_seconds=secs,
+            np.savez_compressed(tmp, packed=np.packbits(free), build_seconds=secs, meta=json.dumps(meta),
                                 pose_counts=np.array(pc if pc else [], dtype=np.int64))
             os.replace(tmp, path)
         except OSError:
             pass  # a read-only cache is not an error
-    return GridResult(free, grid, pc, secs, cached=False, key=key, meta={"warmup_seconds": warm})
+    return GridResult(free, grid, pc, secs, cached=False, key=key, meta={"warmup_seconds": warm, **meta},
+                      safety=safety)

@@ -30,6 +30,7 @@ METRICS = [
     "chebyshev_length", "euclidean_length", "objective", "duration", "n_points", "reversals",
     "point_safe", "segment_safe", "unsafe_segments", "endpoints_match", "on_grid",
     "lower_bound", "objective_bound", "gap", "min_clearance", "min_jacobian",
+    "certified_safe", "certified_min_clearance", "certified_min_jacobian",
 ]
 #: statuses of a row; only ``ok`` counts as a success
 STATUSES = ("ok", "unsafe", "refiner_gave_up", "no_trajectory", "error", "timeout")

@@ -144,11 +144,17 @@ class Problem:
 
     def unreachable_reason(self) -> str:
         comp = int((self.dist >= 0).sum())
-        return (
+        msg = (
             f"the goal {list(self.goal)} cannot be reached from the start {list(self.start)}: they lie in "
             f"different components of the allowed grid (the goal's component has {comp} of "
             f"{int(self.free.sum())} allowed cells)"
         )
+        gr = self.grid_result
+        if gr is not None and gr.safety == "certified":
+            from framework.certified.build import unreachable_cause
+
+            msg += unreachable_cause(self)
+        return msg
 
     def require_reachable(self) -> None:
         if not self.reachable:
@@ -186,7 +192,10 @@ class Problem:
             on_grid=traj.on_grid,
         )
         if continuous:
+            from framework.certified.verdict import certified_path_verdict
+
             out.update(self.continuous_check(traj))
+            out.update(certified_path_verdict(self, traj.lengths))
         return out
 
 

@@ -109,6 +109,9 @@ class SceneSpec(Strict):
     forbidden: ForbiddenSpec | None = None
     clearance: float = Field(0.0, ge=0)
     grid: GridSpec = GridSpec()
+    #: grid: B tests the grid points (the paper); certified: every joint vector of a cell's voxel
+    #: (docs/certified.md)
+    safety: Literal["grid", "certified"] = "grid"
     start: EndpointSpec
     goal: EndpointSpec
     alpha: float = Field(0.001, ge=0)

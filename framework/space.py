@@ -105,7 +105,9 @@ def build_space(spec: SceneSpec, base: Path | str = ".", L: int | None = None, u
     L = int(L or spec.grid.L)
     workpiece = build_workpiece(spec.workpiece, base) if spec.workpiece is not None else None
     forbidden = joint_forbidden_mask(spec.forbidden, mech, L, base) if mech.kind == "joint_space" else None
-    gr = build_grid(mech, L, workpiece, spec.clearance, forbidden, use_cache=use_cache)
+    shapes = spec.forbidden.shapes if spec.forbidden is not None else None
+    gr = build_grid(mech, L, workpiece, spec.clearance, forbidden, use_cache=use_cache, safety=spec.safety,
+                    joint_shapes=shapes)
     return Space(mech, gr.grid, gr.free, workpiece, spec.clearance, gr)
 
 

@@ -95,13 +95,33 @@ def certified_free(
     return out.view(bool).reshape(grid.shape), {"tests": int(tests), "depth": depth}
 
 
-def warm_up() -> None:
-    """Load (or compile) the kernels once, before a build is timed."""
-    from framework.certified.kernels import certify_grid
+_WARM: list[float] = []
 
+
+def warm_up() -> float:
+    """Load (or compile) the kernels once per process, before a build is timed; its seconds."""
+    if _WARM:
+        return 0.0
+    import time
+
+    from framework.certified.kernels import certify_grid, path_pieces
+
+    t0 = time.perf_counter()
     for kind, fp in ((0, np.array([1.0, 0.4, 0.5, 1.0])), (1, np.array([1.0, 0.0, 0.05, 1.0]))):
         m = 3 if kind == 0 else 2
-        free = np.ones(3**m, dtype=np.uint8)
-        certify_grid(free, m, 2, 0.3, 1.3, kind, fp, np.array([0.0, 1.0]), np.array([2.0, 1.0]),
-                     np.array([1, 1]), np.zeros((2, 2), dtype=np.bool_), np.array([0.0, 1.0, 0.0, 1.0]),
-                     np.zeros((1, 1)), 0, 0.0, TILE, 1)
+        args = (fp, np.array([0.0, 1.0]), np.array([2.0, 1.0]), np.array([1, 1], dtype=np.int64),
+                np.zeros((2, 2), dtype=np.bool_), np.array([0.0, 1.0, 0.0, 1.0]), np.zeros((1, 1)), 0, 0.0)
+        certify_grid(np.ones(3**m, dtype=np.uint8), m, 2, 0.3, 1.3, kind, *args, TILE, 1)
+        pts = np.full((2, m), 0.8)
+        path_pieces(kind, pts, 0.3, 1.3, 0.1, 1, *args)
+    _WARM.append(time.perf_counter() - t0)
+    return _WARM[0]
+
+
+def unreachable_cause(problem) -> str:
+    """The clause that names certification when a certified B leaves C0 and CK apart."""
+    gr = problem.grid_result
+    n_grid = gr.meta.get("grid_allowed")
+    kept = f" keeps {int(problem.free.sum())} of the {n_grid} cells allowed in grid mode" if n_grid else ""
+    return (f"; the cause is certification: safety: certified{kept}, only those whose whole voxel "
+            f"is safe, and that removes every connection (try a larger grid.L, or safety: grid)")

@@ -579,3 +579,73 @@ def certify_grid(free, m, L, lmin, lmax, kind, fp, cmin, cmax, on, A, ex, D, pad
                 sz[top] = half
                 top += 1
     return out, tests.sum()
+
+
+@njit(cache=True)
+def path_pieces(kind, pts, lmin, lmax, piece, depth, fp, cmin, cmax, on, A, ex, D, pad, R):
+    """The certified test along a polyline of lengths ``pts`` (K, m).
+
+    Each segment is cut into pieces at most ``piece`` long per axis; the bounding box of a
+    piece holds it, and is tested; a piece that fails is halved along the segment up to
+    ``depth`` times. Returns ``(ok, aj_lo, clear_lo, pieces)``: ``ok`` when every piece
+    passed with the same labels and no point leaves ``[lmin, lmax]``, and the smallest
+    proven lower bounds of aspect*J and of the clearance over the pieces.
+    """
+    m = pts.shape[1]
+    ok_all = True
+    mask = -1
+    aj = np.inf
+    cl = np.inf
+    tested = 0
+    cap = 2 * depth + 2
+    st_t = np.empty((cap, 2))
+    st_lv = np.empty(cap, dtype=np.int64)
+    lo = np.empty(m)
+    hi = np.empty(m)
+    for s in range(pts.shape[0] - 1):
+        span = 0.0
+        for d in range(m):
+            span = max(span, abs(pts[s + 1, d] - pts[s, d]))
+        n = max(1, int(math.ceil(span / piece)))
+        for p in range(n):
+            st_t[0, 0] = p / n
+            st_t[0, 1] = (p + 1) / n
+            st_lv[0] = 0
+            top = 1
+            while top > 0:
+                top -= 1
+                t0, t1, lv = st_t[top, 0], st_t[top, 1], st_lv[top]
+                inside = True
+                for d in range(m):
+                    a = pts[s, d] + t0 * (pts[s + 1, d] - pts[s, d])
+                    b = pts[s, d] + t1 * (pts[s + 1, d] - pts[s, d])
+                    # the computed ends round; widen by their rounding
+                    lo[d] = _dn(_dn(min(a, b)))
+                    hi[d] = _up(_up(max(a, b)))
+                    if t0 == 0.0:
+                        lo[d] = min(lo[d], pts[s, d])
+                        hi[d] = max(hi[d], pts[s, d])
+                    if t1 == 1.0:
+                        lo[d] = min(lo[d], pts[s + 1, d])
+                        hi[d] = max(hi[d], pts[s + 1, d])
+                    if lo[d] < lmin or hi[d] > lmax:
+                        inside = False
+                    lo[d] = max(lo[d], lmin)
+                    hi[d] = min(hi[d], lmax)
+                tested += 1
+                ok, in_mask, a_lo, c_lo = test_box(kind, lo, hi, fp, cmin, cmax, on, A, ex, D, pad, R, True)
+                if ok and inside and (mask < 0 or in_mask == mask):
+                    mask = in_mask
+                    aj = min(aj, a_lo)
+                    cl = min(cl, c_lo)
+                    continue
+                if lv >= depth or not inside:
+                    ok_all = False
+                    aj = min(aj, a_lo)
+                    cl = min(cl, c_lo)
+                    continue
+                tm = 0.5 * (t0 + t1)
+                st_t[top, 0], st_t[top, 1], st_lv[top] = t0, tm, lv + 1
+                st_t[top + 1, 0], st_t[top + 1, 1], st_lv[top + 1] = tm, t1, lv + 1
+                top += 2
+    return ok_all, aj, cl, tested

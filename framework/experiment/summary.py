@@ -42,9 +42,19 @@ def summarise(df: pd.DataFrame) -> pd.DataFrame:
             "mean_euclidean": ok["euclidean_length"].mean() if len(ok) else math.nan,
             "mean_reversals": ok["reversals"].mean() if len(ok) else math.nan,
             "seconds_per_trajectory": g["seconds_per_trajectory"].mean() if "seconds_per_trajectory" in g else math.nan,
+            # segment-safe on B, but not proven safe between the cells (docs/certified.md)
+            "segment_safe_not_certified": _not_certified(g),
             "failures": ", ".join(f"{s} {n}" for s, n in g.loc[g["status"] != "ok", "status"].value_counts().items()),
         })
     return pd.DataFrame(rows)
+
+
+def _not_certified(g: pd.DataFrame) -> int:
+    if "certified_safe" not in g or "segment_safe" not in g:
+        return 0
+    seg = g["segment_safe"].astype("boolean").fillna(False)
+    cert = g["certified_safe"].astype("boolean").fillna(False)
+    return int((seg & ~cert).sum())
 
 
 def _fmt(v) -> str:

@@ -1,0 +1,58 @@
+"""A certified verdict for any trajectory, on or off the grid (docs/certified.md)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from framework.mechanisms import JointSpace
+
+#: extra halvings of a failing piece, on top of the builder's voxel depth
+EXTRA_DEPTH = 3
+
+
+def certified_path_verdict(problem, lengths: np.ndarray) -> dict:
+    """The certified box test applied along every segment of the polyline ``lengths`` (K, m).
+
+    Returns ``certified_safe`` (every joint vector on the path has a pose of the aspect with
+    phi in range, all of them safe, on the same FK labels throughout) and the worst margins
+    it proves: ``certified_min_clearance`` and ``certified_min_jacobian``, lower bounds of
+    the clearance and of aspect*J over the whole path (``-inf`` where nothing is proven, NaN
+    for a mechanism without FK). For ``joint_space`` the path is certified when it is
+    segment-safe on the certified B (the forbidden shapes tested against whole voxels).
+    """
+    from framework.certified.build import default_depth, mechanism_args, warm_up, workpiece_args
+
+    space = getattr(problem, "space", problem)
+    mech, grid = space.mechanism, space.grid
+    pts = np.ascontiguousarray(np.asarray(lengths, dtype=float).reshape(-1, mech.m))
+    if isinstance(mech, JointSpace):
+        return {"certified_safe": _joint_verdict(problem, space, pts),
+                "certified_min_clearance": math.nan, "certified_min_jacobian": math.nan}
+    from framework.certified.kernels import path_pieces
+
+    warm_up()
+    kind, fp, cmin, cmax, on = mechanism_args(mech)
+    A, ext, D, pad, R = workpiece_args(space.workpiece, space.clearance)
+    if len(pts) == 1:
+        pts = np.vstack([pts, pts])
+    ok, aj, cl, _ = path_pieces(kind, pts, grid.lmin, grid.lmax, grid.h,
+                                default_depth(grid.L) + EXTRA_DEPTH, fp, cmin, cmax, on, A, ext, D, pad, R)
+    return {"certified_safe": bool(ok), "certified_min_clearance": float(cl) if R > 0 else math.inf,
+            "certified_min_jacobian": float(aj)}
+
+
+def _joint_verdict(problem, space, pts: np.ndarray) -> bool:
+    from framework.certified.build import certified_free
+    from framework.safety import path_safety
+
+    gr = space.grid_result
+    if gr is not None and gr.safety == "certified":
+        free = space.free
+    else:
+        spec = getattr(problem, "spec", None)
+        shapes = spec.forbidden.shapes if spec is not None and spec.forbidden is not None else None
+        free, _ = certified_free(space.mechanism, space.grid, None, 0.0, space.free, shapes)
+    pt_ok, seg_ok = path_safety(free, space.grid.index(pts))
+    return bool(pt_ok.all() and seg_ok.all())
