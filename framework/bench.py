@@ -73,6 +73,10 @@ def _child(scene: str, L: int, repeats: int, what: str) -> dict:
             ref, _ = G.faithful_free(mech, grid, wp, R)
             out["faithful_s"] = time.perf_counter() - t1
             out["identical"] = bool((ref == free).all())
+    elif what == "certified":
+        from framework.certified.bench import measure
+
+        out.update(measure(mech, grid, wp, R, repeats))
     elif what == "bfs":
         prob = load_problem(scene, L=L, use_cache=True)
         out["rss_grid_mib"] = _rss_mib()
@@ -198,6 +202,14 @@ def run_bench(scene: str = DEFAULT_SCENE, quick: bool = False, repeats: int | No
             row["note"] = f"n/a: {e}"
         rows.append(row)
 
+    from framework.certified.bench import bench_row
+
+    for L in (64, 128, 256):
+        try:
+            rows.append(bench_row(L, child(L, "certified", max(2, reps - 2))))
+        except Exception as e:  # noqa: BLE001
+            rows.append({"stage": "B build, safety: certified", "L": L, "note": f"n/a: {e}"})
+
     row_f = {"stage": "faithful Fig. 7 reference (plain Python)", "L": 24}
     row_p = {"stage": "B build, same cells", "L": 24}
     try:
@@ -282,7 +294,9 @@ def format_goals(rows: list[dict], info: dict) -> list[str]:
     if w256.get("seconds") is not None:
         ok = w256["seconds"] <= GOAL_BFS_256
         lines.append(f"- distance field at L=256: {w256['seconds']:.3f} s (goal <= {GOAL_BFS_256} s): {'met' if ok else 'NOT met'}")
-    return lines
+    from framework.certified.bench import goal_line
+
+    return lines + goal_line(rows)
 
 
 def format_header(scene: str, quick: bool, info: dict) -> list[str]:
@@ -313,7 +327,7 @@ def format_header(scene: str, quick: bool, info: dict) -> list[str]:
 
 def _main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m framework.bench")
-    p.add_argument("--child", choices=["build", "faithful", "bfs"], required=True)
+    p.add_argument("--child", choices=["build", "faithful", "bfs", "certified"], required=True)
     p.add_argument("--scene", default=DEFAULT_SCENE)
     p.add_argument("--L", type=int, required=True)
     p.add_argument("--repeats", type=int, default=5)

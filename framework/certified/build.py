@@ -45,12 +45,34 @@ def mechanism_args(mech: Mechanism):
     raise TripodError(f"safety: certified: mechanism '{mech.kind}' has no certified voxel test")
 
 
-def workpiece_args(workpiece: Workpiece | None, clearance: float):
-    """``(A, extent, D, pad, R)`` with a padded distance transform (R = 0: no workpiece)."""
-    from framework.grid import _workpiece_args
+#: the clearance prefilter's lattice is this many times finer than the workpiece's pixels
+FINE = 4
+_FINE_CACHE: dict = {}
 
-    A, ext, R, D, pad = _workpiece_args(workpiece, clearance)
-    return A, np.array(ext, dtype=float), D, int(pad), float(R)
+
+def fine_distance(workpiece: Workpiece, R: float, F: int = FINE) -> tuple[np.ndarray, int]:
+    """Exact distance from every point of a lattice ``F`` times finer than A's pixels to the
+    nearest forbidden pixel point, padded by ``pad`` lattice points (beyond them nothing is
+    within R). Cached per workpiece and R."""
+    key = (workpiece.digest(), float(R), F)
+    if key not in _FINE_CACHE:
+        from scipy.ndimage import distance_transform_edt
+
+        dx, dy = workpiece.spacing
+        pad = int(math.ceil(R / (min(dx, dy) / F))) + 2 * F
+        M, N = workpiece.A.shape
+        feat = np.ones(((M - 1) * F + 1 + 2 * pad, (N - 1) * F + 1 + 2 * pad), dtype=bool)
+        feat[pad : pad + (M - 1) * F + 1 : F, pad : pad + (N - 1) * F + 1 : F] = ~workpiece.A
+        _FINE_CACHE[key] = (distance_transform_edt(feat, sampling=(dx / F, dy / F)), pad)
+    return _FINE_CACHE[key]
+
+
+def workpiece_args(workpiece: Workpiece | None, clearance: float):
+    """``(A, extent, D, pad, R)``: A, its extent and the fine distance lattice (R = 0: none)."""
+    if workpiece is None or clearance <= 0 or not workpiece.A.any():
+        return (np.zeros((2, 2), dtype=np.bool_), np.array([0.0, 1.0, 0.0, 1.0]), np.zeros((1, 1)), 0, 0.0)
+    D, pad = fine_distance(workpiece, clearance)
+    return workpiece.A, np.array(workpiece.extent, dtype=float), D, int(pad), float(clearance)
 
 
 def certified_free(

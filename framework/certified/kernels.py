@@ -78,14 +78,17 @@ def box_clearance(x0, x1, y0, y1, A, ex0, ex1, ey0, ey1, D, pad, cap, scan):
     """A lower bound on the distance from the box [x0, x1] x [y0, y1] to the forbidden pixels.
 
     Exact (up to rounding, taken off) when it is below ``cap`` and ``scan`` is set; always
-    ``<=`` the true distance. First the padded distance transform at the pixel nearest the
-    box centre, less the pixel's half diagonal and the box's; then, if that does not clear
-    ``cap``, the exact box-to-pixel distance over the window within ``cap`` of the box.
+    ``<=`` the true distance. First ``D``, the exact distance to the forbidden pixels on a
+    lattice ``F`` times finer than A's, padded by ``pad`` lattice points
+    (``framework.certified.build.fine_distance``), at the lattice point nearest the box
+    centre, less its distance to the centre and the box's half diagonal; then, if that does
+    not clear ``cap``, the exact box-to-pixel distance over the window within ``cap``.
     """
     M = A.shape[0] - 1
     N = A.shape[1] - 1
     dxp = (ex1 - ex0) / M
     dyp = (ey1 - ey0) / N
+    F = (D.shape[0] - 1 - 2 * pad) // M
     # outside the extent widened by cap: nothing within cap
     gx = max(ex0 - x1, x0 - ex1, 0.0)
     gy = max(ey0 - y1, y0 - ey1, 0.0)
@@ -94,14 +97,15 @@ def box_clearance(x0, x1, y0, y1, A, ex0, ex1, ey0, ey1, D, pad, cap, scan):
     xc = 0.5 * (x0 + x1)
     yc = 0.5 * (y0 + y1)
     half = 0.5 * math.hypot(x1 - x0, y1 - y0) * (1.0 + 1e-12)
-    slack = 0.5 * math.hypot(dxp, dyp) * (1.0 + 1e-9) + 1e-12
-    iu = int(math.floor((xc - ex0) / dxp + 0.5)) + pad
-    iv = int(math.floor((yc - ey0) / dyp + 0.5)) + pad
+    dxf = dxp / F
+    dyf = dyp / F
+    iu = int(math.floor((xc - ex0) / dxf + 0.5)) + pad
+    iv = int(math.floor((yc - ey0) / dyf + 0.5)) + pad
     lb = -1.0
     if iu >= 0 and iv >= 0 and iu < D.shape[0] and iv < D.shape[1]:
-        # the pixel point nearest the centre, and its distance to the centre
-        off = math.hypot(xc - (ex0 + (iu - pad) * dxp), yc - (ey0 + (iv - pad) * dyp))
-        lb = D[iu, iv] * (1.0 - 1e-12) - min(off * (1.0 + 1e-12) + 1e-12, slack) - half
+        # the lattice point nearest the centre, and its distance to the centre
+        off = math.hypot(xc - (ex0 + (iu - pad) * dxf), yc - (ey0 + (iv - pad) * dyf))
+        lb = D[iu, iv] * (1.0 - 1e-12) - (off * (1.0 + 1e-12) + 1e-12) - half
         if lb >= cap or not scan:
             return lb
     mlo = max(int(math.floor((x0 - cap - ex0) / dxp)) - 1, 0)
@@ -200,9 +204,8 @@ def _drho(i, lo, hi, ir0, ir1):
 
 
 @njit(cache=True, inline="always")
-def _dm2(i, k, lo, hi, ir0, ir1):
-    """d|m|^2 / ds_i over the box: 1/6 +- d rho / ds_i."""
-    g0, g1 = _drho(i, lo, hi, ir0, ir1)
+def _dm2(g0, g1, k):
+    """d|m|^2 / ds_i over the box from d rho / ds_i in [g0, g1]: 1/6 +- d rho / ds_i."""
     if k == 1:
         g0, g1 = -g1, -g0
     return _add(g0, g1, 1.0 / 6.0 - _U, 1.0 / 6.0 + _U)
@@ -243,6 +246,14 @@ def box_3rpr(lo, hi, theta, r, jmin, aspect, cmin, cmax, on, A, ex, D, pad, R, s
     in_mask = 0
     aj_lo = np.inf
     cl_lo = np.inf
+    # d rho / ds_i over the box, for the mean-value forms (where disc > 0 throughout)
+    gr = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    if d0 > 0.0 and md0 > 0.0:
+        ir0, ir1 = _dn(1.0 / _up(12.0 * rho1)), _up(1.0 / _dn(12.0 * rho0))
+        a0, a1 = _drho(0, lo, hi, ir0, ir1)
+        b0, b1 = _drho(1, lo, hi, ir0, ir1)
+        e0, e1 = _drho(2, lo, hi, ir0, ir1)
+        gr = (a0, a1, b0, b1, e0, e1)
     for k in range(2):
         m0, m1 = _m2(S0, S1, rho0, rho1, k)
         if m1 < lo_m2 or m0 > hi_m2:
@@ -250,14 +261,12 @@ def box_3rpr(lo, hi, theta, r, jmin, aspect, cmin, cmax, on, A, ex, D, pad, R, s
         c0 = _dn(_dn(th2r2 - m1) / tr2)
         c1 = _up(_up(th2r2 - m0) / tr2)
         smooth = d0 > 0.0 and md0 > 0.0
-        ir0, ir1 = 0.0, 0.0
         if smooth:
-            ir0, ir1 = _dn(1.0 / _up(12.0 * rho1)), _up(1.0 / _dn(12.0 * rho0))
             # mean-value form of cos phi = (theta^2 + r^2 - |m|^2) / (2 theta r)
             mm0, mm1 = _m2(mS0, mS1, mr0, mr1, k)
             acc = 0.0
             for i in range(3):
-                g0, g1 = _dm2(i, k, lo, hi, ir0, ir1)
+                g0, g1 = _dm2(gr[2 * i], gr[2 * i + 1], k)
                 acc = _up(acc + _up(_mag(g0, g1) * ce[i]))
             acc = _up(acc / tr2)
             c0 = max(c0, _dn(_dn(_dn(th2r2 - mm1) / tr2) - acc))
@@ -276,7 +285,7 @@ def box_3rpr(lo, hi, theta, r, jmin, aspect, cmin, cmax, on, A, ex, D, pad, R, s
             if not inside:
                 return False, 0, -np.inf, -np.inf
             ok, a, cl = _label_safe(k, j, lo, hi, ce, theta, r, jmin, S0, S1, qx0, qx1, qy0, qy1,
-                                    rho0, rho1, ir0, ir1, c0, c1, m0, m1, mS0, mS1, mqx0, mqx1, mqy0, mqy1,
+                                    rho0, rho1, gr, c0, c1, m0, m1, mS0, mS1, mqx0, mqx1, mqy0, mqy1,
                                     mr0, mr1, K2, A, ex, D, pad, R, scan)
             aj_lo = min(aj_lo, a)
             cl_lo = min(cl_lo, cl)
@@ -310,7 +319,7 @@ def _sin_of(c0, c1, j):
 
 
 @njit(cache=True)
-def _label_safe(k, j, lo, hi, ce, theta, r, jmin, S0, S1, qx0, qx1, qy0, qy1, rho0, rho1, ir0, ir1, c0, c1,
+def _label_safe(k, j, lo, hi, ce, theta, r, jmin, S0, S1, qx0, qx1, qy0, qy1, rho0, rho1, gr, c0, c1,
                 m0, m1, mS0, mS1, mqx0, mqx1, mqy0, mqy1, mr0, mr1, K2, A, ex, D, pad, R, scan):
     """Label (k, j), a pose of the robot throughout the box: aspect*J >= jmin and clearance.
 
@@ -321,39 +330,63 @@ def _label_safe(k, j, lo, hi, ce, theta, r, jmin, S0, S1, qx0, qx1, qy0, qy1, rh
     sn0, sn1 = _sin_of(c0, c1, j)
     as0, as1 = (sn0, sn1) if j == 0 else (-sn1, -sn0)  # |sin phi|, > 0
     x0, x1, y0, y1 = _pose(r, theta, c0, c1, sn0, sn1, qx0, qx1, qy0, qy1, m0, m1)
-    # plain interval arithmetic decides most boxes away from the constraints' boundaries
+    # plain interval arithmetic decides most boxes away from the constraints' boundaries;
+    # the mean-value forms are computed only for what it leaves open
     a = _dn(K2 * _dn(rho0 * as0))
-    if a >= jmin:
-        if R <= 0.0:
-            return True, a, np.inf
+    cl = np.inf
+    if R > 0.0:
         cl = box_clearance(x0, x1, y0, y1, A, ex[0], ex[1], ex[2], ex[3], D, pad, R, False)
-        if cl >= R:
-            return True, a, cl
+    need_a = a < jmin
+    need_p = R > 0.0 and cl < R
+    if not need_a and not need_p:
+        return True, a, cl
     # the centre's values
     mm0, mm1 = _m2(mS0, mS1, mr0, mr1, k)
     mc0, mc1 = _dn(_dn(theta * theta + r * r - mm1) / (2.0 * theta * r)), _up(
         _up(theta * theta + r * r - mm0) / (2.0 * theta * r))
     ms0, ms1 = _sin_of(mc0, mc1, j)
-    mas0, mas1 = (ms0, ms1) if j == 0 else (-ms1, -ms0)
-    mx0, mx1, my0, my1 = _pose(r, theta, mc0, mc1, ms0, ms1, mqx0, mqx1, mqy0, mqy1, mm0, mm1)
-    aT, ax, ay = 0.0, 0.0, 0.0
     ias0, ias1 = _dn(1.0 / as1), _up(1.0 / as0)
+    if need_a:
+        mas0 = ms0 if j == 0 else -ms1
+        aT = 0.0
+        for i in range(3):
+            dm0, dm1 = _dm2(gr[2 * i], gr[2 * i + 1], k)
+            dc0, dc1 = _scl(-1.0 / (2.0 * theta * r), dm0, dm1)
+            # d|sin| = -c dc / |sin|; T = rho |sin|, dT = drho |sin| + rho d|sin|
+            t0, t1 = _mul(c0, c1, dc0, dc1)
+            das0, das1 = _mul(-t1, -t0, ias0, ias1)
+            p0, p1 = _mul(gr[2 * i], gr[2 * i + 1], as0, as1)
+            q0, q1 = _mul(rho0, rho1, das0, das1)
+            p0, p1 = _add(p0, p1, q0, q1)
+            aT = _up(aT + _up(_mag(p0, p1) * ce[i]))
+        a = max(a, _dn(K2 * _dn(_dn(mr0 * mas0) - aT)))
+        if a < jmin:
+            return False, a, -np.inf
+    if not need_p:
+        return True, a, cl
+    mx0, mx1, my0, my1 = _pose(r, theta, mc0, mc1, ms0, ms1, mqx0, mqx1, mqy0, mqy1, mm0, mm1)
+    ax, ay = _pose_reach(k, j, ce, gr, theta, r, qx0, qx1, qy0, qy1, c0, c1, sn0, sn1, ias0, ias1,
+                         m0, m1, x0, x1, y0, y1)
+    x0, x1 = max(x0, _dn(mx0 - ax)), min(x1, _up(mx1 + ax))
+    y0, y1 = max(y0, _dn(my0 - ay)), min(y1, _up(my1 + ay))
+    cl = box_clearance(x0, x1, y0, y1, A, ex[0], ex[1], ex[2], ex[3], D, pad, R, scan)
+    return cl >= R, a, cl
+
+
+@njit(cache=True, inline="always")
+def _pose_reach(k, j, ce, gr, theta, r, qx0, qx1, qy0, qy1, c0, c1, sn0, sn1, ias0, ias1,
+                m0, m1, x0, x1, y0, y1):
+    """Bounds of sum_i |dx/ds_i| reach_i and of the same for y (the pose's mean-value form)."""
+    ax, ay = 0.0, 0.0
     im0, im1 = _dn(1.0 / m1), _up(1.0 / m0)
+    rc0, rc1 = _dn(r * c0 - theta), _up(r * c1 - theta)
     for i in range(3):
-        dm0, dm1 = _dm2(i, k, lo, hi, ir0, ir1)
+        dm0, dm1 = _dm2(gr[2 * i], gr[2 * i + 1], k)
         dc0, dc1 = _scl(-1.0 / (2.0 * theta * r), dm0, dm1)
-        drho0, drho1 = _drho(i, lo, hi, ir0, ir1)
-        # d|sin| = -c dc / |sin|; d sin = +-(d|sin|)
         t0, t1 = _mul(c0, c1, dc0, dc1)
         das0, das1 = _mul(-t1, -t0, ias0, ias1)
         dsn0, dsn1 = (das0, das1) if j == 0 else (-das1, -das0)
-        # T = rho |sin|
-        p0, p1 = _mul(drho0, drho1, as0, as1)
-        q0, q1 = _mul(rho0, rho1, das0, das1)
-        p0, p1 = _add(p0, p1, q0, q1)
-        aT = _up(aT + _up(_mag(p0, p1) * ce[i]))
         ux, uy = UX[i] / 3.0, UY[i] / 3.0
-        rc0, rc1 = _dn(r * c0 - theta), _up(r * c1 - theta)
         rdc0, rdc1 = _scl(r, dc0, dc1)
         rds0, rds1 = _scl(r, dsn0, dsn1)
         # dNx = r dc qx + (r c - theta) ux - r dsn qy - r sn uy - x d|m|^2
@@ -380,18 +413,7 @@ def _label_safe(k, j, lo, hi, ce, theta, r, jmin, S0, S1, qx0, qx1, qy0, qy1, rh
         n0, n1 = _sub(n0, n1, t0, t1)
         t0, t1 = _mul(n0, n1, im0, im1)
         ay = _up(ay + _up(_mag(t0, t1) * ce[i]))
-    T0 = max(_dn(rho0 * as0), _dn(_dn(mr0 * mas0) - aT))
-    a = _dn(K2 * T0)
-    if a < jmin:
-        return False, a, -np.inf
-    x0, x1 = max(x0, _dn(mx0 - ax)), min(x1, _up(mx1 + ax))
-    y0, y1 = max(y0, _dn(my0 - ay)), min(y1, _up(my1 + ay))
-    cl = np.inf
-    if R > 0.0:
-        cl = box_clearance(x0, x1, y0, y1, A, ex[0], ex[1], ex[2], ex[3], D, pad, R, scan)
-        if cl < R:
-            return False, a, cl
-    return True, a, cl
+    return ax, ay
 
 
 @njit(cache=True)
@@ -568,7 +590,7 @@ def certify_grid(free, m, L, lmin, lmax, kind, fp, cmin, cmax, on, A, ex, D, pad
                             st_lo, st_hi, st_lv, blo, bhi):
                     _tile_cells(free, out, idx0, size, n, True)
                 continue
-            ok, _, _, _ = test_box(kind, lo, hi, fp, cmin, cmax, on, A, ex, D, pad, R, size <= 2)
+            ok, _, _, _ = test_box(kind, lo, hi, fp, cmin, cmax, on, A, ex, D, pad, R, False)
             if ok:
                 _tile_cells(free, out, idx0, size, n, True)
                 continue
