@@ -9,11 +9,10 @@ import sys
 import numpy as np
 import pytest
 
-from framework.certified.build import certified_free, mechanism_args, workpiece_args
+from framework.certified.build import mechanism_args, workpiece_args
 from framework.certified.kernels import test_box as box_test
 from framework.certified.reference import sampled_voxel_free
 from framework.errors import TripodError
-from framework.grid import clearance_blocked
 from framework.problem import load_problem
 from framework.scene import load_scene
 from framework.wavefront import distance_field

@@ -62,13 +62,6 @@ def _sqr(a, b):
 
 
 @njit(cache=True, inline="always")
-def _div(a, b, c, d):
-    """[a, b] / [c, d] for 0 < c <= d."""
-    q1, q2, q3, q4 = a / c, a / d, b / c, b / d
-    return _dn(min(min(q1, q2), min(q3, q4))), _up(max(max(q1, q2), max(q3, q4)))
-
-
-@njit(cache=True, inline="always")
 def _sqrt(a, b):
     return (_dn(math.sqrt(a)) if a > 0.0 else 0.0), _up(math.sqrt(max(b, 0.0)))
 
