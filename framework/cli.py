@@ -131,6 +131,9 @@ def build_parser() -> argparse.ArgumentParser:
                 raise
             continue
         module.add_commands(sub)
+    from framework.viz import add_parsers as add_viz_parsers  # animate, report, export-ompl
+
+    add_viz_parsers(sub)
     return p
 
 
