@@ -19,6 +19,11 @@ TWO_ROD = SCENES / "two_rod.yaml"
 TABLE1 = SCENES / "table1.yaml"
 
 
+@pytest.fixture(autouse=True)
+def _keep_exit(monkeypatch):
+    monkeypatch.setenv("TRIPOD_KEEP_EXIT", "1")  # main() leaves by os._exit once OMPL is loaded
+
+
 def _wave(problem) -> Trajectory:
     from framework.registry import SEEDERS
 

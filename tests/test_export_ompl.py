@@ -1,0 +1,134 @@
+"""`tripod export-ompl`: OMPL's own parser reads the logs, the database holds one run per row
+of results.parquet with the same values, and Planner Arena loads it."""
+
+import json
+import math
+import shutil
+import sqlite3
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from framework.cli import main
+from framework.viz.export_ompl import export_ompl, planner_name
+
+ROOT = Path(__file__).resolve().parents[1]
+PAPER = ROOT / "results" / "paper"
+
+
+@pytest.fixture(scope="module")
+def swept_results(tmp_path_factory):
+    """A results folder with a swept key (two values of grid.L): a subset of results/paper."""
+    df = pd.read_parquet(PAPER / "results.parquet")
+    df = df[df["seeder"].isin(["wave", "prm", "ompl_rrtstar"])].copy()
+    a, b = df.copy(), df.copy()
+    a["grid.L"], b["grid.L"] = 64, 128
+    b["objective"] = b["objective"] + 1.0  # tell the two experiments apart
+    out = tmp_path_factory.mktemp("swept")
+    pd.concat([a, b], ignore_index=True).to_parquet(out / "results.parquet")
+    meta = json.loads((PAPER / "sweep.json").read_text())
+    meta["sweep"] = {"grid.L": [64, 128]}
+    (out / "sweep.json").write_text(json.dumps(meta))
+    return out
+
+
+def _db_runs(db: Path) -> pd.DataFrame:
+    with sqlite3.connect(db) as c:
+        return pd.read_sql_query(
+            "SELECT experiments.name AS experiment, plannerConfigs.name AS planner, runs.* FROM runs "
+            "JOIN experiments ON runs.experimentid = experiments.id "
+            "JOIN plannerConfigs ON runs.plannerid = plannerConfigs.id", c)
+
+
+def _same(a, b) -> bool:
+    a = None if a is None or (isinstance(a, float) and math.isnan(a)) else a
+    b = None if b is None or (isinstance(b, float) and math.isnan(b)) else b
+    if a is None or b is None:
+        return a is None and b is None
+    return math.isclose(float(a), float(b), rel_tol=1e-12, abs_tol=1e-15)
+
+
+def test_paper_results_round_trip(tmp_path):
+    db = tmp_path / "bench.db"
+    r = export_ompl(PAPER, db)
+    df = pd.read_parquet(PAPER / "results.parquet")
+    runs = _db_runs(db)
+    assert len(runs) == len(df) == r["runs"]  # one run per row
+    assert runs["experiment"].unique().tolist() == ["default"]
+    assert runs["planner"].nunique() == df.groupby(["seeder", "pipeline"]).ngroups == 27
+    df = df.assign(planner=[planner_name(s, p) for s, p in zip(df["seeder"], df["pipeline"], strict=True)])
+    merged = runs.merge(df, left_on=["planner", "seed", "trajectory"], right_on=["planner", "seed", "index"],
+                        how="inner", validate="one_to_one", suffixes=("_db", ""))
+    assert len(merged) == len(df)
+    for db_col, col in [("best_cost", "objective"), ("gap_db", "gap"), ("chebyshev_length_db", "chebyshev_length"),
+                        ("euclidean_length_db", "euclidean_length"), ("time", "seconds_per_trajectory")]:
+        assert all(_same(a, b) for a, b in zip(merged[db_col], merged[col], strict=True)), col
+    assert (merged["solved"].astype(bool) == (merged["status"] == "ok")).all()
+    assert (merged["segment_safe_db"].astype(bool) == merged["segment_safe"].astype(bool)).all()
+    assert not merged["solved"].all()  # the one refiner_gave_up row is not solved
+    # the peers' best cost over time goes to the progress table, as OMPL's RRT* reports it
+    with sqlite3.connect(db) as c:
+        prog = pd.read_sql_query("SELECT * FROM progress", c)
+        views = {n for (n,) in c.execute("SELECT name FROM sqlite_master WHERE type='view'")}
+    assert len(prog) > 0 and {"time", "best_cost"} <= set(prog.columns)
+    assert set(runs.loc[runs["id"].isin(prog["runid"]), "planner"].str.split(" ").str[0]) <= {
+        "ompl_rrtstar", "ompl_bitstar", "ompl_aorrtc", "ompl_prmstar"}
+    assert {"bestPlannerConfigs", "bestPlannerConfigsPerExperiment"} <= views
+
+
+def test_each_log_parses_with_ompls_parser(tmp_path, swept_results):
+    from ompl.tools import readBenchmarkLog
+
+    r = export_ompl(swept_results, tmp_path / "b.db")
+    logs = sorted(Path(r["logs"]).glob("*.log"))
+    assert len(logs) == r["experiments"] == 2
+    for log in logs:  # afresh, one file at a time, into a database of its own
+        db = tmp_path / (log.stem + ".db")
+        readBenchmarkLog(str(db), [str(log)], False)
+        with sqlite3.connect(db) as c:
+            (n_exp,) = c.execute("SELECT COUNT(*) FROM experiments").fetchone()
+            (n_runs,) = c.execute("SELECT COUNT(*) FROM runs").fetchone()
+            cols = {row[1] for row in c.execute("PRAGMA table_info(experiments)")}
+        assert n_exp == 1 and n_runs == r["runs"] // 2
+        assert "grid_L" in cols  # the swept value is an experiment property
+
+
+def test_swept_values_are_experiments(tmp_path, swept_results):
+    db = tmp_path / "b.db"
+    export_ompl(swept_results, db)
+    runs = _db_runs(db)
+    with sqlite3.connect(db) as c:
+        exps = pd.read_sql_query("SELECT name, grid_L FROM experiments", c)
+    assert sorted(exps["grid_L"]) == [64, 128]
+    src = pd.read_parquet(swept_results / "results.parquet")
+    for name, L in zip(exps["name"], exps["grid_L"], strict=True):
+        assert name == f"default[grid.L={L}]"
+        want = src.loc[src["grid.L"] == L, "objective"].sort_values().to_numpy()
+        got = runs.loc[runs["experiment"] == name, "best_cost"].sort_values().to_numpy()
+        assert np.allclose(got, want, rtol=1e-12)
+
+
+def test_planner_arena_loads_it(tmp_path):
+    pa = pytest.importorskip("plannerarena.database")
+    db = tmp_path / "bench.db"
+    export_ompl(PAPER, db)
+    data = pa.load_database(db)
+    assert data["runs"].height == len(pd.read_parquet(PAPER / "results.parquet"))
+    assert data["problem_names"] == ["default"]
+    assert {"time", "solved", "best cost", "gap", "segment safe"} <= set(data["attributes"])
+
+
+def test_cli_and_missing_table(capsys, tmp_path, monkeypatch):
+    monkeypatch.setenv("TRIPOD_KEEP_EXIT", "1")  # main() leaves by os._exit once OMPL is loaded
+    db = tmp_path / "x.db"
+    assert main(["export-ompl", str(PAPER), "--out", str(db)]) == 0
+    assert "114 runs" in capsys.readouterr().out and db.exists()
+    empty = tmp_path / "empty"
+    shutil.copytree(PAPER / "figures", empty / "figures")
+    out = tmp_path / "y.db"
+    assert main(["export-ompl", str(empty), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "missing results.parquet" in err[0] and str(empty) in err[0]
+    assert not out.exists() and not (tmp_path / "y_logs").exists()
