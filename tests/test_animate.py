@@ -236,3 +236,14 @@ def test_trajectory_not_of_the_scene(case, words, capsys, good_csv, tmp_path, mo
     df.to_csv(good_csv, index=False)
     _fails(capsys, ["animate", str(DEFAULT), str(good_csv), "--L", "24", "--out", str(out)], *words)
     assert not out.exists()
+
+
+def test_motion_strip_of_a_results_folder(tmp_path):
+    """The README's strip: the best ok row of results/paper, first frame at C0, last at CK."""
+    paper = Path(__file__).resolve().parents[1] / "results" / "paper"
+    out = tmp_path / "strip.png"
+    info = A.motion_strip(paper, out, count=3, dpi=30)
+    df = pd.read_parquet(paper / "results.parquet")
+    ok = df[df["status"] == "ok"]
+    assert info["frames"] == 3 and out.exists()
+    assert df.set_index("row_id").loc[info["row_id"], "objective"] == ok["objective"].min()

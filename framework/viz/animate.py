@@ -424,6 +424,29 @@ def animate(problem, traj: Trajectory, out: str | Path, fps: float = 10.0, strip
             "min_clearance": float(frames.clearance.min())}
 
 
+def motion_strip(folder: str | Path, out: str | Path | None = None, count: int = 6, fps: float = 10.0,
+                 dpi: int = 60) -> dict:
+    """The frame strip of a results folder's best trajectory (lowest objective among the ok
+    rows of its first scene), by default ``RESULTS_DIR/figures/motion_strip.png``."""
+    from framework.viz.results import best_rows, load_results, scene_problems
+
+    res = load_results(folder)
+    name, _, _ = res.experiments()[0]
+    problems = scene_problems(res)
+    if name not in problems:
+        raise TripodError(f"{res.folder}: cannot rebuild scene '{name}' (its sweep file is not there)")
+    best = best_rows(res)
+    best = best[best["row_id"].map(lambda r: res.trajectory_path(r).exists())]
+    if best.empty:
+        raise TripodError(f"{res.folder}: no ok row with a trajectory file in trajectories/")
+    row = best.sort_values("objective", kind="stable").iloc[0]
+    prob = problems[name]
+    traj = check_trajectory(prob, res.trajectory_path(row["row_id"]))
+    out = Path(out) if out is not None else res.folder / "figures" / "motion_strip.png"
+    info = animate(prob, traj, out, fps=fps, strip=count, dpi=dpi)
+    return info | {"row_id": row["row_id"], "seeder": row["seeder"], "pipeline": row["pipeline"]}
+
+
 # --- command line -----------------------------------------------------------------------------
 
 
