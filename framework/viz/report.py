@@ -255,15 +255,13 @@ class _Page:
 def _scene_sections(page: _Page, res: Results, log) -> None:
     problems = scene_problems(res, log=log)
     best = best_rows(res)
-    for k, (name, values, _) in enumerate(res.experiments()):
+    for k, (name, _, group) in enumerate(res.experiments()):
         page.add(f"<h2>Scene {html.escape(name)}</h2>")
         prob = problems.get(name)
         if prob is None:
             page.add('<p class="note">The scene could not be rebuilt (its sweep file is not there): no views.</p>')
             continue
-        rows = best[best["scene"] == name.split("[")[0]]
-        for key, v in values.items():
-            rows = rows[rows[key] == v]
+        rows = best[best.index.isin(group.index)]
         trajs, missing = scene_trajectories(res, prob, rows)
         page.add(f'<p class="note">{html.escape(prob.mechanism.describe())}, L = {prob.grid.L}; '
                  f"best safe trajectory (lowest F) of each of {len(rows)} methods"
