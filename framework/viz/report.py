@@ -52,7 +52,7 @@ table.sortable { border-collapse: collapse; font-size: 0.8em; margin: 0.5em 0 1.
 table.sortable th { background: #eef; cursor: pointer; padding: 3px 6px; position: sticky; top: 0; }
 table.sortable th[data-dir=asc]::after { content: ' \\25B2'; }
 table.sortable th[data-dir=desc]::after { content: ' \\25BC'; }
-table.sortable td { padding: 2px 6px; border-bottom: 1px solid #eee; text-align: right; }
+table.sortable td { padding: 2px 6px; border-bottom: 1px solid #eee; text-align: right; white-space: nowrap; }
 .note { color: #555; font-size: 0.9em; }
 .scroll { max-height: 480px; overflow: auto; }
 """
