@@ -3,8 +3,11 @@ of results.parquet with the same values, and Planner Arena loads it."""
 
 import json
 import math
+import os
 import shutil
 import sqlite3
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -78,15 +81,20 @@ def test_paper_results_round_trip(tmp_path):
     assert {"bestPlannerConfigs", "bestPlannerConfigsPerExperiment"} <= views
 
 
-def test_each_log_parses_with_ompls_parser(tmp_path, swept_results):
-    from ompl.tools import readBenchmarkLog
+def _read_benchmark_log(db: Path, log: Path) -> None:
+    """OMPL's ``ompl.tools.readBenchmarkLog`` in a child process (a test process that has
+    loaded OMPL's bindings cannot run ``tripod`` commands any more: ``main`` ends by os._exit)."""
+    code = "import sys; from ompl.tools import readBenchmarkLog; readBenchmarkLog(sys.argv[1], [sys.argv[2]], False)"
+    subprocess.run([sys.executable, "-c", code, str(db), str(log)], check=True, capture_output=True, timeout=300)
 
+
+def test_each_log_parses_with_ompls_parser(tmp_path, swept_results):
     r = export_ompl(swept_results, tmp_path / "b.db")
     logs = sorted(Path(r["logs"]).glob("*.log"))
     assert len(logs) == r["experiments"] == 2
     for log in logs:  # afresh, one file at a time, into a database of its own
         db = tmp_path / (log.stem + ".db")
-        readBenchmarkLog(str(db), [str(log)], False)
+        _read_benchmark_log(db, log)
         with sqlite3.connect(db) as c:
             (n_exp,) = c.execute("SELECT COUNT(*) FROM experiments").fetchone()
             (n_runs,) = c.execute("SELECT COUNT(*) FROM runs").fetchone()
@@ -132,3 +140,12 @@ def test_cli_and_missing_table(capsys, tmp_path, monkeypatch):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "missing results.parquet" in err[0] and str(empty) in err[0]
     assert not out.exists() and not (tmp_path / "y_logs").exists()
+
+
+def test_ompl_stays_out_of_this_process(tmp_path):
+    """In a fresh process: the export leaves OMPL's bindings unloaded (the parser runs aside)."""
+    code = ("import sys; from framework.viz.export_ompl import export_ompl; "
+            f"export_ompl({str(PAPER)!r}, {str(tmp_path / 'b.db')!r}); assert 'ompl' not in sys.modules")
+    subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT, timeout=300,
+                   env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert (tmp_path / "b.db").exists()

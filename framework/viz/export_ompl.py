@@ -14,11 +14,11 @@ best cost over time goes into the progress table. See docs/look.md.
 from __future__ import annotations
 
 import argparse
-import contextlib
-import io
 import json
 import math
 import re
+import subprocess
+import sys
 from datetime import UTC, datetime
 from pathlib import Path
 
@@ -152,11 +152,31 @@ def benchmark_logs(res: Results) -> list[tuple[str, str]]:
     return out
 
 
+#: OMPL's parser, run in a child process: OMPL's bindings stay out of this one
+_PARSE = """
+import contextlib, io, sys
+from ompl.tools import computeViews, readBenchmarkLog
+with contextlib.redirect_stdout(io.StringIO()):  # it prints a line per file and planner
+    readBenchmarkLog(sys.argv[1], sys.argv[2:], False)
+    computeViews(sys.argv[1], False)
+"""
+
+
+def ompl_parse(db: Path, logs: list[Path]) -> None:
+    """``ompl.tools.readBenchmarkLog`` and ``computeViews`` (what ``ompl_benchmark_statistics.py``
+    does): the logs into the database ``db``."""
+    r = subprocess.run([sys.executable, "-c", _PARSE, str(db), *map(str, logs)], capture_output=True,
+                       text=True, timeout=900)
+    if r.returncode != 0:
+        lines = [ln for ln in r.stderr.strip().splitlines() if ln.strip()]
+        db.unlink(missing_ok=True)
+        raise TripodError(f"OMPL's benchmark parser failed on {logs[0].parent}: "
+                          f"{lines[-1] if lines else f'exit {r.returncode}'}")
+
+
 def export_ompl(folder: str | Path, out: str | Path) -> dict:
     """Write the logs (one per experiment, as OMPL's parser reads them, in ``OUT_logs/``) and
     the database ``out`` that OMPL's parser makes of them (with its summary views)."""
-    from ompl.tools import computeViews, readBenchmarkLog
-
     res = load_results(folder)
     if res.table.empty:
         raise TripodError(f"{res.folder}: results.parquet has no rows")
@@ -174,9 +194,7 @@ def export_ompl(folder: str | Path, out: str | Path) -> dict:
         p.write_text(text)
         paths.append(p)
     out.unlink(missing_ok=True)
-    with contextlib.redirect_stdout(io.StringIO()):  # the parser prints a line per planner
-        readBenchmarkLog(str(out), [str(p) for p in paths], False)
-        computeViews(str(out), False)
+    ompl_parse(out, paths)
     return {"db": str(out), "logs": str(folder_logs), "experiments": len(logs), "runs": len(res.table),
             "planners": int(res.table.groupby(["seeder", "pipeline"]).ngroups)}
 
