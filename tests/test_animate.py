@@ -86,12 +86,22 @@ def test_paper_schedule_by_hand():
     assert {"a1", "a2"} <= set(s.columns)
 
 
-def test_schedule_duration_is_the_trajectorys(default_problem_24):
+def test_paper_schedule_lasts_the_trajectorys_duration(default_problem_24):
     traj = _wave(default_problem_24)
-    T = default_problem_24.evaluate(traj, continuous=False)["duration"]
-    s = A.schedule_of(default_problem_24, traj, 3.0)
+    T = default_problem_24.evaluate(traj, continuous=False)["duration"]  # eq. 1: S_inf / vmax
+    s = A.paper_schedule(traj.lengths, default_problem_24.vmax, 3.0)
     assert s["t"].iloc[-1] == pytest.approx(T)
     assert len(s) == A.frame_count(T, 3.0) == math.ceil(T * 3.0 - 1e-9) + 1
+
+
+def test_schedule_of_contract(default_problem_24):
+    """What the animation needs of the schedule (the paper's now, the drives' later): rows at
+    k / rate from C0, a last row at CK, drive speeds within vmax."""
+    traj = _wave(default_problem_24)
+    s = A.schedule_of(default_problem_24, traj, 3.0)
+    t = s["t"].to_numpy()
+    assert t[0] == 0 and np.allclose(np.diff(t)[:-1], 1 / 3.0) and 0 < t[-1] - t[-2] <= 1 / 3.0 + 1e-12
+    assert len(s) == A.frame_count(t[-1], 3.0)
     assert np.allclose(s[["l1", "l2", "l3"]].iloc[0], traj.lengths[0])
     assert np.allclose(s[["l1", "l2", "l3"]].iloc[-1], traj.lengths[-1])
     assert np.abs(s[["v1", "v2", "v3"]].to_numpy()).max() <= default_problem_24.vmax * (1 + 1e-9)
@@ -107,7 +117,8 @@ def test_gif_frames_start_and_goal(which, default_problem_24, two_rod_24, tmp_pa
     fps = 0.7
     out = tmp_path / "m.gif"
     res = A.animate(prob, traj, out, fps=fps, dpi=60)
-    T = prob.evaluate(traj, continuous=False)["duration"]
+    T = A.schedule_of(prob, traj, fps)["t"].iloc[-1]
+    assert T > 0 and res["duration"] == pytest.approx(T)
     frames = _gif_frames(out)
     assert len(frames) == res["frames"] == A.frame_count(T, fps)
     # where start and goal poses are drawn, from their own forward kinematics
@@ -140,7 +151,7 @@ def test_joint_space_point_moves_in_joint_space(table1_problem, tmp_path):
     out = tmp_path / "j.gif"
     A.animate(prob, traj, out, fps=0.25, dpi=60)
     frames = _gif_frames(out)
-    assert len(frames) == len(fr) == A.frame_count(prob.evaluate(traj, continuous=False)["duration"], 0.25)
+    assert len(frames) == len(fr) == A.frame_count(fr.duration, 0.25) > 2
     r = A.Renderer(prob, fr, dpi=60)
     try:
         want0, want1 = r.pixel_of(prob.start_lengths), r.pixel_of(prob.goal_lengths)
