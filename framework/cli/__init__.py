@@ -5,7 +5,9 @@ One module per command group, each with ``add_parser(sub)``:
 - ``framework.cli.grid``: ``grid``, ``check``;
 - ``framework.cli.plan``: ``plan``, ``refine``;
 - ``framework.cli.run``: ``run``, ``figures``, ``list``;
-- ``framework.cli.bench``: ``bench``.
+- ``framework.cli.bench``: ``bench``;
+- ``framework.viz.animate``, ``framework.viz.report``, ``framework.viz.export_ompl``:
+  ``animate``, ``report``, ``export-ompl``.
 
 A new command group is a module with ``add_parser(sub)``, listed in ``GROUPS``.
 """
@@ -24,7 +26,8 @@ import numpy as np
 from framework.errors import TripodError
 
 #: the modules whose ``add_parser(sub)`` add the commands, in help order
-GROUPS = ("framework.cli.grid", "framework.cli.plan", "framework.cli.run", "framework.cli.bench")
+GROUPS = ("framework.cli.grid", "framework.cli.plan", "framework.cli.run", "framework.cli.bench",
+          "framework.viz.animate", "framework.viz.report", "framework.viz.export_ompl")
 
 
 def jsonable(obj):
