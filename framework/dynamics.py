@@ -171,8 +171,9 @@ def _sample(pieces: list, first: np.ndarray, last: np.ndarray, rate: float, rest
         if len(sel):
             pos[sel], vel[sel], acc[sel] = piece.at(t[sel] - t0[r])
     pos[0], pos[-1] = first, last
+    vel[-1] = 0.0  # the motion has ended at t = T (the paper's model stops there instantly)
     if rest:
-        vel[[0, -1]] = 0.0
+        vel[0] = 0.0
     return t, pos, vel, acc, k
 
 

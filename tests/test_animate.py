@@ -11,6 +11,8 @@ import pytest
 from PIL import Image, ImageSequence
 
 from framework.cli import main
+from framework.drives import DriveLimits
+from framework.dynamics import polyline_schedule
 from framework.trajectory import Trajectory, write_csv
 from framework.viz import animate as A
 from tests.conftest import DEFAULT, SCENES
@@ -72,7 +74,7 @@ def test_frame_count_rounding():
 
 def test_paper_schedule_by_hand():
     L = np.array([[0.0, 0.0], [1.0, 0.5], [1.0, 0.5], [1.0, 2.0]])  # a repeated point lasts 0 s
-    s = A.paper_schedule(L, vmax=0.5, rate=2.0)
+    s = polyline_schedule(L, DriveLimits(0.5), rate=2.0)
     # segment 1 lasts 1/0.5 = 2 s, segment 2 lasts 1.5/0.5 = 3 s: T = 5 s, 11 frames
     assert len(s) == 11 and s["t"].iloc[-1] == pytest.approx(5.0)
     row = s[np.isclose(s["t"], 1.0)].iloc[0]
@@ -83,13 +85,13 @@ def test_paper_schedule_by_hand():
     assert (row["v1"], row["v2"]) == pytest.approx((0.0, 0.5))
     assert s[["v1", "v2"]].iloc[-1].tolist() == [0.0, 0.0]
     assert np.abs(s[["v1", "v2"]].to_numpy()).max() <= 0.5 + 1e-12
-    assert {"a1", "a2"} <= set(s.columns)
+    assert {"a1", "a2"} <= set(s.columns)  # the paper's model: no acceleration limit to hold
 
 
 def test_paper_schedule_lasts_the_trajectorys_duration(default_problem_24):
     traj = _wave(default_problem_24)
     T = default_problem_24.evaluate(traj, continuous=False)["duration"]  # eq. 1: S_inf / vmax
-    s = A.paper_schedule(traj.lengths, default_problem_24.vmax, 3.0)
+    s = A.schedule_of(default_problem_24, traj, 3.0)
     assert s["t"].iloc[-1] == pytest.approx(T)
     assert len(s) == A.frame_count(T, 3.0) == math.ceil(T * 3.0 - 1e-9) + 1
 

@@ -42,40 +42,13 @@ def frame_count(duration: float, fps: float) -> int:
     return int(math.ceil(duration * fps - 1e-9)) + 1 if duration > 0 else 1
 
 
-def paper_schedule(lengths: np.ndarray, vmax: float, rate: float) -> pd.DataFrame:
-    """The paper's timing (eq. 1), sampled: segment n lasts ``max_j |dL_nj| / vmax`` and every
-    drive moves at a constant speed on it. Rows at ``t = k / rate`` and at the end ``t = T``;
-    columns ``t, l1..lm, v1..vm, a1..am`` (speeds of the segment holding ``t``, 0 at rest at the
-    end; accelerations are impulses at the vertices, given as NaN)."""
-    L = np.asarray(lengths, dtype=float)
-    d = np.diff(L, axis=0)
-    keep = np.abs(d).max(axis=1) > 0 if len(d) else np.zeros(0, bool)
-    L = np.vstack([L[:1], L[1:][keep]])
-    d = np.diff(L, axis=0)
-    dt = np.abs(d).max(axis=1) / vmax
-    knots = np.concatenate([[0.0], np.cumsum(dt)])
-    T = float(knots[-1])
-    n = frame_count(T, rate)
-    t = np.minimum(np.arange(n) / rate, T)
-    cols = {"t": t}
-    for j in range(L.shape[1]):
-        cols[f"l{j + 1}"] = np.interp(t, knots, L[:, j])
-    seg = np.clip(np.searchsorted(knots, t, side="right") - 1, 0, max(len(d) - 1, 0))
-    v = d[seg] / dt[seg, None] if len(d) else np.zeros((n, L.shape[1]))
-    v[t >= T] = 0.0
-    for j in range(L.shape[1]):
-        cols[f"v{j + 1}"] = v[:, j]
-    for j in range(L.shape[1]):
-        cols[f"a{j + 1}"] = np.full(n, np.nan)
-    return pd.DataFrame(cols)
-
-
 def schedule_of(problem, traj: Trajectory, rate: float) -> pd.DataFrame:
-    """The one place that decides how a trajectory is timed (``t, l1..lm, v1..vm, a1..am``
-    sampled at ``rate`` Hz, first row at C0, last row at CK). The paper's schedule (each segment
-    at the speed of its slowest drive, eq. 1); with drive limits this is where the drive-dynamics
-    schedule goes."""
-    return paper_schedule(traj.lengths, problem.vmax, rate)
+    """How the animation is timed: the executable schedule of ``framework.dynamics``
+    (``t, l1..lm, v1..vm, a1..am`` at ``rate`` Hz, first row at C0, last row at CK), under the
+    scene's drive limits, or the paper's eq. 1 timing when the scene sets only ``vmax``."""
+    from framework.dynamics import schedule_for
+
+    return schedule_for(problem, traj, rate)
 
 
 # --- checking the input -----------------------------------------------------------------------
@@ -107,10 +80,12 @@ def check_trajectory(problem, path: str | Path) -> Trajectory:
         raise TripodError(f"trajectory {path}: point {k}, l{j + 1} = {traj.lengths[k, j]:.6g} is outside the "
                           f"drive limits [{lo[j]:.6g}, {hi[j]:.6g}]")
     g = problem.grid
-    for end, k, cell in (("start", 0, problem.start), ("end", -1, problem.goal)):
+    for end, k, cell, req in (("start", 0, problem.start, problem.start_request),
+                              ("end", -1, problem.goal, problem.goal_request)):
         want = g.lengths(np.array(cell))
         off = float(np.abs(traj.lengths[k] - want).max())
-        if off > 1e-6 * g.h:
+        exact = req is not None and float(np.abs(traj.lengths[k] - req).max()) <= 1e-6 * g.h
+        if off > 1e-6 * g.h and not exact:
             name = "C0" if k == 0 else "CK"
             raise TripodError(f"trajectory {path}: its {end} {np.round(traj.lengths[k], 6).tolist()} is not the "
                               f"scene's {name} {np.round(want, 6).tolist()} (off by {off:.4g}; at L = {g.L})")
