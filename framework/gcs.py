@@ -166,9 +166,9 @@ def _solution(res, traj, boxes: Boxes, seq: list[int], margin: float, t0: float)
     if len(pts) != len(seq) + 1:
         return GcsSolution(None, seq, message=f"drake: unexpected trajectory ({len(raw)} points for "
                            f"{len(seq)} boxes)", solver=solver, seconds=time.perf_counter() - t0)
-    pts = clean_polyline(boxes, seq, pts, margin)
-    return GcsSolution(pts, seq, cost=float(res.get_optimal_cost()), success=True, solver=solver,
-                       seconds=time.perf_counter() - t0)
+    clean = clean_polyline(boxes, seq, pts, margin)
+    return GcsSolution(clean, seq, cost=float(res.get_optimal_cost()), success=True, solver=solver,
+                       seconds=time.perf_counter() - t0, info={"joins": pts})
 
 
 def solve_full(boxes: Boxes, pairs: np.ndarray, start: np.ndarray, goal: np.ndarray, units: Units,

@@ -1,0 +1,202 @@
+"""Time-optimal Bezier curves in a box corridor under velocity and acceleration limits.
+
+Drake's ``AddNonlinearDerivativeBounds`` bounds d^N r(s)/ds^N / h^N: that is non-convex in
+the time scaling h, and Drake adds it to the restriction as a nonlinear constraint (a
+nonlinear solver, local answers) and only a surrogate (h0^(N-1) h with h0 = 1) to the
+relaxation. With the time ``h_i`` of every piece fixed, the same constraints are linear in
+the control points, so this module solves that linear programme (HiGHS through scipy) and
+searches the times outside it (docs/gcs.md):
+
+- piece ``i`` is an order-n Bezier curve with control points ``P_i0..P_in`` in box ``seq[i]``
+  (shrunk by a margin), its join point in the join region of its two boxes;
+- the curve starts and ends at rest, is C1 across pieces (the velocity is continuous);
+- velocity: n (P_i,k+1 - P_ik) in [-v h_i, v h_i]; acceleration: n (n - 1) (P_i,k+2 - 2 P_i,k+1
+  + P_ik) in [-a h_i^2, a h_i^2] per drive. A Bezier curve lies in the convex hull of its
+  control points and so do its derivatives (of their own control points), so the bounds hold
+  along the whole curve and the curve stays in its box: the duration sum(h_i) is exact and
+  the trajectory is safe by construction;
+- times: a bisection on a common scale of the pieces' times (feasibility is monotone in it:
+  a slower copy of a feasible curve is feasible), then coordinate descent on single pieces'
+  times (each step one linear programme; a local search, not a certificate of optimality).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import sparse
+from scipy.optimize import Bounds, LinearConstraint, milp
+
+from framework.boxes import Boxes
+from framework.gcs import join_region
+
+
+@dataclass
+class Corridor:
+    """Pieces along the box sequence ``seq`` (a box may hold several consecutive pieces)."""
+
+    boxes: Boxes
+    seq: list[int]
+    start: np.ndarray
+    goal: np.ndarray
+    order: int = 3
+    margin: float = 1e-6
+
+    @property
+    def m(self) -> int:
+        return self.boxes.lo.shape[1]
+
+    def var(self, i, k, d=None):
+        """Index of coordinate ``d`` (all when None) of control point ``k`` of piece ``i``."""
+        base = (np.asarray(i) * (self.order + 1) + np.asarray(k)) * self.m
+        return base[..., None] + np.arange(self.m) if d is None else base + d
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        n, m, N = self.order, self.m, len(self.seq)
+        lo = np.empty((N, n + 1, m))
+        hi = np.empty((N, n + 1, m))
+        for i, b in enumerate(self.seq):
+            lo[i], hi[i] = self.boxes.region(b, self.margin)
+        for i in range(N - 1):
+            jlo, jhi = join_region(self.boxes, self.seq[i], self.seq[i + 1], self.margin)
+            lo[i, n], hi[i, n] = np.maximum(lo[i, n], jlo), np.minimum(hi[i, n], jhi)
+            lo[i + 1, 0], hi[i + 1, 0] = lo[i, n], hi[i, n]
+        for i, k, p in ((0, 0, self.start), (0, 1, self.start), (N - 1, n, self.goal), (N - 1, n - 1, self.goal)):
+            lo[i, k] = hi[i, k] = p
+        return lo.ravel(), hi.ravel()
+
+
+@dataclass
+class LPResult:
+    ctrl: np.ndarray | None
+    h: np.ndarray
+    solves: int = 0
+    info: dict = field(default_factory=dict)
+
+
+def _rows(pairs: list[tuple[np.ndarray, float]], n_rows: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """COO triplets of rows that are sums of ``coef * x[col]``; ``cols`` arrays are (n_rows,)."""
+    r = np.concatenate([np.arange(n_rows)] * len(pairs))
+    c = np.concatenate([np.asarray(col).ravel() for col, _ in pairs])
+    v = np.concatenate([np.full(n_rows, coef) for _, coef in pairs])
+    return r, c, v
+
+
+def _difference_rows(cor: Corridor, k_order: int) -> sparse.csr_matrix:
+    """Rows of the k-th forward differences of every piece's control points, per drive."""
+    n, m, N = cor.order, cor.m, len(cor.seq)
+    coefs = {1: (-1.0, 1.0), 2: (1.0, -2.0, 1.0)}[k_order]
+    i, k, d = np.meshgrid(np.arange(N), np.arange(n + 1 - k_order), np.arange(m), indexing="ij")
+    rows = i.size
+    pairs = [(cor.var(i, k + s, d), c) for s, c in enumerate(coefs)]
+    r, c, v = _rows(pairs, rows)
+    return sparse.csr_matrix((v, (r, c)), shape=(rows, N * (n + 1) * m))
+
+
+def feasible(cor: Corridor, h: np.ndarray, vmax: float, amax: float) -> np.ndarray | None:
+    """Control points ``(N, n + 1, m)`` of a curve with piece times ``h`` within the limits,
+    or None when there is none (one linear programme)."""
+    n, m, N = cor.order, cor.m, len(cor.seq)
+    nv = N * (n + 1) * m
+    D1, D2 = _difference_rows(cor, 1), _difference_rows(cor, 2)
+    hv = np.repeat(h, n * m)
+    ha = np.repeat(h, (n - 1) * m)
+    cons = [LinearConstraint(D1 * n, -vmax * hv, vmax * hv)]
+    if n >= 2:
+        cons.append(LinearConstraint(D2 * (n * (n - 1)), -amax * ha**2, amax * ha**2))
+    if N > 1:  # C1: (P_in - P_i,n-1) / h_i = (P_i+1,1 - P_i+1,0) / h_i+1
+        i, d = np.meshgrid(np.arange(N - 1), np.arange(m), indexing="ij")
+        hi_, hj = h[i].ravel(), h[i + 1].ravel()
+        rows = i.size
+        r = np.tile(np.arange(rows), 4)
+        c = np.concatenate([cor.var(i, n, d).ravel(), cor.var(i, n - 1, d).ravel(),
+                            cor.var(i + 1, 1, d).ravel(), cor.var(i + 1, 0, d).ravel()])
+        v = np.concatenate([1 / hi_, -1 / hi_, -1 / hj, 1 / hj])
+        cons.append(LinearConstraint(sparse.csr_matrix((v, (r, c)), shape=(rows, nv)), 0.0, 0.0))
+        # the join point is one point: P_in = P_i+1,0
+        r = np.tile(np.arange(rows), 2)
+        c = np.concatenate([cor.var(i, n, d).ravel(), cor.var(i + 1, 0, d).ravel()])
+        v = np.concatenate([np.ones(rows), -np.ones(rows)])
+        cons.append(LinearConstraint(sparse.csr_matrix((v, (r, c)), shape=(rows, nv)), 0.0, 0.0))
+    lo, hi = cor.bounds()
+    if np.any(lo > hi + 1e-12):
+        return None
+    res = milp(np.zeros(nv), constraints=cons, bounds=Bounds(lo, np.maximum(hi, lo)))
+    if res.status != 0 or res.x is None:
+        return None
+    return res.x.reshape(N, n + 1, m)
+
+
+def _bisect(cor: Corridor, w: np.ndarray, vmax: float, amax: float, tol: float,
+            counter: list[int], hi_scale: float = 1.0) -> tuple[float, np.ndarray | None]:
+    """Smallest scale s (relative ``tol``) with times ``s w`` feasible, and its curve."""
+    hi, best = hi_scale, None
+    for _ in range(40):
+        counter[0] += 1
+        best = feasible(cor, hi * w, vmax, amax)
+        if best is not None:
+            break
+        hi *= 2.0
+    if best is None:
+        return np.inf, None
+    lo = hi / 2.0 if hi > hi_scale else 0.0
+    while hi - lo > tol * hi:
+        mid = 0.5 * (lo + hi)
+        counter[0] += 1
+        c = feasible(cor, mid * w, vmax, amax)
+        if c is None:
+            lo = mid
+        else:
+            hi, best = mid, c
+    return hi, best
+
+
+def min_time(cor: Corridor, w0: np.ndarray, vmax: float, amax: float, rounds: int = 4,
+             tol: float = 1e-3, max_solves: int = 600) -> LPResult:
+    """The shortest total time found: a bisection on a common scale ``s w0``, then rounds of
+    coordinate descent that shrink one piece's time at a time by a factor (halved towards 1
+    after a round without a change), each followed by a new bisection."""
+    counter = [0]
+    s, ctrl = _bisect(cor, w0, vmax, amax, tol, counter)
+    if ctrl is None:
+        return LPResult(None, w0, counter[0], {"reason": "no feasible times found"})
+    h = s * w0
+    history = [float(h.sum())]
+    for f in (0.7, 0.85, 0.93, 0.97)[:rounds]:
+        changed = True
+        while changed and counter[0] < max_solves:
+            changed = False
+            for i in np.argsort(-h):
+                if counter[0] >= max_solves:
+                    break
+                trial = h.copy()
+                trial[i] *= f
+                counter[0] += 1
+                c = feasible(cor, trial, vmax, amax)
+                if c is not None:
+                    h, ctrl, changed = trial, c, True
+        history.append(float(h.sum()))
+    return LPResult(ctrl, h, counter[0], {"history": history})
+
+
+def bezier_points(ctrl: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Points of every piece at parameters ``s`` in [0, 1]: ``(N, len(s), m)`` (Bernstein)."""
+    from scipy.special import comb
+
+    n = ctrl.shape[1] - 1
+    k = np.arange(n + 1)
+    basis = comb(n, k) * s[:, None] ** k * (1 - s[:, None]) ** (n - k)
+    return np.einsum("sk,ikd->isd", basis, ctrl)
+
+
+def sample(ctrl: np.ndarray, h: np.ndarray, per_piece: int) -> tuple[np.ndarray, np.ndarray]:
+    """Dense samples ``(t, points)`` of the curve; every join point is a sample, so each chord
+    between samples lies in one piece's box."""
+    s = np.linspace(0.0, 1.0, per_piece + 1)
+    pts = bezier_points(ctrl, s)
+    t0 = np.concatenate([[0.0], np.cumsum(h)[:-1]])
+    t = t0[:, None] + s[None] * h[:, None]
+    pts = np.concatenate([pts[0, :1], pts[:, 1:].reshape(-1, ctrl.shape[2])])
+    t = np.concatenate([t[0, :1], t[:, 1:].ravel()])
+    return t, pts

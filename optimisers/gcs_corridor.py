@@ -1,0 +1,183 @@
+"""``gcs_corridor``: smooth or shortest paths inside a corridor of boxes along the input.
+
+The corridor is a chain of maximal boxes of allowed cells grown around the cells the input
+passes through (``framework.boxes.corridor``). Inside it:
+
+- without an acceleration limit, Drake's convex restriction of GCS over the box sequence
+  with one straight segment per box minimises the paper's eq. 3, F = S_inf + alpha S_2
+  (``framework.gcs.solve_restriction``);
+- with one (``amax``), order >= 3 Bezier pieces within the velocity and acceleration limits
+  minimise the real duration (``optimisers.bezier_corridor``). The result is the curve
+  sampled densely (every join point included), an off-grid trajectory whose chords each lie
+  in one box; ``info`` holds the sample times, the duration and the certified bound.
+
+Both are safe by construction; the output is checked with the exact segment test all the
+same. The input comes back unchanged, with the reason, when the corridor cannot be built
+(e.g. a path through cells that are not allowed), when the solver fails, and when the result
+is not better than the input (F, or the duration under the limits).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from framework.boxes import Boxes, corridor
+from framework.errors import TripodError
+from framework.gcs import MARGIN, Units, solve_restriction
+from framework.problem import Problem
+from framework.safety import path_safety
+from framework.trajectory import Trajectory, chebyshev_length, objective
+from optimisers import bezier_corridor as bz
+from optimisers.base import Refiner, RefineResult
+
+
+def rest_to_rest(dist: np.ndarray, vmax: float, amax: float) -> np.ndarray:
+    """Rest-to-rest time of a drive over ``dist`` with a trapezoid (a triangle when short)."""
+    dist = np.asarray(dist, dtype=float)
+    return np.where(dist >= vmax**2 / amax, dist / vmax + vmax / amax, 2 * np.sqrt(dist / amax))
+
+
+def polyline_duration(lengths: np.ndarray, vmax: float, amax: float) -> float:
+    """Exact path following of a polyline: every maximal straight run is a rest-to-rest
+    profile of its leading drive (the path speed is zero at every corner)."""
+    d = np.diff(np.asarray(lengths, dtype=float), axis=0)
+    d = d[np.abs(d).max(axis=1) > 0]
+    if not len(d):
+        return 0.0
+    u = d / np.linalg.norm(d, axis=1, keepdims=True)
+    new_run = np.concatenate([[True], np.abs(u[1:] - u[:-1]).max(axis=1) > 1e-9])
+    run = np.cumsum(new_run) - 1
+    lead = np.zeros(run[-1] + 1)
+    np.add.at(lead, run, np.abs(d).max(axis=1))
+    return float(rest_to_rest(lead, vmax, amax).sum())
+
+
+def duration_bound(s_min: float, vmax: float, amax: float) -> float:
+    """Certified lower bound on any rest-to-rest duration over Chebyshev length ``s_min``."""
+    return float(rest_to_rest(np.array(s_min), vmax, amax))
+
+
+class GcsCorridorRefiner(Refiner):
+    """Convex restriction of Drake's GCS in a corridor of maximal boxes along the input.
+
+    Parameters
+    ----------
+    amax: drive acceleration limit (length units / s^2); None = the scene's, and without
+        one the paper's model (order-1 segments, objective F).
+    order: Bezier order of the pieces under an acceleration limit (>= 3).
+    pieces: pieces per corridor box under an acceleration limit.
+    samples: samples per piece in the output trajectory.
+    rounds: rounds of coordinate descent on the pieces' times (0..4) after the bisection.
+    max_lps: budget of linear programmes of the time search.
+    margin: index units by which join points keep off the edges of their join regions.
+    """
+
+    name = "gcs_corridor"
+    requires = ("pydrake",)
+
+    def __init__(self, amax: float | None = None, order: int = 3, pieces: int = 2,
+                 samples: int = 8, rounds: int = 4, max_lps: int = 600,
+                 margin: float = MARGIN) -> None:
+        if amax is not None and not (isinstance(amax, int | float) and amax > 0 and math.isfinite(amax)):
+            raise TripodError(f"gcs_corridor.amax: must be a positive number (got {amax!r})")
+        if int(order) < 3:
+            raise TripodError(f"gcs_corridor.order: must be >= 3 (got {order})")
+        if int(pieces) < 1 or int(samples) < 1 or int(rounds) < 0:
+            raise TripodError("gcs_corridor: pieces and samples must be >= 1, rounds >= 0")
+        if not 0 < margin < 0.25:
+            raise TripodError(f"gcs_corridor.margin: must be in (0, 0.25) index units (got {margin})")
+        self.amax = None if amax is None else float(amax)
+        self.order, self.pieces, self.samples = int(order), int(pieces), int(samples)
+        self.rounds, self.margin, self.max_lps = int(rounds), float(margin), int(max_lps)
+
+    def _amax(self, problem: Problem) -> float | None:
+        if self.amax is not None:
+            return self.amax
+        drives = getattr(problem.spec, "drives", None) if problem.spec is not None else None
+        return getattr(drives, "amax", None) if drives is not None else None
+
+    def refine(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
+        idx = trajectory.index_coords(problem.grid)
+        boxes, why = corridor(problem.free, idx)
+        if boxes is None:
+            return _unchanged(trajectory, "input_unsafe", f"no corridor: {why}")
+        amax = self._amax(problem)
+        info = {"boxes": len(boxes), "amax": amax}
+        if amax is None:
+            return self._paper(problem, trajectory, boxes, idx, info)
+        return self._drives(problem, trajectory, boxes, idx, amax, info)
+
+    def _paper(self, problem: Problem, traj: Trajectory, boxes: Boxes, idx: np.ndarray, info: dict) -> RefineResult:
+        units = Units(problem.grid.h, problem.vmax, problem.alpha)
+        sol = solve_restriction(boxes, idx[0], idx[-1], units, self.margin)
+        info.update(solver=sol.solver, solver_seconds=sol.seconds)
+        if not sol.success:
+            return _unchanged(traj, "solver_failed", sol.message, info)
+        if not _safe(problem, sol.points):
+            return _unchanged(traj, "solver_failed", "the solution is not segment-safe", info)
+        out = Trajectory(problem.grid.lengths(sol.points))
+        f_in, f_out = _objective(problem, traj), objective(out.lengths, problem.alpha)
+        info.update(objective_in=f_in, objective_out=f_out)
+        if not f_out < f_in:
+            return _unchanged(traj, "not_improved", f"F {f_out:.9g} is not below the input's {f_in:.9g}", info)
+        return RefineResult(out, True, "ok", iterations=1, info=info)
+
+    def _drives(self, problem: Problem, traj: Trajectory, boxes: Boxes, idx: np.ndarray,
+                amax: float, info: dict) -> RefineResult:
+        h, vmax = problem.grid.h, problem.vmax
+        v, a = vmax / h, amax / h  # index units
+        seq = np.repeat(np.arange(len(boxes)), self.pieces).tolist()
+        cor = bz.Corridor(boxes, seq, idx[0], idx[-1], self.order, self.margin)
+        w0 = _initial_times(problem, boxes, idx, self.pieces, v, a, self.margin)
+        res = bz.min_time(cor, w0, v, a, self.rounds, max_solves=self.max_lps)
+        t_in = polyline_duration(traj.lengths, vmax, amax)
+        bound = duration_bound(problem.lower_bound, vmax, amax)
+        info.update(lps=res.solves, duration_input=t_in, duration_bound=bound, **res.info)
+        if res.ctrl is None:
+            return _unchanged(traj, "solver_failed", res.info.get("reason", "no curve"), info)
+        t, pts = bz.sample(res.ctrl, res.h, self.samples)
+        if not _safe(problem, pts):
+            return _unchanged(traj, "solver_failed", "the sampled curve is not segment-safe", info)
+        T = float(res.h.sum())
+        info.update(duration_dynamic=T, gap_dynamic=T / bound - 1 if bound > 0 else math.nan,
+                    times=t, piece_times=res.h)
+        if not T < t_in:
+            return _unchanged(traj, "not_improved", f"duration {T:.6g} s is not below the input's {t_in:.6g} s", info)
+        return RefineResult(Trajectory(problem.grid.lengths(pts)), True, "ok", iterations=res.solves, info=info)
+
+
+def _initial_times(problem: Problem, boxes: Boxes, idx: np.ndarray, pieces: int, v: float,
+                   a: float, margin: float) -> np.ndarray:
+    """Piece times from the corridor's shortest order-1 path: Chebyshev length over v, with
+    a floor of the time to cross a cell from rest."""
+    sol = solve_restriction(boxes, idx[0], idx[-1], Units(problem.grid.h, problem.vmax, problem.alpha), margin)
+    if sol.success:
+        cheb = np.abs(np.diff(sol.info["joins"], axis=0)).max(axis=1)
+    else:
+        cheb = np.maximum(boxes.hi - boxes.lo + 1, 1).max(axis=1).astype(float)
+    w = np.maximum(cheb / v, 2 * math.sqrt(1.0 / a)) / pieces
+    return np.repeat(w, pieces)
+
+
+def _safe(problem: Problem, pts: np.ndarray) -> bool:
+    pt_ok, seg_ok = path_safety(problem.free, pts)
+    return bool(pt_ok.all() and seg_ok.all())
+
+
+def _objective(problem: Problem, traj: Trajectory) -> float:
+    if traj.idx is not None:
+        d = np.abs(np.diff(traj.idx, axis=0))
+        h = problem.grid.h
+        return float(d.max(axis=1).sum() * h + problem.alpha * np.sqrt((d**2).sum(axis=1)).sum() * h)
+    return objective(traj.lengths, problem.alpha)
+
+
+def _unchanged(traj: Trajectory, status: str, message: str, info: dict | None = None) -> RefineResult:
+    info = dict(info or {})
+    info["message"] = message
+    return RefineResult(traj, success=False, status=f"{status}: input returned unchanged: {message}", info=info)
+
+
+__all__ = ["GcsCorridorRefiner", "chebyshev_length", "duration_bound", "polyline_duration"]
