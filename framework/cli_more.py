@@ -161,7 +161,13 @@ def cmd_list(args) -> int:
                 params = reg.parameters(name)
                 cls = reg.get(name)
                 doc = (cls.__doc__ or "").strip().splitlines()[0] if cls.__doc__ else ""
+                missing, hint = reg.missing(name)
                 result[title][name] = {"parameters": params, "doc": doc}
+                if missing:
+                    hint = hint or "pip install " + " ".join(missing)
+                    result[title][name]["unavailable"] = f"needs {', '.join(missing)}: {hint}"
+                    lines.append(f"  {name}: (unavailable: needs {', '.join(missing)}; {hint})")
+                    continue
                 ps = ", ".join(f"{k}={v!r}" for k, v in params.items()) or "(no parameters)"
                 lines.append(f"  {name}: {ps}" + (f"  -- {doc}" if doc else ""))
             except TripodError as e:

@@ -173,6 +173,7 @@ def _solution(res, traj, boxes: Boxes, seq: list[int], margin: float, t0: float)
 
 def solve_full(boxes: Boxes, pairs: np.ndarray, start: np.ndarray, goal: np.ndarray, units: Units,
                margin: float = MARGIN, max_rounded_paths: int = 10, rounding_seed: int = 0,
+               preprocessing: bool = True,
                on_setup=None) -> GcsSolution:
     """Full GCS (convex relaxation and rounding, Drake's ``SolvePath``) over every box and
     both directions of every join ``pairs``. ``on_setup()`` is called when the solve starts."""
@@ -184,7 +185,7 @@ def solve_full(boxes: Boxes, pairs: np.ndarray, start: np.ndarray, goal: np.ndar
     setup = time.perf_counter() - t0
     opts = GraphOfConvexSetsOptions()
     opts.convex_relaxation = True
-    opts.preprocessing = True
+    opts.preprocessing = bool(preprocessing)
     opts.max_rounded_paths = int(max_rounded_paths)
     opts.rounding_seed = int(rounding_seed)
     if on_setup is not None:

@@ -8,6 +8,7 @@ and ``tripod.refiners``.
 from __future__ import annotations
 
 import importlib
+import importlib.util
 import inspect
 from importlib.metadata import entry_points
 from typing import Any
@@ -31,6 +32,20 @@ class Registry:
         self._plugins_loaded = True
         for ep in entry_points(group=self.group):
             self._entries.setdefault(ep.name, ep.value)
+
+    def missing(self, name: str) -> tuple[list[str], str]:
+        """Modules that plug-in ``name`` needs (its class's ``requires``) and are not
+        installed, with the class's ``install`` hint; found without importing them."""
+        cls = self.get(name)
+        missing = [mod for mod in getattr(cls, "requires", ()) if importlib.util.find_spec(mod) is None]
+        return missing, getattr(cls, "install", "")
+
+    def check_available(self, name: str) -> None:
+        """A clear error when ``name`` needs a module that is not installed."""
+        missing, hint = self.missing(name)
+        if missing:
+            raise TripodError(f"{self.kind} '{name}' needs {', '.join(missing)}, which is not installed: "
+                              f"{hint or 'pip install ' + ' '.join(missing)}")
 
     def names(self) -> list[str]:
         self._load_plugins()
@@ -61,6 +76,7 @@ class Registry:
         """An instance of ``name`` with constructor parameters; bad parameters are named."""
         cls = self.get(name)
         check_params(cls, params, f"{self.kind} '{name}'")
+        self.check_available(name)
         try:
             return cls(**params)
         except TripodError:
@@ -104,6 +120,8 @@ SEEDERS = Registry(
         "ompl_bitstar": "seeders.ompl_peers:BITstarSeeder",
         "ompl_aorrtc": "seeders.ompl_peers:AORRTCSeeder",
         "ompl_prmstar": "seeders.ompl_peers:PRMstarSeeder",
+        # Drake's GCS over a box cover of B (optional: pip install -e '.[gcs]')
+        "gcs": "seeders.gcs:GcsSeeder",
     },
 )
 
@@ -113,6 +131,7 @@ REFINERS = Registry(
     {
         "discrete_local": "optimisers.discrete_local:DiscreteLocalRefiner",
         "casadi": "optimisers.casadi_relaxation:CasadiRefiner",
+        "gcs_corridor": "optimisers.gcs_corridor:GcsCorridorRefiner",
     },
 )
 

@@ -25,7 +25,7 @@ import numpy as np
 
 from framework.boxes import Boxes, corridor
 from framework.errors import TripodError
-from framework.gcs import MARGIN, Units, solve_restriction
+from framework.gcs import INSTALL_HINT, MARGIN, Units, solve_restriction
 from framework.problem import Problem
 from framework.safety import path_safety
 from framework.trajectory import Trajectory, chebyshev_length, objective
@@ -76,6 +76,7 @@ class GcsCorridorRefiner(Refiner):
 
     name = "gcs_corridor"
     requires = ("pydrake",)
+    install = INSTALL_HINT
 
     def __init__(self, amax: float | None = None, order: int = 3, pieces: int = 2,
                  samples: int = 8, rounds: int = 4, max_lps: int = 600,

@@ -196,6 +196,10 @@ def _check_name(reg: Registry, name: str, params: dict, where: str, source: str)
         check_params(cls, params, f"{reg.kind} '{name}'")
     except TripodError as e:
         raise TripodError(f"{source}: {where}.params: {e}") from None
+    try:
+        reg.check_available(name)
+    except TripodError as e:
+        raise TripodError(f"{source}: {where}.name: {e}") from None
 
 
 def _stage(item: str | dict, where: str, source: str) -> Stage:

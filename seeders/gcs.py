@@ -1,0 +1,154 @@
+"""``gcs``: Drake's Graphs of Convex Sets over a box cover of B, as a peer (docs/gcs.md).
+
+B is covered by disjoint greedy boxes of allowed cells (``framework.boxes.box_cover``); two
+boxes are joined when they share a face of positive (m - 1)-dimensional measure (an edge or a
+corner is not a join). ``GcsTrajectoryOptimization.SolvePath`` (convex relaxation, then
+rounding; Clarabel unless MOSEK is licensed) finds one straight segment per box under the
+paper's objective F = S_inf + alpha S_2 (``framework.gcs``). Its path is returned as it
+comes (off the grid), scored like the OMPL peers: same B, objective, exact segment check and
+bound.
+
+Each run is a child process: the cover and the program are built there, and the solve gets
+``time_limit`` seconds from its start; a child still solving then is terminated and the run
+returns nothing, with the reason. Runs are not deterministic (wall-time budget).
+"""
+
+from __future__ import annotations
+
+import os
+import pickle
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+from framework.boxes import box_cover, box_joins
+from framework.gcs import INSTALL_HINT, Units, solve_full
+from framework.problem import Problem
+from framework.safety import path_safety
+from framework.trajectory import Trajectory
+from seeders.base import Seeder, SeedResult
+
+
+def _child_main() -> None:
+    """A run's child: ``argv = [job.pkl, result.pkl]``; builds the cover and the program,
+    touches ``result.pkl.solving`` when the solve starts, writes the answer."""
+    inp, out = sys.argv[1], sys.argv[2]
+    with open(inp, "rb") as f:
+        payload = pickle.load(f)
+    try:
+        free = np.unpackbits(payload["bits"], count=int(np.prod(payload["shape"]))).astype(bool)
+        free = free.reshape(payload["shape"])
+        t0 = time.perf_counter()
+        boxes = box_cover(free, disjoint=True)
+        pairs, _, _ = box_joins(boxes)
+        cover_s = time.perf_counter() - t0
+        sol = solve_full(boxes, pairs, payload["start"], payload["goal"], payload["units"],
+                         max_rounded_paths=payload["max_rounded_paths"],
+                         rounding_seed=payload["seed"], on_setup=lambda: open(out + ".solving", "w").close())
+        res = {"points": sol.points, "message": sol.message, "cost": sol.cost, "solver": sol.solver,
+               "sequence": sol.sequence, "info": {**sol.info, "cover_seconds": cover_s}}
+    except Exception as e:  # noqa: BLE001 - every failure is reported to the parent
+        res = {"points": None, "message": f"{type(e).__name__}: {e}", "info": {}}
+    with open(out + ".part", "wb") as f:
+        pickle.dump(res, f)
+    os.replace(out + ".part", out)
+    sys.stdout.flush()
+    os._exit(0)
+
+
+def run_child(payload: dict, time_limit: float, setup_timeout: float) -> dict:
+    """One run in a fresh ``python`` process, killed ``time_limit`` s into its solve (or
+    ``setup_timeout`` s after its start while it is still setting up)."""
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([root, *filter(None, [env.get("PYTHONPATH")])])
+    with tempfile.TemporaryDirectory(prefix="tripod-gcs-") as tmp:
+        inp, out, log = (os.path.join(tmp, n) for n in ("job.pkl", "res.pkl", "log.txt"))
+        with open(inp, "wb") as f:
+            pickle.dump(payload, f)
+        t0 = time.monotonic()
+        with open(log, "wb") as logf:
+            proc = subprocess.Popen([sys.executable, "-c", "import seeders.gcs as m; m._child_main()", inp, out],
+                                    stdin=subprocess.DEVNULL, stdout=logf, stderr=subprocess.STDOUT, env=env)
+            solving_at = None
+            while proc.poll() is None:
+                now = time.monotonic()
+                if solving_at is None and os.path.exists(out + ".solving"):
+                    solving_at = now
+                late = now - solving_at > time_limit if solving_at is not None else now - t0 > setup_timeout
+                if late:
+                    proc.kill()
+                    proc.wait()
+                    break
+                time.sleep(0.01)
+        seconds = time.monotonic() - t0
+        if os.path.exists(out):
+            with open(out, "rb") as f:
+                res = pickle.load(f)
+        elif solving_at is not None and proc.returncode is not None and proc.returncode < 0:
+            res = {"points": None, "timeout": True, "message": f"no answer within the time limit of {time_limit:g} s"}
+        else:
+            with open(log, "rb") as f:
+                tail = f.read()[-1500:].decode(errors="replace").strip()
+            what = "killed in its setup" if solving_at is None and proc.returncode < 0 else f"exit code {proc.returncode}"
+            res = {"points": None, "message": f"the GCS child process failed ({what}): {tail}"}
+    res.setdefault("info", {})
+    res["seconds"] = seconds
+    return res
+
+
+class GcsSeeder(Seeder):
+    """Drake GCS (relaxation + rounding) over a greedy box cover of B, as a peer.
+
+    Parameters
+    ----------
+    time_limit: seconds of solving per run (the child is terminated then).
+    max_rounded_paths: paths Drake rounds from the relaxation.
+    setup_timeout: seconds allowed for the child's start, the cover and the program.
+    """
+
+    name = "gcs"
+    deterministic = False
+    requires = ("pydrake",)
+    install = INSTALL_HINT
+
+    def __init__(self, time_limit: float = 60.0, max_rounded_paths: int = 10,
+                 setup_timeout: float | None = None) -> None:
+        if not time_limit > 0:
+            raise ValueError(f"time_limit must be > 0 seconds (got {time_limit})")
+        if int(max_rounded_paths) < 1:
+            raise ValueError(f"max_rounded_paths must be >= 1 (got {max_rounded_paths})")
+        self.time_limit = float(time_limit)
+        self.max_rounded_paths = int(max_rounded_paths)
+        self.setup_timeout = float(setup_timeout) if setup_timeout else self.time_limit * 3 + 120
+
+    def seed(self, problem: Problem, n: int, rng: np.random.Generator) -> SeedResult:
+        free = np.ascontiguousarray(problem.free, dtype=bool)
+        base = {"bits": np.packbits(free.ravel()), "shape": free.shape,
+                "start": np.array(problem.start, float), "goal": np.array(problem.goal, float),
+                "units": Units(problem.grid.h, problem.vmax, problem.alpha),
+                "max_rounded_paths": self.max_rounded_paths}
+        trajs, runs, reasons = [], [], []
+        for seed in rng.integers(0, 2**31 - 1, size=max(n, 0)):
+            res = run_child({**base, "seed": int(seed)}, self.time_limit, self.setup_timeout)
+            run = {"seed": int(seed), "seconds": res["seconds"], "message": res.get("message", ""),
+                   "cost": res.get("cost"), "solver": res.get("solver", ""), **res.get("info", {})}
+            runs.append(run)
+            pts = res.get("points")
+            if pts is None:
+                reasons.append(res.get("message") or "no path")
+                continue
+            pt_ok, seg_ok = path_safety(free, pts)
+            run["unsafe_segments"] = int((~seg_ok).sum() + (~pt_ok).sum())
+            run["boxes_on_path"] = len(res.get("sequence", []))
+            trajs.append(Trajectory(problem.grid.lengths(pts)))
+        reason = ""
+        if len(trajs) < n:
+            reason = f"gcs: {len(trajs)} of {n} runs returned a path ({reasons[0] if reasons else 'no run'})"
+        info = {"time_limit": self.time_limit, "runs": runs,
+                "unsafe": sum(1 for r in runs if r.get("unsafe_segments"))}
+        return SeedResult(trajs, attempts=len(runs), failures=len(runs) - len(trajs), reason=reason,
+                          deterministic=False, info=info)
