@@ -24,39 +24,15 @@ import math
 import numpy as np
 
 from framework.boxes import Boxes, corridor
+from framework.drives import DriveLimits
+from framework.dynamics import duration_bound, polyline_duration
 from framework.errors import TripodError
 from framework.gcs import INSTALL_HINT, MARGIN, Units, solve_restriction
 from framework.problem import Problem
 from framework.safety import path_safety
-from framework.trajectory import Trajectory, chebyshev_length, objective
+from framework.trajectory import Trajectory, objective
 from optimisers import bezier_corridor as bz
 from optimisers.base import Refiner, RefineResult
-
-
-def rest_to_rest(dist: np.ndarray, vmax: float, amax: float) -> np.ndarray:
-    """Rest-to-rest time of a drive over ``dist`` with a trapezoid (a triangle when short)."""
-    dist = np.asarray(dist, dtype=float)
-    return np.where(dist >= vmax**2 / amax, dist / vmax + vmax / amax, 2 * np.sqrt(dist / amax))
-
-
-def polyline_duration(lengths: np.ndarray, vmax: float, amax: float) -> float:
-    """Exact path following of a polyline: every maximal straight run is a rest-to-rest
-    profile of its leading drive (the path speed is zero at every corner)."""
-    d = np.diff(np.asarray(lengths, dtype=float), axis=0)
-    d = d[np.abs(d).max(axis=1) > 0]
-    if not len(d):
-        return 0.0
-    u = d / np.linalg.norm(d, axis=1, keepdims=True)
-    new_run = np.concatenate([[True], np.abs(u[1:] - u[:-1]).max(axis=1) > 1e-9])
-    run = np.cumsum(new_run) - 1
-    lead = np.zeros(run[-1] + 1)
-    np.add.at(lead, run, np.abs(d).max(axis=1))
-    return float(rest_to_rest(lead, vmax, amax).sum())
-
-
-def duration_bound(s_min: float, vmax: float, amax: float) -> float:
-    """Certified lower bound on any rest-to-rest duration over Chebyshev length ``s_min``."""
-    return float(rest_to_rest(np.array(s_min), vmax, amax))
 
 
 class GcsCorridorRefiner(Refiner):
@@ -64,8 +40,9 @@ class GcsCorridorRefiner(Refiner):
 
     Parameters
     ----------
-    amax: drive acceleration limit (length units / s^2); None = the scene's, and without
-        one the paper's model (order-1 segments, objective F).
+    amax: drive acceleration limit (length units / s^2); None = the scene's
+        (``drives.amax``), and without one the paper's model (order-1 segments, objective F).
+        A jerk limit is not imposed (the curve's duration is under vmax and amax).
     order: Bezier order of the pieces under an acceleration limit (>= 3).
     pieces: pieces per corridor box under an acceleration limit.
     samples: samples per piece in the output trajectory.
@@ -93,22 +70,25 @@ class GcsCorridorRefiner(Refiner):
         self.order, self.pieces, self.samples = int(order), int(pieces), int(samples)
         self.rounds, self.margin, self.max_lps = int(rounds), float(margin), int(max_lps)
 
-    def _amax(self, problem: Problem) -> float | None:
+    def _limits(self, problem: Problem) -> DriveLimits:
+        """The scene's drive limits (framework/drives.py); ``amax`` given here overrides."""
+        lim = problem.spec.drive_limits() if problem.spec is not None else DriveLimits(problem.vmax)
         if self.amax is not None:
-            return self.amax
-        drives = getattr(problem.spec, "drives", None) if problem.spec is not None else None
-        return getattr(drives, "amax", None) if drives is not None else None
+            lim = DriveLimits(lim.vmax, self.amax, lim.jmax)
+        return lim
 
     def refine(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
         idx = trajectory.index_coords(problem.grid)
         boxes, why = corridor(problem.free, idx)
         if boxes is None:
             return _unchanged(trajectory, "input_unsafe", f"no corridor: {why}")
-        amax = self._amax(problem)
-        info = {"boxes": len(boxes), "amax": amax}
-        if amax is None:
+        limits = self._limits(problem)
+        info = {"boxes": len(boxes), "drives": limits.describe()}
+        if limits.amax is None:
             return self._paper(problem, trajectory, boxes, idx, info)
-        return self._drives(problem, trajectory, boxes, idx, amax, info)
+        if limits.jmax is not None:
+            return _unchanged(trajectory, "gave_up", "a jerk limit (drives.jmax) is not supported", info)
+        return self._drives(problem, trajectory, boxes, idx, limits, info)
 
     def _paper(self, problem: Problem, traj: Trajectory, boxes: Boxes, idx: np.ndarray, info: dict) -> RefineResult:
         units = Units(problem.grid.h, problem.vmax, problem.alpha)
@@ -126,15 +106,15 @@ class GcsCorridorRefiner(Refiner):
         return RefineResult(out, True, "ok", iterations=1, info=info)
 
     def _drives(self, problem: Problem, traj: Trajectory, boxes: Boxes, idx: np.ndarray,
-                amax: float, info: dict) -> RefineResult:
-        h, vmax = problem.grid.h, problem.vmax
+                limits: DriveLimits, info: dict) -> RefineResult:
+        h, vmax, amax = problem.grid.h, limits.vmax, limits.amax
         v, a = vmax / h, amax / h  # index units
         seq = np.repeat(np.arange(len(boxes)), self.pieces).tolist()
         cor = bz.Corridor(boxes, seq, idx[0], idx[-1], self.order, self.margin)
         w0 = _initial_times(problem, boxes, idx, self.pieces, v, a, self.margin)
         res = bz.min_time(cor, w0, v, a, self.rounds, max_solves=self.max_lps)
-        t_in = polyline_duration(traj.lengths, vmax, amax)
-        bound = duration_bound(problem.lower_bound, vmax, amax)
+        t_in = polyline_duration(traj.lengths, limits)
+        bound = duration_bound(problem.lower_bound, limits)
         info.update(lps=res.solves, duration_input=t_in, duration_bound=bound, **res.info)
         if res.ctrl is None:
             return _unchanged(traj, "solver_failed", res.info.get("reason", "no curve"), info)
@@ -181,4 +161,3 @@ def _unchanged(traj: Trajectory, status: str, message: str, info: dict | None = 
     return RefineResult(traj, success=False, status=f"{status}: input returned unchanged: {message}", info=info)
 
 
-__all__ = ["GcsCorridorRefiner", "chebyshev_length", "duration_bound", "polyline_duration"]

@@ -1,0 +1,190 @@
+"""Drake GCS: box covers, the gcs peer and the gcs_corridor refiner (small grids)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from framework.boxes import Boxes, box_cover, box_joins, corridor, face_connect, path_cells
+from framework.errors import TripodError
+from framework.problem import load_problem
+from framework.registry import REFINERS, SEEDERS
+from framework.safety import path_safety
+from framework.trajectory import Trajectory
+from seeders.wave import WaveSeeder
+
+SCENE = "experiments/scenes/default.yaml"
+
+
+@pytest.fixture(scope="module")
+def prob():
+    return load_problem(SCENE, L=24)
+
+
+@pytest.fixture(scope="module")
+def wave_path(prob):
+    return WaveSeeder()(prob, 1, np.random.default_rng(3)).trajectories[0]
+
+
+def _painted(boxes: Boxes, shape) -> np.ndarray:
+    cov = np.zeros(shape, dtype=int)
+    for lo, hi in zip(boxes.lo, boxes.hi, strict=True):
+        cov[tuple(slice(a, b + 1) for a, b in zip(lo, hi, strict=True))] += 1
+    return cov
+
+
+def test_disjoint_cover_is_a_partition_of_B(prob):
+    boxes = box_cover(prob.free, disjoint=True)
+    cov = _painted(boxes, prob.free.shape)
+    assert (cov[prob.free] == 1).all() and (cov[~prob.free] == 0).all()
+    assert boxes.all_allowed(prob.free)
+    # greedy growth stops only at blocked layers: no box can grow by a clear layer of B
+    over = box_cover(prob.free, disjoint=False)
+    assert over.all_allowed(prob.free) and (_painted(over, prob.free.shape)[prob.free] >= 1).all()
+
+
+def test_joins_are_faces_or_overlaps_never_edges():
+    boxes = Boxes(np.array([[0, 0], [2, 0], [2, 2], [0, 3]]), np.array([[1, 1], [3, 1], [3, 3], [1, 3]]))
+    pairs, jlo, jhi = box_joins(boxes)
+    got = {tuple(p) for p in pairs}
+    assert got == {(0, 1), (1, 2), (2, 3)}  # (0, 2) share only the corner (1.5, 1.5)
+    k = [tuple(p) for p in pairs].index((0, 1))
+    assert jlo[k].tolist() == [1.5, -0.5] and jhi[k].tolist() == [1.5, 1.5]
+
+
+def test_all_allowed_detects_a_forbidden_cell():
+    free = np.ones((4, 4, 4), dtype=bool)
+    free[2, 1, 3] = False
+    assert Boxes(np.array([[0, 0, 0]]), np.array([[3, 0, 3]])).all_allowed(free)
+    assert not Boxes(np.array([[0, 0, 0]]), np.array([[3, 1, 3]])).all_allowed(free)
+
+
+def test_path_cells_and_face_connect():
+    free = np.ones((3, 3), dtype=bool)
+    cells = path_cells(np.array([[0.0, 0.0], [2.0, 2.0]]))
+    assert cells.tolist() == [[0, 0], [1, 1], [2, 2]]  # a diagonal passes through corners
+    fc = face_connect(free, cells)
+    assert len(fc) == 5 and (np.abs(np.diff(fc, axis=0)).sum(axis=1) == 1).all()
+    free[0, 1] = free[1, 0] = False
+    assert face_connect(free, cells) is None
+
+
+def test_corridor_boxes_allowed_and_overlapping(prob, wave_path):
+    boxes, why = corridor(prob.free, wave_path.idx)
+    assert why == "" and boxes.all_allowed(prob.free)
+    for i in range(len(boxes) - 1):  # consecutive boxes overlap in volume
+        assert np.all(np.minimum(boxes.hi[i], boxes.hi[i + 1]) >= np.maximum(boxes.lo[i], boxes.lo[i + 1]))
+    for c in wave_path.idx:
+        assert any(boxes.contains(i, c)[0] for i in range(len(boxes)))
+
+
+def test_corridor_rejects_a_path_through_forbidden_cells(prob):
+    bad = np.argwhere(~prob.free)[0]
+    boxes, why = corridor(prob.free, np.array([prob.start, bad, prob.goal], float))
+    assert boxes is None and "not allowed" in why
+
+
+# --- with drake ---------------------------------------------------------------------------------
+
+
+def test_refiner_paper_objective_safe_and_better(prob, wave_path):
+    pytest.importorskip("pydrake")
+    res = REFINERS.make("gcs_corridor")(prob, wave_path)
+    before, after = prob.evaluate(wave_path, continuous=False), prob.evaluate(res.trajectory, continuous=False)
+    assert res.success and after["segment_safe"] and after["endpoints_match"]
+    assert after["objective"] < before["objective"]
+    assert after["euclidean_length"] < 0.97 * before["euclidean_length"]
+    assert after["gap"] < 1e-6
+
+
+def test_refiner_never_worse_on_its_own_output(prob, wave_path):
+    pytest.importorskip("pydrake")
+    ref = REFINERS.make("gcs_corridor")
+    once = ref(prob, wave_path).trajectory
+    twice = ref(prob, once)
+    f1 = prob.evaluate(once, continuous=False)["objective"]
+    f2 = prob.evaluate(twice.trajectory, continuous=False)["objective"]
+    assert f2 <= f1 + 1e-12
+    assert prob.evaluate(twice.trajectory, continuous=False)["segment_safe"]
+
+
+def test_refiner_unsafe_input_returned_with_reason(prob):
+    pytest.importorskip("pydrake")
+    bad = np.argwhere(~prob.free)[0]
+    traj = prob.trajectory(np.array([prob.start, bad, prob.goal]))
+    res = REFINERS.make("gcs_corridor")(prob, traj)
+    assert not res.success and res.trajectory is traj
+    assert "input_unsafe" in res.status and "not allowed" in res.status
+
+
+def test_refiner_drive_limits_duration(prob, wave_path):
+    pytest.importorskip("pydrake")
+    from framework.drives import DriveLimits
+    from framework.dynamics import duration_bound, polyline_duration
+
+    res = REFINERS.make("gcs_corridor", amax=0.1, rounds=1, max_lps=120)(prob, wave_path)
+    lim = DriveLimits(prob.vmax, 0.1)
+    assert res.success, res.status
+    pts = prob.grid.index(res.trajectory.lengths)
+    pt_ok, seg_ok = path_safety(prob.free, pts)
+    assert pt_ok.all() and seg_ok.all()
+    T = res.info["duration_dynamic"]
+    assert duration_bound(prob.lower_bound, lim) <= T < polyline_duration(wave_path.lengths, lim)
+    # the samples keep the speed limit: chord speed between samples never exceeds vmax
+    t = res.info["times"]
+    v = np.abs(np.diff(res.trajectory.lengths, axis=0)) / np.diff(t)[:, None]
+    assert v.max() <= prob.vmax * (1 + 1e-6)
+    assert np.isclose(t[-1], T)
+
+
+def test_peer_returns_a_safe_path_or_says_why():
+    pytest.importorskip("pydrake")
+    p = load_problem(SCENE, L=8)
+    res = SEEDERS.make("gcs", time_limit=60)(p, 1, np.random.default_rng(0))
+    if not res.trajectories:
+        assert "no answer" in res.reason or "gcs" in res.reason
+        return
+    ev = p.evaluate(res.trajectories[0], continuous=False)
+    assert ev["segment_safe"] and ev["endpoints_match"]
+    assert ev["objective"] >= p.lower_bound * (1 - 1e-6)
+
+
+def test_peer_time_limit_kills_the_child():
+    pytest.importorskip("pydrake")
+    p = load_problem(SCENE, L=16)
+    res = SEEDERS.make("gcs", time_limit=0.5)(p, 1, np.random.default_rng(0))
+    assert not res.trajectories and "no answer within the time limit" in res.reason
+
+
+def test_missing_module_is_rejected_with_install_hint(monkeypatch):
+    import importlib.util
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "pydrake" else real(name, *a))
+    with pytest.raises(TripodError, match=r"pip install -e '\.\[gcs\]'"):
+        REFINERS.make("gcs_corridor")
+    missing, hint = SEEDERS.missing("gcs")
+    assert missing == ["pydrake"] and "gcs" in hint
+    assert SEEDERS.missing("wave") == ([], "")
+
+
+def test_sweep_naming_gcs_without_drake_is_rejected(monkeypatch, tmp_path):
+    import importlib.util
+
+    from framework.experiment.schema import load_sweep
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "pydrake" else real(name, *a))
+    sweep = tmp_path / "s.yaml"
+    scene = (__import__("pathlib").Path(SCENE)).resolve()
+    sweep.write_text(f"name: s\noutput: out\nseeds: [0]\nscenes:\n  - {{file: {scene}}}\n"
+                     "seeders:\n  - {name: wave, n: 1}\nrefiners:\n  - [gcs_corridor]\n")
+    with pytest.raises(TripodError, match="pydrake"):
+        load_sweep(sweep)
+    assert not (tmp_path / "out").exists()
+
+
+def test_trajectory_off_grid_kept(prob, wave_path):
+    pytest.importorskip("pydrake")
+    res = REFINERS.make("gcs_corridor")(prob, wave_path)
+    assert isinstance(res.trajectory, Trajectory) and res.trajectory.idx is None
