@@ -1,5 +1,5 @@
 # tripod run experiments/peers.yaml  ->  results/peers/   (then: python experiments/peers_report.py results/peers)
-# Issue 6: our pipelines and OMPL's asymptotically optimal planners, measured in one run on
+# Our pipelines and OMPL's asymptotically optimal planners, measured in one run on
 # the same B, objective, safety check and bound. Peers plan for a wall-time budget (1, 5,
 # 30 s; one run = one fresh process, n = 1), so their rows are not deterministic. Every
 # seeder goes through every pipeline: the peers' "none" rows are OMPL as it comes, their
@@ -9,6 +9,7 @@ name: peers
 output: ../results/peers
 seeds: [0, 1, 2]
 scenes:
+  - {file: scenes/default.yaml, name: default_L32, set: {grid.L: 32}}
   - {file: scenes/default.yaml, name: default_L64, set: {grid.L: 64}}
   - {file: scenes/default.yaml, name: default_L128, set: {grid.L: 128}}
   - {file: scenes/narrow.yaml, name: narrow_L128, set: {grid.L: 128}}
@@ -30,9 +31,13 @@ seeders:
   - {name: ompl_aorrtc, n: 1, label: ompl_aorrtc_1s, params: {time_limit: 1}}
   - {name: ompl_aorrtc, n: 1, label: ompl_aorrtc_5s, params: {time_limit: 5}}
   - {name: ompl_aorrtc, n: 1, label: ompl_aorrtc_30s, params: {time_limit: 30}}
+  # Drake GCS over a box cover of B (pip install -e '.[gcs]'); meant for L = 32 and 64, at
+  # L = 128 its rows say "no answer" after the budget
+  - {name: gcs, n: 1, label: gcs_60s, params: {time_limit: 60}}
 refiners:
   - []
   - [discrete_local]
   - [discrete_local, casadi]
+  - [gcs_corridor]
 executor: {kind: processes, workers: 2}
 time_limit: 400

@@ -239,9 +239,9 @@ def test_drive_objective():
 
 
 def _scene(**extra) -> dict:
-    import yaml
-
     from pathlib import Path
+
+    import yaml
 
     with open(Path(__file__).parents[1] / "experiments/scenes/default.yaml") as f:
         data = yaml.safe_load(f)
