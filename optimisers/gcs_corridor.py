@@ -30,6 +30,7 @@ from framework.errors import TripodError
 from framework.gcs import INSTALL_HINT, MARGIN, Units, solve_restriction
 from framework.problem import Problem
 from framework.safety import path_safety
+from framework.status import Status
 from framework.trajectory import Trajectory, objective
 from optimisers import bezier_corridor as bz
 from optimisers.base import Refiner, RefineResult
@@ -103,7 +104,7 @@ class GcsCorridorRefiner(Refiner):
         info.update(objective_in=f_in, objective_out=f_out)
         if not f_out < f_in:
             return _unchanged(traj, "not_improved", f"F {f_out:.9g} is not below the input's {f_in:.9g}", info)
-        return RefineResult(out, True, "ok", iterations=1, info=info)
+        return RefineResult(out, Status.ok, "", info=info, iterations=1)
 
     def _drives(self, problem: Problem, traj: Trajectory, boxes: Boxes, idx: np.ndarray,
                 limits: DriveLimits, info: dict) -> RefineResult:
@@ -126,7 +127,7 @@ class GcsCorridorRefiner(Refiner):
                     times=t, piece_times=res.h)
         if not T < t_in:
             return _unchanged(traj, "not_improved", f"duration {T:.6g} s is not below the input's {t_in:.6g} s", info)
-        return RefineResult(Trajectory(problem.grid.lengths(pts)), True, "ok", iterations=res.solves, info=info)
+        return RefineResult(Trajectory(problem.grid.lengths(pts)), Status.ok, "", info=info, iterations=res.solves)
 
 
 def _initial_times(problem: Problem, boxes: Boxes, idx: np.ndarray, pieces: int, v: float,
@@ -158,6 +159,6 @@ def _objective(problem: Problem, traj: Trajectory) -> float:
 def _unchanged(traj: Trajectory, status: str, message: str, info: dict | None = None) -> RefineResult:
     info = dict(info or {})
     info["message"] = message
-    return RefineResult(traj, success=False, status=f"{status}: input returned unchanged: {message}", info=info)
+    return RefineResult(traj, Status(status), f"input returned unchanged: {message}", info=info)
 
 

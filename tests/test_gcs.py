@@ -91,7 +91,7 @@ def test_refiner_paper_objective_safe_and_better(prob, wave_path):
     pytest.importorskip("pydrake")
     res = REFINERS.make("gcs_corridor")(prob, wave_path)
     before, after = prob.evaluate(wave_path, continuous=False), prob.evaluate(res.trajectory, continuous=False)
-    assert res.success and after["segment_safe"] and after["endpoints_match"]
+    assert res.status == "ok" and after["segment_safe"] and after["endpoints_match"]
     assert after["objective"] < before["objective"]
     assert after["euclidean_length"] < 0.97 * before["euclidean_length"]
     assert after["gap"] < 1e-6
@@ -113,8 +113,8 @@ def test_refiner_unsafe_input_returned_with_reason(prob):
     bad = np.argwhere(~prob.free)[0]
     traj = prob.trajectory(np.array([prob.start, bad, prob.goal]))
     res = REFINERS.make("gcs_corridor")(prob, traj)
-    assert not res.success and res.trajectory is traj
-    assert "input_unsafe" in res.status and "not allowed" in res.status
+    assert res.status == "input_unsafe" and res.trajectory is traj
+    assert "not allowed" in res.message
 
 
 def test_refiner_drive_limits_duration(prob, wave_path):
@@ -124,7 +124,7 @@ def test_refiner_drive_limits_duration(prob, wave_path):
 
     res = REFINERS.make("gcs_corridor", amax=0.1, rounds=1, max_lps=120)(prob, wave_path)
     lim = DriveLimits(prob.vmax, 0.1)
-    assert res.success, res.status
+    assert res.status == "ok", res.message
     pts = prob.grid.index(res.trajectory.lengths)
     pt_ok, seg_ok = path_safety(prob.free, pts)
     assert pt_ok.all() and seg_ok.all()
