@@ -8,9 +8,10 @@ paper's objective F = S_inf + alpha S_2 (``framework.gcs``). Its path is returne
 comes (off the grid), scored like the OMPL peers: same B, objective, exact segment check and
 bound.
 
-Each run is a child process: the cover and the program are built there, and the solve gets
-``time_limit`` seconds from its start; a child still solving then is terminated and the run
-returns nothing, with the reason. Runs are not deterministic (wall-time budget).
+Each run is a child process (``framework.isolation``: its own process group, stopped in
+``finally`` and killed when the parent dies). The cover and the program are built there, and
+the solve gets ``time_limit`` seconds from its start; a child still solving then is stopped
+and the run returns nothing, with the reason. Runs are not deterministic (wall-time budget).
 """
 
 from __future__ import annotations
@@ -24,18 +25,20 @@ import time
 
 import numpy as np
 
+from framework import isolation
 from framework.boxes import box_cover, box_joins
 from framework.gcs import INSTALL_HINT, Units, solve_full
 from framework.problem import Problem
 from framework.safety import path_safety
 from framework.trajectory import Trajectory
-from seeders.base import Seeder, SeedResult
+from seeders.base import Seeder, SeederSpecs, SeedResult
 
 
 def _child_main() -> None:
     """A run's child: ``argv = [job.pkl, result.pkl]``; builds the cover and the program,
     touches ``result.pkl.solving`` when the solve starts, writes the answer."""
     inp, out = sys.argv[1], sys.argv[2]
+    isolation.die_with_parent(int(sys.argv[3]))
     with open(inp, "rb") as f:
         payload = pickle.load(f)
     try:
@@ -70,30 +73,31 @@ def run_child(payload: dict, time_limit: float, setup_timeout: float) -> dict:
         with open(inp, "wb") as f:
             pickle.dump(payload, f)
         t0 = time.monotonic()
+        cmd = [sys.executable, "-c", "import seeders.gcs as m; m._child_main()", inp, out, str(os.getpid())]
         with open(log, "wb") as logf:
-            proc = subprocess.Popen([sys.executable, "-c", "import seeders.gcs as m; m._child_main()", inp, out],
-                                    stdin=subprocess.DEVNULL, stdout=logf, stderr=subprocess.STDOUT, env=env)
+            proc = isolation.spawn(cmd, stdin=subprocess.DEVNULL, stdout=logf, stderr=subprocess.STDOUT, env=env)
             solving_at = None
-            while proc.poll() is None:
-                now = time.monotonic()
-                if solving_at is None and os.path.exists(out + ".solving"):
-                    solving_at = now
-                late = now - solving_at > time_limit if solving_at is not None else now - t0 > setup_timeout
-                if late:
-                    proc.kill()
-                    proc.wait()
-                    break
-                time.sleep(0.01)
+            try:
+                while proc.poll() is None:
+                    now = time.monotonic()
+                    if solving_at is None and os.path.exists(out + ".solving"):
+                        solving_at = now
+                    if (now - solving_at > time_limit) if solving_at is not None else (now - t0 > setup_timeout):
+                        break
+                    time.sleep(0.01)
+            finally:
+                isolation.stop(proc, grace=0.5)
         seconds = time.monotonic() - t0
         if os.path.exists(out):
             with open(out, "rb") as f:
                 res = pickle.load(f)
-        elif solving_at is not None and proc.returncode is not None and proc.returncode < 0:
+        elif solving_at is not None and (proc.returncode is None or proc.returncode < 0):
             res = {"points": None, "timeout": True, "message": f"no answer within the time limit of {time_limit:g} s"}
         else:
             with open(log, "rb") as f:
                 tail = f.read()[-1500:].decode(errors="replace").strip()
-            what = "killed in its setup" if solving_at is None and proc.returncode < 0 else f"exit code {proc.returncode}"
+            killed = proc.returncode is None or proc.returncode < 0
+            what = f"stopped after {setup_timeout:g} s of setup" if killed else f"exit code {proc.returncode}"
             res = {"points": None, "message": f"the GCS child process failed ({what}): {tail}"}
     res.setdefault("info", {})
     res["seconds"] = seconds
@@ -111,7 +115,7 @@ class GcsSeeder(Seeder):
     """
 
     name = "gcs"
-    deterministic = False
+    specs = SeederSpecs(on_grid=False, deterministic=False, anytime=False)
     requires = ("pydrake",)
     install = INSTALL_HINT
 
