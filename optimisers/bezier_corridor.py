@@ -25,6 +25,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+import pandas as pd
 from scipy import sparse
 from scipy.optimize import Bounds, LinearConstraint, milp
 
@@ -154,28 +155,38 @@ def _bisect(cor: Corridor, w: np.ndarray, vmax: float, amax: float, tol: float,
 
 def min_time(cor: Corridor, w0: np.ndarray, vmax: float, amax: float, rounds: int = 4,
              tol: float = 1e-3, max_solves: int = 600) -> LPResult:
-    """The shortest total time found: a bisection on a common scale ``s w0``, then rounds of
-    coordinate descent that shrink one piece's time at a time by a factor (halved towards 1
-    after a round without a change), each followed by a new bisection."""
+    """The shortest total time found: a bisection on a common scale ``s w0``, then coordinate
+    descent: each piece in turn (longest first) tries its time times its own factor (0.7 at
+    first); a failure moves that factor halfway to 1 in log scale, and a piece is done after
+    ``rounds`` failures. A success of a neighbour gives a done piece one more try."""
     counter = [0]
     s, ctrl = _bisect(cor, w0, vmax, amax, tol, counter)
     if ctrl is None:
         return LPResult(None, w0, counter[0], {"reason": "no feasible times found"})
     h = s * w0
     history = [float(h.sum())]
-    for f in (0.7, 0.85, 0.93, 0.97)[:rounds]:
-        changed = True
-        while changed and counter[0] < max_solves:
-            changed = False
-            for i in np.argsort(-h):
-                if counter[0] >= max_solves:
-                    break
-                trial = h.copy()
-                trial[i] *= f
-                counter[0] += 1
-                c = feasible(cor, trial, vmax, amax)
-                if c is not None:
-                    h, ctrl, changed = trial, c, True
+    N = len(h)
+    factor = np.full(N, 0.7)
+    fails = np.zeros(N, dtype=int)
+    while counter[0] < max_solves:
+        open_ = np.flatnonzero(fails < rounds)
+        if not len(open_):
+            break
+        for i in open_[np.argsort(-h[open_])]:
+            if counter[0] >= max_solves:
+                break
+            trial = h.copy()
+            trial[i] *= factor[i]
+            counter[0] += 1
+            c = feasible(cor, trial, vmax, amax)
+            if c is None:
+                fails[i] += 1
+                factor[i] = np.sqrt(factor[i])
+                continue
+            h, ctrl = trial, c
+            for j in (i - 1, i + 1):
+                if 0 <= j < N and fails[j] >= rounds:
+                    fails[j] = rounds - 1
         history.append(float(h.sum()))
     return LPResult(ctrl, h, counter[0], {"history": history})
 
@@ -200,3 +211,32 @@ def sample(ctrl: np.ndarray, h: np.ndarray, per_piece: int) -> tuple[np.ndarray,
     pts = np.concatenate([pts[0, :1], pts[:, 1:].reshape(-1, ctrl.shape[2])])
     t = np.concatenate([t[0, :1], t[:, 1:].ravel()])
     return t, pts
+
+
+def schedule(ctrl: np.ndarray, h: np.ndarray, rate: float = 1000.0) -> pd.DataFrame:
+    """The curve's executable schedule at ``rate`` Hz: columns t, l1..lm, v1..vm, a1..am from
+    the pieces' Bernstein forms and their exact derivatives (control points in length units).
+    Within the limits by construction (the hull property)."""
+    from scipy.special import comb
+
+    n, m = ctrl.shape[1] - 1, ctrl.shape[2]
+    T = float(h.sum())
+    t = np.append(np.arange(0.0, T, 1.0 / rate), T)
+    ends = np.cumsum(h)
+    i = np.minimum(np.searchsorted(ends, t, side="right"), len(h) - 1)
+    s = np.clip((t - (ends[i] - h[i])) / h[i], 0.0, 1.0)
+
+    def bern(P: np.ndarray, k: int) -> np.ndarray:  # P (K, k + 1, m) at s
+        j = np.arange(k + 1)
+        B = comb(k, j) * s[:, None] ** j * (1 - s[:, None]) ** (k - j)
+        return np.einsum("tj,tjd->td", B, P)
+
+    P = ctrl[i]
+    pos = bern(P, n)
+    vel = bern(n * np.diff(P, axis=1), n - 1) / h[i][:, None]
+    acc = bern(n * (n - 1) * np.diff(P, n=2, axis=1), n - 2) / h[i][:, None] ** 2
+    cols = {"t": t}
+    for name, arr in (("l", pos), ("v", vel), ("a", acc)):
+        for d in range(m):
+            cols[f"{name}{d + 1}"] = arr[:, d]
+    return pd.DataFrame(cols)

@@ -9,7 +9,9 @@ passes through (``framework.boxes.corridor``). Inside it:
 - with one (``amax``), order >= 3 Bezier pieces within the velocity and acceleration limits
   minimise the real duration (``optimisers.bezier_corridor``). The result is the curve
   sampled densely (every join point included), an off-grid trajectory whose chords each lie
-  in one box; ``info`` holds the sample times, the duration and the certified bound.
+  in one box; ``info`` holds the sample times, the duration, the certified bound and the
+  curve itself (``info["curve"]``: control points in length units and piece times, for
+  ``optimisers.bezier_corridor.schedule``, the exact executable schedule).
 
 Both are safe by construction; the output is checked with the exact segment test all the
 same. The input comes back unchanged, with the reason, when the corridor cannot be built
@@ -25,7 +27,7 @@ import numpy as np
 
 from framework.boxes import Boxes, corridor
 from framework.drives import DriveLimits
-from framework.dynamics import duration_bound, polyline_duration
+from framework.dynamics import duration_bound, polyline_duration, problem_limits
 from framework.errors import TripodError
 from framework.gcs import INSTALL_HINT, MARGIN, Units, solve_restriction
 from framework.problem import Problem
@@ -47,7 +49,7 @@ class GcsCorridorRefiner(Refiner):
     order: Bezier order of the pieces under an acceleration limit (>= 3).
     pieces: pieces per corridor box under an acceleration limit.
     samples: samples per piece in the output trajectory.
-    rounds: rounds of coordinate descent on the pieces' times (0..4) after the bisection.
+    rounds: failures after which a piece's time is final in the coordinate descent.
     max_lps: budget of linear programmes of the time search.
     margin: index units by which join points keep off the edges of their join regions.
     """
@@ -72,8 +74,9 @@ class GcsCorridorRefiner(Refiner):
         self.rounds, self.margin, self.max_lps = int(rounds), float(margin), int(max_lps)
 
     def _limits(self, problem: Problem) -> DriveLimits:
-        """The scene's drive limits (framework/drives.py); ``amax`` given here overrides."""
-        lim = problem.spec.drive_limits() if problem.spec is not None else DriveLimits(problem.vmax)
+        """The problem's drive limits (its objective's, else its scene's; framework/dynamics.py);
+        ``amax`` given here overrides."""
+        lim = problem_limits(problem)
         if self.amax is not None:
             lim = DriveLimits(lim.vmax, self.amax, lim.jmax)
         return lim
@@ -123,8 +126,9 @@ class GcsCorridorRefiner(Refiner):
         if not _safe(problem, pts):
             return _unchanged(traj, "solver_failed", "the sampled curve is not segment-safe", info)
         T = float(res.h.sum())
+        ctrl = problem.grid.lengths(res.ctrl.reshape(-1, problem.m)).reshape(res.ctrl.shape)
         info.update(duration_dynamic=T, gap_dynamic=T / bound - 1 if bound > 0 else math.nan,
-                    times=t, piece_times=res.h)
+                    times=t, curve={"control_points": ctrl, "piece_times": res.h})
         if not T < t_in:
             return _unchanged(traj, "not_improved", f"duration {T:.6g} s is not below the input's {t_in:.6g} s", info)
         return RefineResult(Trajectory(problem.grid.lengths(pts)), Status.ok, "", info=info, iterations=res.solves)

@@ -122,7 +122,7 @@ def test_refiner_drive_limits_duration(prob, wave_path):
     from framework.drives import DriveLimits
     from framework.dynamics import duration_bound, polyline_duration
 
-    res = REFINERS.make("gcs_corridor", amax=0.1, rounds=1, max_lps=120)(prob, wave_path)
+    res = REFINERS.make("gcs_corridor", amax=0.1, rounds=1, max_lps=80)(prob, wave_path)
     lim = DriveLimits(prob.vmax, 0.1)
     assert res.status == "ok", res.message
     pts = prob.grid.index(res.trajectory.lengths)
@@ -135,6 +135,21 @@ def test_refiner_drive_limits_duration(prob, wave_path):
     v = np.abs(np.diff(res.trajectory.lengths, axis=0)) / np.diff(t)[:, None]
     assert v.max() <= prob.vmax * (1 + 1e-6)
     assert np.isclose(t[-1], T)
+    # the exact schedule of the curve: within vmax and amax, at rest at both ends, and its
+    # positions are the samples' curve (start and goal included)
+    from optimisers.bezier_corridor import schedule
+
+    curve = res.info["curve"]
+    df = schedule(curve["control_points"], curve["piece_times"], rate=200.0)
+    vel, acc = df.filter(regex=r"^v\d").to_numpy(), df.filter(regex=r"^a\d").to_numpy()
+    assert np.abs(vel).max() <= prob.vmax * (1 + 1e-6) and np.abs(acc).max() <= 0.1 * (1 + 1e-6)
+    assert np.abs(vel[[0, -1]]).max() < 1e-9
+    pos = df.filter(regex=r"^l\d").to_numpy()
+    assert np.allclose(pos[[0, -1]], res.trajectory.lengths[[0, -1]], atol=1e-12)
+    assert np.isclose(df["t"].iloc[-1], T)
+    # finite differences of the positions agree with the speeds
+    fd = np.diff(pos, axis=0) / np.diff(df["t"].to_numpy())[:, None]
+    assert np.abs(fd - 0.5 * (vel[1:] + vel[:-1])).max() < 0.02 * prob.vmax
 
 
 def test_peer_returns_a_safe_path_or_says_why():
