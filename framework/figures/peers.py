@@ -45,7 +45,8 @@ OURS = ("wave", "prm", "genetic", "swarm", "decomposition")
 #: the reference of the ratio: RRT* with a 30 s budget, its raw path
 REFERENCE = ("ompl_rrtstar", 30.0, "none")
 
-_PEER_NAMES = {"ompl_rrtstar": "RRT*", "ompl_bitstar": "BIT*", "ompl_prmstar": "PRM*", "ompl_aorrtc": "AORRTC"}
+_PEER_NAMES = {"ompl_rrtstar": "RRT*", "ompl_bitstar": "BIT*", "ompl_prmstar": "PRM*", "ompl_aorrtc": "AORRTC",
+               "gcs": "GCS"}
 
 
 # --- runs -------------------------------------------------------------------------------------
