@@ -19,7 +19,6 @@ pydrake is imported inside the functions: the framework works without it.
 
 from __future__ import annotations
 
-import importlib.util
 import time
 from dataclasses import dataclass, field
 
@@ -29,10 +28,6 @@ from framework.boxes import Boxes, shrink_join
 
 INSTALL_HINT = "pip install -e '.[gcs]'  (or: pip install drake)"
 MARGIN = 1e-6  # index units; above the safety check's merging tolerance (1e-7)
-
-
-def drake_available() -> bool:
-    return importlib.util.find_spec("pydrake") is not None
 
 
 @dataclass
@@ -139,19 +134,17 @@ def solve_restriction(boxes: Boxes, start: np.ndarray, goal: np.ndarray, units: 
 
     t0 = time.perf_counter()
     n = len(boxes)
-    gcs, main, src, tgt = build_program(boxes, [(i, i + 1) for i in range(n - 1)], start, goal,
-                                        units, margin)
-    verts = main.Vertices()
     if not len(_holding(Boxes(boxes.lo[:1], boxes.hi[:1]), start, margin)) or not len(
             _holding(Boxes(boxes.lo[-1:], boxes.hi[-1:]), goal, margin)):
         return GcsSolution(None, message="the start or the goal is not inside the end boxes of the corridor")
-    active = [src.Vertices()[0], *verts, tgt.Vertices()[0]]
+    gcs, main, src, tgt = build_program(boxes, [(i, i + 1) for i in range(n - 1)], start, goal,
+                                        units, margin)
+    active = [src.Vertices()[0], *main.Vertices(), tgt.Vertices()[0]]
     try:
         traj, res = gcs.SolveConvexRestriction(active, GraphOfConvexSetsOptions())
     except RuntimeError as e:
         return GcsSolution(None, message=f"drake: {e}", seconds=time.perf_counter() - t0)
-    sol = _solution(res, traj, boxes, list(range(n)), margin, t0)
-    return sol
+    return _solution(res, traj, boxes, list(range(n)), margin, t0)
 
 
 def _solution(res, traj, boxes: Boxes, seq: list[int], margin: float, t0: float) -> GcsSolution:
@@ -198,9 +191,8 @@ def solve_full(boxes: Boxes, pairs: np.ndarray, start: np.ndarray, goal: np.ndar
     solve = time.perf_counter() - t1
     info = {"boxes": len(boxes), "edges": len(edges), "setup_seconds": setup, "solve_seconds": solve}
     if not res.is_success():
-        sol = GcsSolution(None, message=f"drake: SolvePath ended with {res.get_solution_result()}",
-                          seconds=time.perf_counter() - t0, info=info)
-        return sol
+        return GcsSolution(None, message=f"drake: SolvePath ended with {res.get_solution_result()}",
+                           seconds=time.perf_counter() - t0, info=info)
     vid = {vx.id(): k for k, vx in enumerate(main.Vertices())}
     path = gcs.graph_of_convex_sets().GetSolutionPath(src.Vertices()[0], tgt.Vertices()[0], res)
     seq = [vid[e.v().id()] for e in path if e.v().id() in vid]
