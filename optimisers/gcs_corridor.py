@@ -83,9 +83,14 @@ class GcsCorridorRefiner(Refiner):
 
     def refine(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
         idx = trajectory.index_coords(problem.grid)
+        pt_ok, seg_ok = path_safety(problem.free, idx)
+        if not (pt_ok.all() and seg_ok.all()):
+            return _unchanged(trajectory, "input_unsafe", (
+                f"no corridor: the input is not segment-safe ({int((~pt_ok).sum())} unsafe points, "
+                f"{int((~seg_ok).sum())} unsafe segments): it passes through cells that are not allowed"))
         boxes, why = corridor(problem.free, idx)
         if boxes is None:
-            return _unchanged(trajectory, "input_unsafe", f"no corridor: {why}")
+            return _unchanged(trajectory, "gave_up", f"no corridor: {why}")
         limits = self._limits(problem)
         info = {"boxes": len(boxes), "drives": limits.describe()}
         if limits.amax is None:

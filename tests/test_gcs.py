@@ -117,6 +117,21 @@ def test_refiner_unsafe_input_returned_with_reason(prob):
     assert "not allowed" in res.message
 
 
+def test_refiner_gives_up_on_an_edge_passage_with_reason():
+    pytest.importorskip("pydrake")
+    base = load_problem(SCENE, L=16)
+    free = np.ones_like(base.free)
+    free[1, 0, :] = free[0, 1, :] = False  # (0, 0, z) -> (1, 1, z) only through an edge
+    path = np.array([[0, 0, 3], [1, 1, 3]])
+    pt_ok, seg_ok = path_safety(free, path)
+    assert pt_ok.all() and seg_ok.all()  # touching at an edge does not count
+    prob = base.with_free(free)
+    traj = prob.trajectory(path)
+    res = REFINERS.make("gcs_corridor")(prob, traj)
+    assert res.status == "gave_up" and res.trajectory is traj
+    assert "edge or a corner" in res.message
+
+
 def test_refiner_drive_limits_duration(prob, wave_path):
     pytest.importorskip("pydrake")
     from framework.drives import DriveLimits
