@@ -141,15 +141,30 @@ class GcsCorridorRefiner(Refiner):
 
 def _initial_times(problem: Problem, boxes: Boxes, idx: np.ndarray, pieces: int, v: float,
                    a: float, margin: float) -> np.ndarray:
-    """Piece times from the corridor's shortest order-1 path: Chebyshev length over v, with
-    a floor of the time to cross a cell from rest."""
+    """Piece times of one rest-to-rest trapezoid (``v``, ``a``) of the Chebyshev arc length
+    along the corridor's shortest order-1 path, each box's share split evenly over its
+    pieces; a floor of the time to cross a cell from rest keeps short pieces feasible."""
     sol = solve_restriction(boxes, idx[0], idx[-1], Units(problem.grid.h, problem.vmax, problem.alpha), margin)
     if sol.success:
         cheb = np.abs(np.diff(sol.info["joins"], axis=0)).max(axis=1)
     else:
         cheb = np.maximum(boxes.hi - boxes.lo + 1, 1).max(axis=1).astype(float)
-    w = np.maximum(cheb / v, 2 * math.sqrt(1.0 / a)) / pieces
-    return np.repeat(w, pieces)
+    s = np.concatenate([[0.0], np.cumsum(np.repeat(cheb / pieces, pieces))])
+    t = trapezoid_time(s, s[-1], v, a)
+    return np.maximum(np.diff(t), 2 * math.sqrt(1.0 / a) / pieces)
+
+
+def trapezoid_time(s: np.ndarray, total: float, v: float, a: float) -> np.ndarray:
+    """When a rest-to-rest trapezoid over ``total`` (limits ``v``, ``a``) reaches ``s``."""
+    s = np.asarray(s, dtype=float)
+    ramp = min(v * v / (2 * a), total / 2)  # distance of each ramp
+    vp = math.sqrt(2 * a * ramp)  # peak speed
+    t_ramp = vp / a
+    cruise = (total - 2 * ramp) / vp if vp > 0 else 0.0
+    up = np.sqrt(2 * np.clip(s, 0, ramp) / a)
+    mid = t_ramp + (s - ramp) / vp if vp > 0 else 0 * s
+    down = t_ramp + cruise + t_ramp - np.sqrt(2 * np.clip(total - s, 0, ramp) / a)
+    return np.where(s <= ramp, up, np.where(s >= total - ramp, down, mid))
 
 
 def _safe(problem: Problem, pts: np.ndarray) -> bool:
