@@ -129,7 +129,7 @@ def feasible(cor: Corridor, h: np.ndarray, vmax: float, amax: float) -> np.ndarr
     return res.x.reshape(N, n + 1, m)
 
 
-def _bisect(cor: Corridor, w: np.ndarray, vmax: float, amax: float, tol: float,
+def bisect(cor: Corridor, w: np.ndarray, vmax: float, amax: float, tol: float,
             counter: list[int], hi_scale: float = 1.0) -> tuple[float, np.ndarray | None]:
     """Smallest scale s (relative ``tol``) with times ``s w`` feasible, and its curve."""
     hi, best = hi_scale, None
@@ -160,7 +160,7 @@ def min_time(cor: Corridor, w0: np.ndarray, vmax: float, amax: float, rounds: in
     first); a failure moves that factor halfway to 1 in log scale, and a piece is done after
     ``rounds`` failures. A success of a neighbour gives a done piece one more try."""
     counter = [0]
-    s, ctrl = _bisect(cor, w0, vmax, amax, tol, counter)
+    s, ctrl = bisect(cor, w0, vmax, amax, tol, counter)
     if ctrl is None:
         return LPResult(None, w0, counter[0], {"reason": "no feasible times found"})
     h = s * w0

@@ -22,6 +22,7 @@ is not better than the input (F, or the duration under the limits).
 from __future__ import annotations
 
 import math
+from typing import Literal
 
 import numpy as np
 
@@ -36,6 +37,7 @@ from framework.status import Status
 from framework.trajectory import Trajectory, objective
 from optimisers import bezier_corridor as bz
 from optimisers.base import Refiner, RefineResult
+from optimisers.drake_times import snopt_times
 
 
 class GcsCorridorRefiner(Refiner):
@@ -47,10 +49,16 @@ class GcsCorridorRefiner(Refiner):
         (``drives.amax``), and without one the paper's model (order-1 segments, objective F).
         A jerk limit is not imposed (the curve's duration is under vmax and amax).
     order: Bezier order of the pieces under an acceleration limit (>= 3).
-    pieces: pieces per corridor box under an acceleration limit.
+    pieces: pieces per corridor box.
     samples: samples per piece in the output trajectory.
     rounds: failures after which a piece's time is final in the coordinate descent.
     max_lps: budget of linear programmes of the time search.
+    time_search: ``"descent"``: the convex search alone (bisection, coordinate descent);
+        ``"snopt"``: Drake's restriction with ``AddNonlinearDerivativeBounds`` (a local
+        nonlinear solve, SNOPT), started from the curve of the bisection, proposes the
+        times; the linear programme checks and scales them (the convex search runs instead
+        when SNOPT gives nothing shorter).
+    snopt_seconds: SNOPT's time limit.
     margin: index units by which join points keep off the edges of their join regions.
     """
 
@@ -60,6 +68,7 @@ class GcsCorridorRefiner(Refiner):
 
     def __init__(self, amax: float | None = None, order: int = 3, pieces: int = 2,
                  samples: int = 8, rounds: int = 4, max_lps: int = 600,
+                 time_search: Literal["descent", "snopt"] = "snopt", snopt_seconds: float = 60.0,
                  margin: float = MARGIN) -> None:
         if amax is not None and not (isinstance(amax, int | float) and amax > 0 and math.isfinite(amax)):
             raise TripodError(f"gcs_corridor.amax: must be a positive number (got {amax!r})")
@@ -71,7 +80,12 @@ class GcsCorridorRefiner(Refiner):
             raise TripodError(f"gcs_corridor.margin: must be in (0, 0.25) index units (got {margin})")
         self.amax = None if amax is None else float(amax)
         self.order, self.pieces, self.samples = int(order), int(pieces), int(samples)
+        if time_search not in ("descent", "snopt"):
+            raise TripodError(f"gcs_corridor.time_search: 'descent' or 'snopt' (got {time_search!r})")
         self.rounds, self.margin, self.max_lps = int(rounds), float(margin), int(max_lps)
+        if not snopt_seconds > 0:
+            raise TripodError(f"gcs_corridor.snopt_seconds: must be > 0 (got {snopt_seconds})")
+        self.time_search, self.snopt_seconds = time_search, float(snopt_seconds)
 
     def _limits(self, problem: Problem) -> DriveLimits:
         """The problem's drive limits (its objective's, else its scene's; framework/dynamics.py);
@@ -116,12 +130,7 @@ class GcsCorridorRefiner(Refiner):
 
     def _drives(self, problem: Problem, traj: Trajectory, boxes: Boxes, idx: np.ndarray,
                 limits: DriveLimits, info: dict) -> RefineResult:
-        h, vmax, amax = problem.grid.h, limits.vmax, limits.amax
-        v, a = vmax / h, amax / h  # index units
-        seq = np.repeat(np.arange(len(boxes)), self.pieces).tolist()
-        cor = bz.Corridor(boxes, seq, idx[0], idx[-1], self.order, self.margin)
-        w0 = _initial_times(problem, boxes, idx, self.pieces, v, a, self.margin)
-        res = bz.min_time(cor, w0, v, a, self.rounds, max_solves=self.max_lps)
+        res = self._times(problem, boxes, idx, limits, info)
         t_in = polyline_duration(traj.lengths, limits)
         bound = duration_bound(problem.lower_bound, limits)
         info.update(lps=res.solves, duration_input=t_in, duration_bound=bound, **res.info)
@@ -137,6 +146,31 @@ class GcsCorridorRefiner(Refiner):
         if not T < t_in:
             return _unchanged(traj, "not_improved", f"duration {T:.6g} s is not below the input's {t_in:.6g} s", info)
         return RefineResult(Trajectory(problem.grid.lengths(pts)), Status.ok, "", info=info, iterations=res.solves)
+
+    def _times(self, problem: Problem, boxes: Boxes, idx: np.ndarray, limits: DriveLimits,
+               info: dict) -> bz.LPResult:
+        """The pieces' times and curve: with ``time_search="snopt"``, SNOPT started from the
+        curve of the bisection on a common scale, its times checked and scaled by the linear
+        programme; the convex search (bisection and coordinate descent) otherwise, and when
+        SNOPT gives nothing shorter."""
+        v, a = limits.vmax / problem.grid.h, limits.amax / problem.grid.h  # index units
+        seq = np.repeat(np.arange(len(boxes)), self.pieces).tolist()
+        cor = bz.Corridor(boxes, seq, idx[0], idx[-1], self.order, self.margin)
+        w0 = _initial_times(problem, boxes, idx, self.pieces, v, a, self.margin)
+        if self.time_search == "snopt":
+            start = bz.min_time(cor, w0, v, a, rounds=0)
+            if start.ctrl is None:
+                return start
+            guess, note = snopt_times(boxes, seq, idx[0], idx[-1], v, a, self.order, self.margin,
+                                      (start.ctrl, start.h), self.snopt_seconds)
+            info["snopt"] = note if guess is None else f"{note}: {float(guess.sum()):.6g} s"
+            if guess is not None:
+                counter = [start.solves]
+                scale, ctrl = bz.bisect(cor, guess, v, a, 1e-4, counter)
+                if ctrl is not None and scale * guess.sum() < start.h.sum():
+                    history = [*start.info["history"], float(scale * guess.sum())]
+                    return bz.LPResult(ctrl, scale * guess, counter[0], {"history": history})
+        return bz.min_time(cor, w0, v, a, self.rounds, max_solves=self.max_lps)
 
 
 def _initial_times(problem: Problem, boxes: Boxes, idx: np.ndarray, pieces: int, v: float,

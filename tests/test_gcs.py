@@ -132,12 +132,13 @@ def test_refiner_gives_up_on_an_edge_passage_with_reason():
     assert "edge or a corner" in res.message
 
 
-def test_refiner_drive_limits_duration(prob, wave_path):
+@pytest.mark.parametrize("search", ["descent", "snopt"])
+def test_refiner_drive_limits_duration(prob, wave_path, search):
     pytest.importorskip("pydrake")
     from framework.drives import DriveLimits
     from framework.dynamics import duration_bound, polyline_duration
 
-    res = REFINERS.make("gcs_corridor", amax=0.1, rounds=1, max_lps=80)(prob, wave_path)
+    res = REFINERS.make("gcs_corridor", amax=0.1, rounds=1, max_lps=80, time_search=search)(prob, wave_path)
     lim = DriveLimits(prob.vmax, 0.1)
     assert res.status == "ok", res.message
     pts = prob.grid.index(res.trajectory.lengths)
