@@ -22,6 +22,7 @@ searches the times outside it (docs/gcs.md):
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -191,42 +192,17 @@ def min_time(cor: Corridor, w0: np.ndarray, vmax: float, amax: float, rounds: in
     return LPResult(ctrl, h, counter[0], {"history": history})
 
 
-def bezier_points(ctrl: np.ndarray, s: np.ndarray) -> np.ndarray:
-    """Points of every piece at parameters ``s`` in [0, 1]: ``(N, len(s), m)`` (Bernstein)."""
+def evaluate(ctrl: np.ndarray, h: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Positions, velocities and accelerations ``(len(t), m)`` of the curve at times ``t``
+    (the pieces' Bernstein forms and their exact derivatives)."""
     from scipy.special import comb
 
     n = ctrl.shape[1] - 1
-    k = np.arange(n + 1)
-    basis = comb(n, k) * s[:, None] ** k * (1 - s[:, None]) ** (n - k)
-    return np.einsum("sk,ikd->isd", basis, ctrl)
-
-
-def sample(ctrl: np.ndarray, h: np.ndarray, per_piece: int) -> tuple[np.ndarray, np.ndarray]:
-    """Dense samples ``(t, points)`` of the curve; every join point is a sample, so each chord
-    between samples lies in one piece's box."""
-    s = np.linspace(0.0, 1.0, per_piece + 1)
-    pts = bezier_points(ctrl, s)
-    t0 = np.concatenate([[0.0], np.cumsum(h)[:-1]])
-    t = t0[:, None] + s[None] * h[:, None]
-    pts = np.concatenate([pts[0, :1], pts[:, 1:].reshape(-1, ctrl.shape[2])])
-    t = np.concatenate([t[0, :1], t[:, 1:].ravel()])
-    return t, pts
-
-
-def schedule(ctrl: np.ndarray, h: np.ndarray, rate: float = 1000.0) -> pd.DataFrame:
-    """The curve's executable schedule at ``rate`` Hz: columns t, l1..lm, v1..vm, a1..am from
-    the pieces' Bernstein forms and their exact derivatives (control points in length units).
-    Within the limits by construction (the hull property)."""
-    from scipy.special import comb
-
-    n, m = ctrl.shape[1] - 1, ctrl.shape[2]
-    T = float(h.sum())
-    t = np.append(np.arange(0.0, T, 1.0 / rate), T)
     ends = np.cumsum(h)
     i = np.minimum(np.searchsorted(ends, t, side="right"), len(h) - 1)
     s = np.clip((t - (ends[i] - h[i])) / h[i], 0.0, 1.0)
 
-    def bern(P: np.ndarray, k: int) -> np.ndarray:  # P (K, k + 1, m) at s
+    def bern(P: np.ndarray, k: int) -> np.ndarray:  # P (len(t), k + 1, m) at s
         j = np.arange(k + 1)
         B = comb(k, j) * s[:, None] ** j * (1 - s[:, None]) ** (k - j)
         return np.einsum("tj,tjd->td", B, P)
@@ -235,8 +211,49 @@ def schedule(ctrl: np.ndarray, h: np.ndarray, rate: float = 1000.0) -> pd.DataFr
     pos = bern(P, n)
     vel = bern(n * np.diff(P, axis=1), n - 1) / h[i][:, None]
     acc = bern(n * (n - 1) * np.diff(P, n=2, axis=1), n - 2) / h[i][:, None] ** 2
+    return pos, vel, acc
+
+
+def sample(ctrl: np.ndarray, h: np.ndarray, rate: float) -> tuple[np.ndarray, np.ndarray]:
+    """Samples ``(t, points)`` of the curve, evenly spaced in time at ``rate`` Hz plus every
+    join point (regular samples closer than a third of a step to a join are dropped), so each
+    chord between samples lies in one piece's box."""
+    joins = np.concatenate([[0.0], np.cumsum(h)])
+    regular = np.arange(0.0, joins[-1], 1.0 / rate)
+    near = np.abs(regular[:, None] - joins[None]).min(axis=1) < 1.0 / (3 * rate)
+    t = np.unique(np.concatenate([regular[~near], joins]))
+    # the piece of a join time is the next one; its end is the same point up to the solver
+    return t, evaluate(ctrl, h, t)[0]
+
+
+def polish(ctrl: np.ndarray, h: np.ndarray, start: np.ndarray, goal: np.ndarray, vmax: float,
+           amax: float) -> tuple[np.ndarray, np.ndarray]:
+    """The linear programme's curve made exact: one point per join (the mean of the two
+    ends), one velocity per join (the mean), at rest at both ends; then slowed down
+    uniformly in time by ``k = max(1, v / vmax, sqrt(a / amax))`` of its control-point hulls,
+    so its speeds and accelerations are within the limits to rounding."""
+    c = np.array(ctrl, dtype=float)
+    h = np.array(h, dtype=float)
+    n = c.shape[1] - 1
+    p = 0.5 * (c[:-1, n] + c[1:, 0])
+    u = 0.5 * ((c[:-1, n] - c[:-1, n - 1]) / h[:-1, None] + (c[1:, 1] - c[1:, 0]) / h[1:, None])
+    c[:-1, n], c[1:, 0] = p, p
+    c[:-1, n - 1], c[1:, 1] = p - u * h[:-1, None], p + u * h[1:, None]
+    c[0, :2], c[-1, n - 1:] = start, goal
+    v = (n * np.abs(np.diff(c, axis=1)).max(axis=(1, 2)) / h).max()
+    a = (n * (n - 1) * np.abs(np.diff(c, n=2, axis=1)).max(axis=(1, 2)) / h**2).max()
+    k = max(1.0, v / vmax, math.sqrt(a / amax))
+    return c, h * k
+
+
+def schedule(ctrl: np.ndarray, h: np.ndarray, rate: float = 1000.0) -> pd.DataFrame:
+    """The curve's executable schedule at ``rate`` Hz: columns t, l1..lm, v1..vm, a1..am
+    (control points in length units). Within the limits by construction (the hull property)."""
+    T = float(np.sum(h))
+    t = np.append(np.arange(0.0, T, 1.0 / rate), T)
+    pos, vel, acc = evaluate(ctrl, np.asarray(h, float), t)
     cols = {"t": t}
     for name, arr in (("l", pos), ("v", vel), ("a", acc)):
-        for d in range(m):
+        for d in range(arr.shape[1]):
             cols[f"{name}{d + 1}"] = arr[:, d]
     return pd.DataFrame(cols)

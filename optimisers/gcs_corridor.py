@@ -8,8 +8,8 @@ passes through (``framework.boxes.corridor``). Inside it:
   (``framework.gcs.solve_restriction``);
 - with one (``amax``), order >= 3 Bezier pieces within the velocity and acceleration limits
   minimise the real duration (``optimisers.bezier_corridor``). The result is the curve
-  sampled densely (every join point included), an off-grid trajectory whose chords each lie
-  in one box; ``info`` holds the sample times, the duration, the certified bound and the
+  sampled evenly in time (every join point included), an off-grid trajectory whose chords
+  each lie in one box; ``info`` holds the sample times, the duration, the certified bound and the
   curve itself (``info["curve"]``: control points in length units and piece times, for
   ``optimisers.bezier_corridor.schedule``, the exact executable schedule).
 
@@ -28,7 +28,7 @@ import numpy as np
 
 from framework.boxes import Boxes, corridor
 from framework.drives import DriveLimits
-from framework.dynamics import duration_bound, polyline_duration, problem_limits
+from framework.dynamics import SMOOTH_TOL_STEPS, duration_bound, path_duration, problem_limits
 from framework.errors import TripodError
 from framework.gcs import INSTALL_HINT, MARGIN, Units, solve_restriction
 from framework.problem import Problem
@@ -50,7 +50,8 @@ class GcsCorridorRefiner(Refiner):
         A jerk limit is not imposed (the curve's duration is under vmax and amax).
     order: Bezier order of the pieces under an acceleration limit (>= 3).
     pieces: pieces per corridor box.
-    samples: samples per piece in the output trajectory.
+    sample_rate: samples per second of the output trajectory (evenly spaced in time, every
+        join point included).
     rounds: failures after which a piece's time is final in the coordinate descent.
     max_lps: budget of linear programmes of the time search.
     time_search: ``"descent"``: the convex search alone (bisection, coordinate descent);
@@ -67,19 +68,19 @@ class GcsCorridorRefiner(Refiner):
     install = INSTALL_HINT
 
     def __init__(self, amax: float | None = None, order: int = 3, pieces: int = 2,
-                 samples: int = 8, rounds: int = 4, max_lps: int = 600,
+                 sample_rate: float = 20.0, rounds: int = 4, max_lps: int = 600,
                  time_search: Literal["descent", "snopt"] = "snopt", snopt_seconds: float = 60.0,
                  margin: float = MARGIN) -> None:
         if amax is not None and not (isinstance(amax, int | float) and amax > 0 and math.isfinite(amax)):
             raise TripodError(f"gcs_corridor.amax: must be a positive number (got {amax!r})")
         if int(order) < 3:
             raise TripodError(f"gcs_corridor.order: must be >= 3 (got {order})")
-        if int(pieces) < 1 or int(samples) < 1 or int(rounds) < 0:
-            raise TripodError("gcs_corridor: pieces and samples must be >= 1, rounds >= 0")
+        if int(pieces) < 1 or int(rounds) < 0 or not sample_rate > 0:
+            raise TripodError("gcs_corridor: pieces must be >= 1, rounds >= 0, sample_rate > 0")
         if not 0 < margin < 0.25:
             raise TripodError(f"gcs_corridor.margin: must be in (0, 0.25) index units (got {margin})")
         self.amax = None if amax is None else float(amax)
-        self.order, self.pieces, self.samples = int(order), int(pieces), int(samples)
+        self.order, self.pieces, self.sample_rate = int(order), int(pieces), float(sample_rate)
         if time_search not in ("descent", "snopt"):
             raise TripodError(f"gcs_corridor.time_search: 'descent' or 'snopt' (got {time_search!r})")
         self.rounds, self.margin, self.max_lps = int(rounds), float(margin), int(max_lps)
@@ -131,18 +132,22 @@ class GcsCorridorRefiner(Refiner):
     def _drives(self, problem: Problem, traj: Trajectory, boxes: Boxes, idx: np.ndarray,
                 limits: DriveLimits, info: dict) -> RefineResult:
         res = self._times(problem, boxes, idx, limits, info)
-        t_in = polyline_duration(traj.lengths, limits)
+        # the input's duration as a result row measures it (rest at sharp corners, TOPP-RA
+        # along blended curves), so an already smooth input is not judged by its corners
+        t_in = path_duration(traj.lengths, limits, smooth_tol=SMOOTH_TOL_STEPS * problem.grid.h)
         bound = duration_bound(problem.lower_bound, limits)
         info.update(lps=res.solves, duration_input=t_in, duration_bound=bound, **res.info)
         if res.ctrl is None:
             return _unchanged(traj, "solver_failed", res.info.get("reason", "no curve"), info)
-        t, pts = bz.sample(res.ctrl, res.h, self.samples)
+        ctrl_idx, piece_times = bz.polish(res.ctrl, res.h, idx[0], idx[-1], limits.vmax / problem.grid.h,
+                                          limits.amax / problem.grid.h)
+        t, pts = bz.sample(ctrl_idx, piece_times, self.sample_rate)
         if not _safe(problem, pts):
             return _unchanged(traj, "solver_failed", "the sampled curve is not segment-safe", info)
-        T = float(res.h.sum())
-        ctrl = problem.grid.lengths(res.ctrl.reshape(-1, problem.m)).reshape(res.ctrl.shape)
+        T = float(piece_times.sum())
+        ctrl = problem.grid.lengths(ctrl_idx.reshape(-1, problem.m)).reshape(ctrl_idx.shape)
         info.update(duration_dynamic=T, gap_dynamic=T / bound - 1 if bound > 0 else math.nan,
-                    times=t, curve={"control_points": ctrl, "piece_times": res.h})
+                    times=t, curve={"control_points": ctrl, "piece_times": piece_times})
         if not T < t_in:
             return _unchanged(traj, "not_improved", f"duration {T:.6g} s is not below the input's {t_in:.6g} s", info)
         return RefineResult(Trajectory(problem.grid.lengths(pts)), Status.ok, "", info=info, iterations=res.solves)

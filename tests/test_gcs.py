@@ -158,7 +158,7 @@ def test_refiner_drive_limits_duration(prob, wave_path, search):
     curve = res.info["curve"]
     df = schedule(curve["control_points"], curve["piece_times"], rate=200.0)
     vel, acc = df.filter(regex=r"^v\d").to_numpy(), df.filter(regex=r"^a\d").to_numpy()
-    assert np.abs(vel).max() <= prob.vmax * (1 + 1e-6) and np.abs(acc).max() <= 0.1 * (1 + 1e-6)
+    assert np.abs(vel).max() <= prob.vmax * (1 + 1e-9) and np.abs(acc).max() <= 0.1 * (1 + 1e-9)
     assert np.abs(vel[[0, -1]]).max() < 1e-9
     pos = df.filter(regex=r"^l\d").to_numpy()
     assert np.allclose(pos[[0, -1]], res.trajectory.lengths[[0, -1]], atol=1e-12)
