@@ -68,7 +68,7 @@ class GcsCorridorRefiner(Refiner):
     install = INSTALL_HINT
 
     def __init__(self, amax: float | None = None, order: int = 3, pieces: int = 2,
-                 sample_rate: float = 20.0, rounds: int = 4, max_lps: int = 600,
+                 sample_rate: float = 30.0, rounds: int = 4, max_lps: int = 600,
                  time_search: Literal["descent", "snopt"] = "snopt", snopt_seconds: float = 60.0,
                  margin: float = MARGIN) -> None:
         if amax is not None and not (isinstance(amax, int | float) and amax > 0 and math.isfinite(amax)):
