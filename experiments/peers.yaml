@@ -1,10 +1,11 @@
 # tripod run experiments/peers.yaml  ->  results/peers/   (then: python experiments/peers_report.py results/peers)
-# Our pipelines and OMPL's asymptotically optimal planners, measured in one run on
+# Our pipelines, OMPL's asymptotically optimal planners and Drake's GCS, measured in one run on
 # the same B, objective, safety check and bound. Peers plan for a wall-time budget (1, 5,
 # 30 s; one run = one fresh process, n = 1), so their rows are not deterministic. Every
 # seeder goes through every pipeline: the peers' "none" rows are OMPL as it comes, their
 # refined rows show what our refiners make of a peer's path.
-# About 25 min with 2 workers (the peers' budgets dominate: 4 x 36 s x 3 seeds x 3 scenes).
+# About 45 min with 2 workers (the peers' budgets dominate: 4 x 36 s x 3 seeds x 4 scenes for
+# OMPL, about 70 s x 3 seeds x 4 scenes for GCS, which needs pip install -e '.[gcs]').
 name: peers
 output: ../results/peers
 seeds: [0, 1, 2]

@@ -31,10 +31,11 @@ from framework.drives import DriveLimits
 from framework.dynamics import SMOOTH_TOL_STEPS, duration_bound, path_duration, problem_limits
 from framework.errors import TripodError
 from framework.gcs import INSTALL_HINT, MARGIN, Units, solve_restriction
+from framework.objective import PaperObjective
 from framework.problem import Problem
 from framework.safety import path_safety
 from framework.status import Status
-from framework.trajectory import Trajectory, objective
+from framework.trajectory import Trajectory
 from optimisers import bezier_corridor as bz
 from optimisers.base import Refiner, RefineResult
 from optimisers.drake_times import snopt_times
@@ -123,7 +124,8 @@ class GcsCorridorRefiner(Refiner):
         if not _safe(problem, sol.points):
             return _unchanged(traj, "solver_failed", "the solution is not segment-safe", info)
         out = Trajectory(problem.grid.lengths(sol.points))
-        f_in, f_out = _objective(problem, traj), objective(out.lengths, problem.alpha)
+        paper = PaperObjective(problem.alpha, units.vmax)  # what the restriction minimises
+        f_in, f_out = paper.path_cost(traj.lengths), paper.path_cost(out.lengths)
         info.update(objective_in=f_in, objective_out=f_out)
         if not f_out < f_in:
             return _unchanged(traj, "not_improved", f"F {f_out:.9g} is not below the input's {f_in:.9g}", info)
@@ -209,14 +211,6 @@ def trapezoid_time(s: np.ndarray, total: float, v: float, a: float) -> np.ndarra
 def _safe(problem: Problem, pts: np.ndarray) -> bool:
     pt_ok, seg_ok = path_safety(problem.free, pts)
     return bool(pt_ok.all() and seg_ok.all())
-
-
-def _objective(problem: Problem, traj: Trajectory) -> float:
-    if traj.idx is not None:
-        d = np.abs(np.diff(traj.idx, axis=0))
-        h = problem.grid.h
-        return float(d.max(axis=1).sum() * h + problem.alpha * np.sqrt((d**2).sum(axis=1)).sum() * h)
-    return objective(traj.lengths, problem.alpha)
 
 
 def _unchanged(traj: Trajectory, status: str, message: str, info: dict | None = None) -> RefineResult:
