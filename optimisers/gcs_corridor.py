@@ -46,9 +46,12 @@ class GcsCorridorRefiner(Refiner):
 
     Parameters
     ----------
-    amax: drive acceleration limit (length units / s^2); None = the scene's
-        (``drives.amax``), and without one the paper's model (order-1 segments, objective F).
-        A jerk limit is not imposed (the curve's duration is under vmax and amax).
+    amax: drive acceleration limit (length units / s^2); None = the problem's
+        (``framework.dynamics.problem_limits``: its objective's, else ``drives.amax``).
+    mode: ``"auto"``: the real duration when there is an acceleration limit, else the
+        paper's F (order-1 segments); ``"paper"``: F whatever the limits; ``"duration"``:
+        the real duration (an acceleration limit is then required). "Never worse" is in the
+        mode's measure. A jerk limit is not imposed (the input comes back with that reason).
     order: Bezier order of the pieces under an acceleration limit (>= 3).
     pieces: pieces per corridor box.
     sample_rate: samples per second of the output trajectory (evenly spaced in time, every
@@ -68,7 +71,8 @@ class GcsCorridorRefiner(Refiner):
     requires = ("pydrake",)
     install = INSTALL_HINT
 
-    def __init__(self, amax: float | None = None, order: int = 3, pieces: int = 2,
+    def __init__(self, amax: float | None = None, mode: Literal["auto", "paper", "duration"] = "auto",
+                 order: int = 3, pieces: int = 2,
                  sample_rate: float = 30.0, rounds: int = 4, max_lps: int = 600,
                  time_search: Literal["descent", "snopt"] = "snopt", snopt_seconds: float = 60.0,
                  margin: float = MARGIN) -> None:
@@ -80,7 +84,10 @@ class GcsCorridorRefiner(Refiner):
             raise TripodError("gcs_corridor: pieces must be >= 1, rounds >= 0, sample_rate > 0")
         if not 0 < margin < 0.25:
             raise TripodError(f"gcs_corridor.margin: must be in (0, 0.25) index units (got {margin})")
+        if mode not in ("auto", "paper", "duration"):
+            raise TripodError(f"gcs_corridor.mode: 'auto', 'paper' or 'duration' (got {mode!r})")
         self.amax = None if amax is None else float(amax)
+        self.mode = mode
         self.order, self.pieces, self.sample_rate = int(order), int(pieces), float(sample_rate)
         if time_search not in ("descent", "snopt"):
             raise TripodError(f"gcs_corridor.time_search: 'descent' or 'snopt' (got {time_search!r})")
@@ -109,8 +116,10 @@ class GcsCorridorRefiner(Refiner):
             return _unchanged(trajectory, "gave_up", f"no corridor: {why}")
         limits = self._limits(problem)
         info = {"boxes": len(boxes), "drives": limits.describe()}
-        if limits.amax is None:
+        if self.mode == "paper" or (self.mode == "auto" and limits.amax is None):
             return self._paper(problem, trajectory, boxes, idx, info)
+        if limits.amax is None:
+            return _unchanged(trajectory, "gave_up", "mode 'duration' needs an acceleration limit (amax)", info)
         if limits.jmax is not None:
             return _unchanged(trajectory, "gave_up", "a jerk limit (drives.jmax) is not supported", info)
         return self._drives(problem, trajectory, boxes, idx, limits, info)

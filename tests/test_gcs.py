@@ -215,6 +215,16 @@ def test_sweep_naming_gcs_without_drake_is_rejected(monkeypatch, tmp_path):
     assert not (tmp_path / "out").exists()
 
 
+def test_modes(prob, wave_path):
+    pytest.importorskip("pydrake")
+    paper = REFINERS.make("gcs_corridor", amax=0.1, mode="paper")(prob, wave_path)
+    assert paper.status == "ok" and "duration_dynamic" not in paper.info
+    res = REFINERS.make("gcs_corridor", mode="duration")(prob, wave_path)
+    assert res.status == "gave_up" and "acceleration limit" in res.message and res.trajectory is wave_path
+    with pytest.raises(TripodError, match="mode"):
+        REFINERS.make("gcs_corridor", mode="fast")
+
+
 def test_trajectory_off_grid_kept(prob, wave_path):
     pytest.importorskip("pydrake")
     res = REFINERS.make("gcs_corridor")(prob, wave_path)
