@@ -12,6 +12,7 @@ TOPP-RA (framework/topp.py).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
@@ -286,6 +287,29 @@ def path_schedule(lengths: np.ndarray, limits: DriveLimits, rate: float = 1000.0
                     limits=limits)
 
 
+@dataclass(frozen=True)
+class Motion:
+    """A trajectory's own time law: ``pieces`` one after the other (each with ``duration`` and
+    ``at(t) -> (pos, vel, acc)``), within ``limits`` by construction of whoever built it."""
+
+    pieces: tuple
+    limits: DriveLimits
+
+    @property
+    def duration(self) -> float:
+        return float(sum(p.duration for p in self.pieces))
+
+
+def motion_of(problem, traj) -> list:
+    """The motion pieces that time ``traj`` under the problem's limits: its own ``Motion``
+    when it was built under those limits, else ``path_motion`` of its points."""
+    limits = problem_limits(problem)
+    own = getattr(traj, "motion", None)
+    if isinstance(own, Motion) and own.limits == limits:
+        return list(own.pieces)
+    return path_motion(traj.lengths, limits, smooth_tol=SMOOTH_TOL_STEPS * problem.grid.h)
+
+
 def problem_limits(problem) -> DriveLimits:
     """The drive limits of a problem: its objective's, else its scene's, else ``vmax`` alone."""
     if isinstance(problem.objective, DriveObjective):
@@ -300,15 +324,17 @@ SMOOTH_TOL_STEPS = 0.01
 def schedule_for(problem, traj, rate: float = 1000.0) -> pd.DataFrame:
     """The executable schedule of a trajectory under the problem's drive limits: rest at every
     sharp corner, TOPP-RA along densely sampled blended curves (``path_schedule``)."""
-    return path_schedule(traj.lengths, problem_limits(problem), rate,
-                         smooth_tol=SMOOTH_TOL_STEPS * problem.grid.h)
+    limits = problem_limits(problem)
+    L = np.asarray(traj.lengths, dtype=float)
+    return assemble(motion_of(problem, traj), L[0], L[-1], check_rate(rate),
+                    rest=limits.amax is not None, limits=limits)
 
 
 def duration_for(problem, traj) -> float:
     """``duration_dynamic`` of a result row: the duration of ``schedule_for``'s motion
     (``polyline_duration`` on a grid path). A written smooth schedule can come out longer by
     its sample-by-sample re-check (``assemble``), by about 1e-6 relative or less."""
-    return path_duration(traj.lengths, problem_limits(problem), smooth_tol=SMOOTH_TOL_STEPS * problem.grid.h)
+    return float(sum(p.duration for p in motion_of(problem, traj)))
 
 
 def dynamics_metrics(problem, traj) -> dict:

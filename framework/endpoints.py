@@ -52,4 +52,18 @@ def attach_endpoints(problem, traj: Trajectory) -> Trajectory:
         pts.insert(0 if end == "start" else len(pts), req[None])
     if len(pts) == 1:
         return traj
-    return Trajectory(np.vstack(pts), None)
+    return Trajectory(np.vstack(pts), None, motion=_extended_motion(traj.motion, pts))
+
+
+def _extended_motion(motion, pts: list[np.ndarray]):
+    """A trajectory's own ``Motion`` with a rest-to-rest run on each connecting segment."""
+    from framework.dynamics import Motion, RunPiece
+
+    if not isinstance(motion, Motion):
+        return None
+    pieces = list(motion.pieces)
+    if len(pts[0]) == 1:  # a requested start was prepended
+        pieces.insert(0, RunPiece(pts[0][0], pts[1][0], motion.limits))
+    if len(pts[-1]) == 1:
+        pieces.append(RunPiece(pts[-2][-1], pts[-1][0], motion.limits))
+    return Motion(tuple(pieces), motion.limits)

@@ -8,6 +8,7 @@ and ``tripod.refiners``.
 from __future__ import annotations
 
 import importlib
+import importlib.util
 from importlib.metadata import entry_points
 from typing import Any
 
@@ -32,6 +33,20 @@ class Registry:
         self._plugins_loaded = True
         for ep in entry_points(group=self.group):
             self._entries.setdefault(ep.name, ep.value)
+
+    def missing(self, name: str) -> tuple[list[str], str]:
+        """Modules that plug-in ``name`` needs (its class's ``requires``) and are not
+        installed, with the class's ``install`` hint; found without importing them."""
+        cls = self.get(name)
+        missing = [mod for mod in getattr(cls, "requires", ()) if importlib.util.find_spec(mod) is None]
+        return missing, getattr(cls, "install", "")
+
+    def check_available(self, name: str) -> None:
+        """A clear error when ``name`` needs a module that is not installed."""
+        missing, hint = self.missing(name)
+        if missing:
+            raise TripodError(f"{self.kind} '{name}' needs {', '.join(missing)}, which is not installed: "
+                              f"{hint or 'pip install ' + ' '.join(missing)}")
 
     def names(self) -> list[str]:
         self._load_plugins()
@@ -72,6 +87,7 @@ class Registry:
         """An instance of ``name`` with checked constructor parameters; bad ones are named."""
         cls = self.get(name)
         where = where or f"{self.kind} '{name}': params"
+        self.check_available(name)
         checked = self.check(name, params, where)
         try:
             return cls(**checked)
@@ -99,6 +115,8 @@ SEEDERS = Registry(
         "ompl_bitstar": "seeders.ompl_peers:BITstarSeeder",
         "ompl_aorrtc": "seeders.ompl_peers:AORRTCSeeder",
         "ompl_prmstar": "seeders.ompl_peers:PRMstarSeeder",
+        # Drake's GCS over a box cover of B (optional: pip install -e '.[gcs]')
+        "gcs": "seeders.gcs:GcsSeeder",
     },
 )
 
@@ -111,6 +129,8 @@ REFINERS = Registry(
         # duration under the drive limits (docs/dynamics.md)
         "turn_wavefront": "optimisers.turn_wavefront:TurnWavefrontRefiner",
         "blend": "optimisers.blend:BlendRefiner",
+        # Drake's convex restriction over a box corridor (docs/gcs.md)
+        "gcs_corridor": "optimisers.gcs_corridor:GcsCorridorRefiner",
     },
 )
 

@@ -17,10 +17,14 @@ class Trajectory:
     """Points C0..CK in joint space, ``lengths (K+1, m)``; ``idx`` when they lie on the grid.
 
     Straight segments join consecutive points; the drives run at constant speed on each.
+    ``motion`` is the trajectory's own time law when the refiner that made it built one (a
+    ``framework.dynamics.Motion``: pieces with ``duration`` and ``at(t)`` under given drive
+    limits, e.g. Bezier curves); without it the trajectory is timed from its points.
     """
 
     lengths: np.ndarray
     idx: np.ndarray | None = None
+    motion: object | None = None
 
     def __post_init__(self) -> None:
         self.lengths = np.atleast_2d(np.asarray(self.lengths, dtype=float))

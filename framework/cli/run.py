@@ -62,6 +62,11 @@ def _describe(reg, name: str) -> tuple[dict, str]:
     specs = getattr(cls, "specs", None)
     if specs is not None:
         entry["specs"] = {k: bool(getattr(specs, k)) for k in ("on_grid", "deterministic", "anytime")}
+    missing, hint = reg.missing(name)
+    if missing:  # an optional plug-in whose module is not installed
+        hint = hint or "pip install " + " ".join(missing)
+        entry["unavailable"] = f"needs {', '.join(missing)}: {hint}"
+        return entry, f"  {name}: (unavailable: needs {', '.join(missing)}; {hint})"
     ps = ", ".join(f"{k}={v!r}" for k, v in params.items()) or "(no parameters)"
     return entry, f"  {name}: {ps}" + (f"  -- {doc}" if doc else "")
 

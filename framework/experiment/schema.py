@@ -198,6 +198,10 @@ def _check_name(reg: Registry, name: str, params: dict, where: str, source: str)
         reg.get(name)
     except TripodError as e:
         raise TripodError(f"{source}: {where}.name: {e}") from None
+    try:
+        reg.check_available(name)
+    except TripodError as e:
+        raise TripodError(f"{source}: {where}.name: {e}") from None
     checked = reg.check(name, params, f"{source}: {where}.params")
     reg.make(name, where=f"{source}: {where}.params", **checked)
     return checked

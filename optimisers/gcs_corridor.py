@@ -1,0 +1,238 @@
+"""``gcs_corridor``: smooth or shortest paths inside a corridor of boxes along the input.
+
+The corridor is a chain of maximal boxes of allowed cells grown around the cells the input
+passes through (``framework.boxes.corridor``). Inside it:
+
+- without an acceleration limit, Drake's convex restriction of GCS over the box sequence
+  with one straight segment per box minimises the paper's eq. 3, F = S_inf + alpha S_2
+  (``framework.gcs.solve_restriction``);
+- with one (``amax``), order >= 3 Bezier pieces within the velocity and acceleration limits
+  minimise the real duration (``optimisers.bezier_corridor``). The result is the curve
+  sampled evenly in time (every join point included), an off-grid trajectory whose chords
+  each lie in one box; ``info`` holds the sample times, the duration, the certified bound and the
+  curve itself (``info["curve"]``: control points in length units and piece times, for
+  ``optimisers.bezier_corridor.schedule``, the exact executable schedule).
+
+Both are safe by construction; the output is checked with the exact segment test all the
+same. The input comes back unchanged, with the reason, when the corridor cannot be built
+(e.g. a path through cells that are not allowed), when the solver fails, and when the result
+is not better than the input (F, or the duration under the limits).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Literal
+
+import numpy as np
+
+from framework.boxes import Boxes, corridor
+from framework.drives import DriveLimits
+from framework.dynamics import (
+    SMOOTH_TOL_STEPS,
+    Motion,
+    duration_bound,
+    path_duration,
+    problem_limits,
+)
+from framework.errors import TripodError
+from framework.gcs import INSTALL_HINT, MARGIN, Units, solve_restriction
+from framework.objective import PaperObjective
+from framework.problem import Problem
+from framework.safety import path_safety
+from framework.status import Status
+from framework.trajectory import Trajectory
+from optimisers import bezier_corridor as bz
+from optimisers.base import Refiner, RefineResult
+from optimisers.drake_times import snopt_times
+
+
+class GcsCorridorRefiner(Refiner):
+    """Convex restriction of Drake's GCS in a corridor of maximal boxes along the input.
+
+    Parameters
+    ----------
+    amax: drive acceleration limit (length units / s^2); None = the problem's
+        (``framework.dynamics.problem_limits``: its objective's, else ``drives.amax``).
+    mode: ``"auto"``: the real duration when there is an acceleration limit, else the
+        paper's F (order-1 segments); ``"paper"``: F whatever the limits; ``"duration"``:
+        the real duration (an acceleration limit is then required). "Never worse" is in the
+        mode's measure. A jerk limit is not imposed (the input comes back with that reason).
+    order: Bezier order of the pieces under an acceleration limit (>= 3).
+    pieces: pieces per corridor box.
+    sample_rate: samples per second of the output trajectory (evenly spaced in time, every
+        join point included).
+    rounds: failures after which a piece's time is final in the coordinate descent.
+    max_lps: budget of linear programmes of the time search.
+    time_search: ``"descent"``: the convex search alone (bisection, coordinate descent);
+        ``"snopt"``: Drake's restriction with ``AddNonlinearDerivativeBounds`` (a local
+        nonlinear solve, SNOPT), started from the curve of the bisection, proposes the
+        times; the linear programme checks and scales them (the convex search runs instead
+        when SNOPT gives nothing shorter).
+    snopt_seconds: SNOPT's time limit.
+    margin: index units by which join points keep off the edges of their join regions.
+    """
+
+    name = "gcs_corridor"
+    requires = ("pydrake",)
+    install = INSTALL_HINT
+
+    def __init__(self, amax: float | None = None, mode: Literal["auto", "paper", "duration"] = "auto",
+                 order: int = 3, pieces: int = 2,
+                 sample_rate: float = 30.0, rounds: int = 4, max_lps: int = 600,
+                 time_search: Literal["descent", "snopt"] = "snopt", snopt_seconds: float = 60.0,
+                 margin: float = MARGIN) -> None:
+        if amax is not None and not (isinstance(amax, int | float) and amax > 0 and math.isfinite(amax)):
+            raise TripodError(f"gcs_corridor.amax: must be a positive number (got {amax!r})")
+        if int(order) < 3:
+            raise TripodError(f"gcs_corridor.order: must be >= 3 (got {order})")
+        if int(pieces) < 1 or int(rounds) < 0 or not sample_rate > 0:
+            raise TripodError("gcs_corridor: pieces must be >= 1, rounds >= 0, sample_rate > 0")
+        if not 0 < margin < 0.25:
+            raise TripodError(f"gcs_corridor.margin: must be in (0, 0.25) index units (got {margin})")
+        if mode not in ("auto", "paper", "duration"):
+            raise TripodError(f"gcs_corridor.mode: 'auto', 'paper' or 'duration' (got {mode!r})")
+        self.amax = None if amax is None else float(amax)
+        self.mode = mode
+        self.order, self.pieces, self.sample_rate = int(order), int(pieces), float(sample_rate)
+        if time_search not in ("descent", "snopt"):
+            raise TripodError(f"gcs_corridor.time_search: 'descent' or 'snopt' (got {time_search!r})")
+        self.rounds, self.margin, self.max_lps = int(rounds), float(margin), int(max_lps)
+        if not snopt_seconds > 0:
+            raise TripodError(f"gcs_corridor.snopt_seconds: must be > 0 (got {snopt_seconds})")
+        self.time_search, self.snopt_seconds = time_search, float(snopt_seconds)
+
+    def _limits(self, problem: Problem) -> DriveLimits:
+        """The problem's drive limits (its objective's, else its scene's; framework/dynamics.py);
+        ``amax`` given here overrides."""
+        lim = problem_limits(problem)
+        if self.amax is not None:
+            lim = DriveLimits(lim.vmax, self.amax, lim.jmax)
+        return lim
+
+    def refine(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
+        idx = trajectory.index_coords(problem.grid)
+        pt_ok, seg_ok = path_safety(problem.free, idx)
+        if not (pt_ok.all() and seg_ok.all()):
+            return _unchanged(trajectory, "input_unsafe", (
+                f"no corridor: the input is not segment-safe ({int((~pt_ok).sum())} unsafe points, "
+                f"{int((~seg_ok).sum())} unsafe segments): it passes through cells that are not allowed"))
+        boxes, why = corridor(problem.free, idx)
+        if boxes is None:
+            return _unchanged(trajectory, "gave_up", f"no corridor: {why}")
+        limits = self._limits(problem)
+        info = {"boxes": len(boxes), "drives": limits.describe()}
+        if self.mode == "paper" or (self.mode == "auto" and limits.amax is None):
+            return self._paper(problem, trajectory, boxes, idx, info)
+        if limits.amax is None:
+            return _unchanged(trajectory, "gave_up", "mode 'duration' needs an acceleration limit (amax)", info)
+        if limits.jmax is not None:
+            return _unchanged(trajectory, "gave_up", "a jerk limit (drives.jmax) is not supported", info)
+        return self._drives(problem, trajectory, boxes, idx, limits, info)
+
+    def _paper(self, problem: Problem, traj: Trajectory, boxes: Boxes, idx: np.ndarray, info: dict) -> RefineResult:
+        units = Units(problem.grid.h, problem.vmax, problem.alpha)
+        sol = solve_restriction(boxes, idx[0], idx[-1], units, self.margin)
+        info.update(solver=sol.solver, solver_seconds=sol.seconds)
+        if not sol.success:
+            return _unchanged(traj, "solver_failed", sol.message, info)
+        if not _safe(problem, sol.points):
+            return _unchanged(traj, "solver_failed", "the solution is not segment-safe", info)
+        out = Trajectory(problem.grid.lengths(sol.points))
+        paper = PaperObjective(problem.alpha, units.vmax)  # what the restriction minimises
+        f_in, f_out = paper.path_cost(traj.lengths), paper.path_cost(out.lengths)
+        info.update(objective_in=f_in, objective_out=f_out)
+        if not f_out < f_in:
+            return _unchanged(traj, "not_improved", f"F {f_out:.9g} is not below the input's {f_in:.9g}", info)
+        return RefineResult(out, Status.ok, "", info=info, iterations=1)
+
+    def _drives(self, problem: Problem, traj: Trajectory, boxes: Boxes, idx: np.ndarray,
+                limits: DriveLimits, info: dict) -> RefineResult:
+        res = self._times(problem, boxes, idx, limits, info)
+        # the input's duration as a result row measures it (rest at sharp corners, TOPP-RA
+        # along blended curves), so an already smooth input is not judged by its corners
+        t_in = path_duration(traj.lengths, limits, smooth_tol=SMOOTH_TOL_STEPS * problem.grid.h)
+        bound = duration_bound(problem.lower_bound, limits)
+        info.update(lps=res.solves, duration_input=t_in, duration_bound=bound, **res.info)
+        if res.ctrl is None:
+            return _unchanged(traj, "solver_failed", res.info.get("reason", "no curve"), info)
+        ctrl_idx, piece_times = bz.polish(res.ctrl, res.h, idx[0], idx[-1], limits.vmax / problem.grid.h,
+                                          limits.amax / problem.grid.h)
+        t, pts = bz.sample(ctrl_idx, piece_times, self.sample_rate)
+        if not _safe(problem, pts):
+            return _unchanged(traj, "solver_failed", "the sampled curve is not segment-safe", info)
+        T = float(piece_times.sum())
+        ctrl = problem.grid.lengths(ctrl_idx.reshape(-1, problem.m)).reshape(ctrl_idx.shape)
+        info.update(duration_dynamic=T, gap_dynamic=T / bound - 1 if bound > 0 else math.nan,
+                    times=t, curve={"control_points": ctrl, "piece_times": piece_times})
+        if not T < t_in:
+            return _unchanged(traj, "not_improved", f"duration {T:.6g} s is not below the input's {t_in:.6g} s", info)
+        motion = Motion((bz.BezierPiece(ctrl, piece_times),), limits)
+        out = Trajectory(problem.grid.lengths(pts), motion=motion)
+        return RefineResult(out, Status.ok, "", info=info, iterations=res.solves)
+
+    def _times(self, problem: Problem, boxes: Boxes, idx: np.ndarray, limits: DriveLimits,
+               info: dict) -> bz.LPResult:
+        """The pieces' times and curve: with ``time_search="snopt"``, SNOPT started from the
+        curve of the bisection on a common scale, its times checked and scaled by the linear
+        programme; the convex search (bisection and coordinate descent) otherwise, and when
+        SNOPT gives nothing shorter."""
+        v, a = limits.vmax / problem.grid.h, limits.amax / problem.grid.h  # index units
+        seq = np.repeat(np.arange(len(boxes)), self.pieces).tolist()
+        cor = bz.Corridor(boxes, seq, idx[0], idx[-1], self.order, self.margin)
+        w0 = _initial_times(problem, boxes, idx, self.pieces, v, a, self.margin)
+        if self.time_search == "snopt":
+            start = bz.min_time(cor, w0, v, a, rounds=0)
+            if start.ctrl is None:
+                return start
+            guess, note = snopt_times(boxes, seq, idx[0], idx[-1], v, a, self.order, self.margin,
+                                      (start.ctrl, start.h), self.snopt_seconds)
+            info["snopt"] = note if guess is None else f"{note}: {float(guess.sum()):.6g} s"
+            if guess is not None:
+                counter = [start.solves]
+                scale, ctrl = bz.bisect(cor, guess, v, a, 1e-4, counter)
+                if ctrl is not None and scale * guess.sum() < start.h.sum():
+                    history = [*start.info["history"], float(scale * guess.sum())]
+                    return bz.LPResult(ctrl, scale * guess, counter[0], {"history": history})
+        return bz.min_time(cor, w0, v, a, self.rounds, max_solves=self.max_lps)
+
+
+def _initial_times(problem: Problem, boxes: Boxes, idx: np.ndarray, pieces: int, v: float,
+                   a: float, margin: float) -> np.ndarray:
+    """Piece times of one rest-to-rest trapezoid (``v``, ``a``) of the Chebyshev arc length
+    along the corridor's shortest order-1 path, each box's share split evenly over its
+    pieces; a floor of the time to cross a cell from rest keeps short pieces feasible."""
+    sol = solve_restriction(boxes, idx[0], idx[-1], Units(problem.grid.h, problem.vmax, problem.alpha), margin)
+    if sol.success:
+        cheb = np.abs(np.diff(sol.info["joins"], axis=0)).max(axis=1)
+    else:
+        cheb = np.maximum(boxes.hi - boxes.lo + 1, 1).max(axis=1).astype(float)
+    s = np.concatenate([[0.0], np.cumsum(np.repeat(cheb / pieces, pieces))])
+    t = trapezoid_time(s, s[-1], v, a)
+    return np.maximum(np.diff(t), 2 * math.sqrt(1.0 / a) / pieces)
+
+
+def trapezoid_time(s: np.ndarray, total: float, v: float, a: float) -> np.ndarray:
+    """When a rest-to-rest trapezoid over ``total`` (limits ``v``, ``a``) reaches ``s``."""
+    s = np.asarray(s, dtype=float)
+    ramp = min(v * v / (2 * a), total / 2)  # distance of each ramp
+    vp = math.sqrt(2 * a * ramp)  # peak speed
+    t_ramp = vp / a
+    cruise = (total - 2 * ramp) / vp if vp > 0 else 0.0
+    up = np.sqrt(2 * np.clip(s, 0, ramp) / a)
+    mid = t_ramp + (s - ramp) / vp if vp > 0 else 0 * s
+    down = t_ramp + cruise + t_ramp - np.sqrt(2 * np.clip(total - s, 0, ramp) / a)
+    return np.where(s <= ramp, up, np.where(s >= total - ramp, down, mid))
+
+
+def _safe(problem: Problem, pts: np.ndarray) -> bool:
+    pt_ok, seg_ok = path_safety(problem.free, pts)
+    return bool(pt_ok.all() and seg_ok.all())
+
+
+def _unchanged(traj: Trajectory, status: str, message: str, info: dict | None = None) -> RefineResult:
+    info = dict(info or {})
+    info["message"] = message
+    return RefineResult(traj, Status(status), f"input returned unchanged: {message}", info=info)
+
+
