@@ -22,6 +22,8 @@ def cmd_run(args) -> int:
     print(f"sweep {rep.sweep.name}: {len(df)} rows ({ok} ok, {len(df) - ok} not ok); "
           f"{rep.ran} jobs run, {rep.skipped} skipped as done; {rep.seconds:.1f} s")
     print(f"wrote {out}/results.parquet, results.csv, summary.md, trajectories/, figures/")
+    if "dynamics.md" in rep.files:
+        print(f"wrote {out}/dynamics.md, dynamics_methods.csv (the dynamics report)")
     for line in rep.extras.get("lines", []):
         print(line)
     return 0
@@ -38,6 +40,10 @@ def cmd_figures(args) -> int:
         raise TripodError(f"{folder}: no results.parquet (run the sweep first: tripod run SWEEP.yaml)")
     df = pd.read_parquet(table)
     made = sweep_figures(df, folder / "figures")
+    from framework.figures.dynamics import has_drive_limits, write_dynamics_report
+
+    if has_drive_limits(df):  # a sweep over drive limits: the dynamics report
+        made += write_dynamics_report(folder, log=lambda m: print(m, file=sys.stderr))
     meta_path = folder / "sweep.json"
     if meta_path.exists():
         meta = json.loads(meta_path.read_text())

@@ -153,5 +153,9 @@ def finish(sw: Sweep, store: ResultStore, jobs: list[Job], log=print, figures: b
         from framework.figures.sweep import sweep_figures
 
         files += [str(p.relative_to(store.folder)) for p in sweep_figures(df, store.figures)]
+    from framework.figures.dynamics import has_drive_limits, write_dynamics_report
+
+    if not df.empty and has_drive_limits(df):  # a sweep over drive limits: the dynamics report
+        files += [str(p.relative_to(store.folder)) for p in write_dynamics_report(store.folder, figures, log)]
     return RunReport(sw, df, len(jobs), 0, 0, int((df["status"] != "ok").sum()) if len(df) else 0, 0.0,
                      files, extras)

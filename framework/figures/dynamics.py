@@ -317,7 +317,7 @@ def schedule_figure(folder: Path, row: pd.Series, jobs: dict, path: Path, rate: 
     problem = job.build_problem()
     traj = read_csv(traj_path, problem.m, problem.grid)
     sched = schedule_for(problem, traj, rate)
-    title = (f"{row['scene']}, amax = {float(row[AMAX]):g} m/s$^2$: {row['method']} (seed {row['seed']}), "
+    title = (f"{row['scene']}, amax = {float(row[AMAX]):g} m/s$^2$: {row['method']} (seed {row['seed']})\n"
              f"T = {float(sched['t'].iloc[-1]):.3f} s, bound {float(row['duration_bound']):.3f} s")
     return plot_schedule(sched, path, problem_limits(problem), title)
 
@@ -457,8 +457,11 @@ def write_dynamics_report(results_dir: str | Path, figures: bool = True, log=Non
         figs.mkdir(parents=True, exist_ok=True)
         made = [rank_figure(methods, figs / "dynamics_rank.png"), gap_figure(rows, figs / "dynamics_gap.png")]
         choice = schedule_choice(rows, best)
-        if choice is not None:
-            made.append(schedule_figure(folder, choice, jobs, figs / "dynamics_schedule.png"))
+        try:
+            if choice is not None:
+                made.append(schedule_figure(folder, choice, jobs, figs / "dynamics_schedule.png"))
+        except Exception as e:  # the tables and the other figures still land
+            log(f"dynamics report: no schedule figure for {choice['row_id']}: {type(e).__name__}: {e}")
         made = [p for p in made if p is not None]
     (folder / "dynamics.md").write_text(report_markdown(res.name, folder, rows, methods, best, goals, counts, made))
     return [folder / "dynamics.md", folder / "dynamics_methods.csv", *made]
