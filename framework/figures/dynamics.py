@@ -276,6 +276,7 @@ def gap_figure(rows: pd.DataFrame, path: Path) -> Path | None:
         sns.stripplot(data=d, x="pipeline", y="gap_dynamic (%)", hue="amax", order=order, hue_order=hue_order,
                       ax=ax, dodge=True, size=2.5, palette="dark:k", alpha=0.5, legend=False)
         ax.set_yscale("symlog", linthresh=1.0)
+        ax.set_ylim(bottom=0.0)
         for goal in sorted(set(GOALS.values())):
             ax.axhline(100 * goal, color="0.5", lw=0.7, ls=":")
         ax.set_title(f"{sc}: duration on the drives over the certified bound (dotted: goals)", fontsize=10)
@@ -450,7 +451,7 @@ def write_dynamics_report(results_dir: str | Path, figures: bool = True, log=Non
     best = best_table(methods)
     goals = goal_checks(best, rows)
     counts = unsafe_counts(rows)
-    methods.to_csv(folder / "dynamics_methods.csv", index=False, float_format="%.6g")
+    methods.to_csv(folder / "dynamics_methods.csv", index=False, float_format="%.10g")
     made: list[Path] = []
     if figures:
         figs = folder / "figures"
