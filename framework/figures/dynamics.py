@@ -43,7 +43,9 @@ def has_drive_limits(df: pd.DataFrame) -> bool:
 
 
 def group_keys(df: pd.DataFrame) -> list[str]:
-    return [k for k in ("scene", "L", AMAX) if k in df.columns]
+    """The columns of a group: the scene, L and the swept values (the dotted columns,
+    ``drives.amax`` and any other swept key)."""
+    return ["scene", *(["L"] if "L" in df.columns else []), *(c for c in df.columns if "." in c)]
 
 
 def method_label(seeder: str, pipeline: str) -> str:
@@ -66,6 +68,9 @@ def prepare(df: pd.DataFrame, clearances: dict[str, float] | None = None) -> pd.
     S_inf + alpha S_2), the scene's clearance ``R`` (by job id) and the unsafe flags."""
     d = df.copy()
     d["method"] = [method_label(s, p) for s, p in zip(d["seeder"], d["pipeline"], strict=True)]
+    if "L" in d:  # rows that failed before the problem was built have no L: their group's
+        swept = [k for k in group_keys(d) if k != "L"]
+        d["L"] = d.groupby(swept, sort=False, dropna=False)["L"].transform("max")
     d["objective_paper"] = _num(d, "chebyshev_length") + _num(d, "alpha") * _num(d, "euclidean_length")
     d["R"] = d["job_id"].map(clearances or {}).astype(float) if "job_id" in d else math.nan
     has_traj = _flag(d, "segment_safe").notna()
@@ -124,7 +129,7 @@ def methods_table(rows: pd.DataFrame) -> pd.DataFrame:
 def best_table(methods: pd.DataFrame) -> pd.DataFrame:
     """Per group: the fastest method on the drives (least median ``duration_dynamic``, then
     fewer seconds) beside the best method under the paper's objective."""
-    keys = [k for k in ("scene", "L", AMAX) if k in methods.columns]
+    keys = group_keys(methods)
     rows = []
     for k, g in methods.groupby(keys, sort=False, dropna=False):
         g = g[g["ok_rows"] > 0]
@@ -342,8 +347,9 @@ def _group_title(r: pd.Series) -> str:
     parts = [str(r["scene"])]
     if "L" in r and math.isfinite(float(r["L"])):
         parts.append(f"L = {int(r['L'])}")
-    if AMAX in r:
-        parts.append(f"amax = {float(r[AMAX]):g}")
+    for k in (k for k in r.index if "." in k):
+        v = r[k]
+        parts.append(f"{k.removeprefix('drives.')} = {v:g}" if isinstance(v, (int, float)) else f"{k} = {v}")
     return ", ".join(parts)
 
 
