@@ -322,3 +322,16 @@ def test_certified_mode_trajectories_have_no_violation(seeder):
         assert dense["min_clearance"] >= prob.clearance
         assert dense["min_jacobian"] >= prob.mechanism.jmin
         assert prob.evaluate(traj)["certified_safe"]
+
+
+def test_summary_counts_segment_safe_rows_not_certified():
+    import pandas as pd
+
+    from framework.experiment.summary import summarise
+
+    df = pd.DataFrame({
+        "seeder": ["a"] * 4, "pipeline": ["p"] * 4, "status": ["ok"] * 3 + ["unsafe"],
+        "objective": [1.0] * 4, "gap": [0.0] * 4, "euclidean_length": [1.0] * 4, "reversals": [0] * 4,
+        "segment_safe": [True, True, True, False], "certified_safe": [True, False, False, False],
+    })
+    assert int(summarise(df)["segment_safe_not_certified"].iloc[0]) == 2

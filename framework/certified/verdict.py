@@ -20,7 +20,8 @@ def certified_path_verdict(problem, lengths: np.ndarray) -> dict:
     it proves: ``certified_min_clearance`` and ``certified_min_jacobian``, lower bounds of
     the clearance and of aspect*J over the whole path (``-inf`` where nothing is proven, NaN
     for a mechanism without FK). For ``joint_space`` the path is certified when it is
-    segment-safe on the certified B (the forbidden shapes tested against whole voxels).
+    segment-safe on the certified B (the forbidden shapes tested against whole voxels). A
+    mechanism without an interval model of its FK gets ``certified_safe = False``.
     """
     from framework.certified.build import default_depth, mechanism_args, warm_up, workpiece_args
 
@@ -31,7 +32,12 @@ def certified_path_verdict(problem, lengths: np.ndarray) -> dict:
         return {"certified_safe": _joint_verdict(problem, space, pts),
                 "certified_min_clearance": math.nan, "certified_min_jacobian": math.nan}
     from framework.certified.kernels import path_pieces
+    from framework.mechanisms import Planar3RPR, TwoRod
 
+    if not isinstance(mech, Planar3RPR | TwoRod):
+        # no interval model of this mechanism's FK: nothing is proven
+        return {"certified_safe": False, "certified_min_clearance": math.nan,
+                "certified_min_jacobian": math.nan}
     warm_up()
     kind, fp, cmin, cmax, on = mechanism_args(mech)
     A, ext, D, pad, R = workpiece_args(space.workpiece, space.clearance)
