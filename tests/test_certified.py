@@ -335,3 +335,20 @@ def test_summary_counts_segment_safe_rows_not_certified():
         "segment_safe": [True, True, True, False], "certified_safe": [True, False, False, False],
     })
     assert int(summarise(df)["segment_safe_not_certified"].iloc[0]) == 2
+
+
+def test_verdict_on_the_grid_faces():
+    """Cells on the faces l = lmin / lmax: the rod limits hold (the path's ends are inside),
+    so a certified cell's point is certified there too."""
+    from framework.certified.verdict import certified_path_verdict
+
+    cert = _certified(DEFAULT, 24)
+    cells = np.argwhere(cert.free)
+    face = cells[(cells == cert.grid.L).any(axis=1) | (cells == 0).any(axis=1)]
+    assert len(face) > 0
+    for c in face[:: max(1, len(face) // 10)]:
+        pts = cert.grid.lengths(np.stack([c, c]))
+        assert certified_path_verdict(cert, pts)["certified_safe"]
+    outside = cert.grid.lengths(np.stack([face[0], face[0]])) + np.array([1e-3, 0.0, 0.0])[: cert.m]
+    outside[:, 0] = cert.grid.lmax + 1e-3
+    assert not certified_path_verdict(cert, outside)["certified_safe"]

@@ -643,7 +643,8 @@ def path_pieces(kind, pts, lmin, lmax, piece, depth, fp, cmin, cmax, on, A, ex, 
                     if t1 == 1.0:
                         lo[d] = min(lo[d], pts[s + 1, d])
                         hi[d] = max(hi[d], pts[s + 1, d])
-                    if lo[d] < lmin or hi[d] > lmax:
+                    # the segment lies in the rod limits iff its ends do (convexity)
+                    if min(pts[s, d], pts[s + 1, d]) < lmin or max(pts[s, d], pts[s + 1, d]) > lmax:
                         inside = False
                     lo[d] = max(lo[d], lmin)
                     hi[d] = min(hi[d], lmax)
