@@ -12,14 +12,19 @@ from framework.mechanisms import JointSpace, Mechanism, Planar3RPR, TwoRod
 from framework.workpiece import Workpiece
 
 #: sub-voxel pieces are bisected until they are at most this fraction of the drive range wide
-#: (so the bisection depth is 3 at L = 64, 2 at L = 128, 1 at L = 256)
+#: (so the bisection depth is 3 at L = 64, 2 at L = 128) ...
 PIECE = 1.0 / 512.0
+#: ... on grids coarser than this; from this L on the voxel itself is tested (at L = 256
+#: bisecting once more would keep 0.24 % more cells of the default scene, for 1.5x the time)
+SUBDIVIDE_BELOW = 256
 #: tiles of this many cells per axis are tried as one box first (a power of two)
 TILE = 8
 
 
 def default_depth(L: int) -> int:
     """Bisections of a voxel: enough to bring a piece down to ``PIECE`` of the range."""
+    if L >= SUBDIVIDE_BELOW:
+        return 0
     return max(0, math.ceil(math.log2(1.0 / (L * PIECE)) - 1e-9))
 
 

@@ -108,21 +108,23 @@ def box_clearance(x0, x1, y0, y1, A, ex0, ex1, ey0, ey1, D, pad, cap, scan):
     best2 = cap * cap
     found = False
     for m in range(mlo, mhi + 1):
-        px = ex0 + m / M * (ex1 - ex0)
+        px = ex0 + m * dxp
         ex = max(x0 - px, px - x1, 0.0)
         ex2 = ex * ex
         if ex2 >= best2:
             continue
         for n in range(nlo, nhi + 1):
             if A[m, n]:
-                py = ey0 + n / N * (ey1 - ey0)
+                py = ey0 + n * dyp
                 ey = max(y0 - py, py - y1, 0.0)
                 d2 = ex2 + ey * ey
                 if d2 < best2:
                     best2 = d2
                     found = True
-    # the box-to-pixel distance is a handful of correctly rounded operations
-    return math.sqrt(best2) * (1.0 - 16.0 * _U) if found else cap
+    # a handful of correctly rounded operations on coordinates of at most ``big``: the pixel
+    # point (eq. 11, here as ex0 + m dxp) and the distance are each off by a few ulps of it
+    big = max(abs(ex0), abs(ex1), abs(ey0), abs(ey1), abs(x0), abs(x1), abs(y0), abs(y1))
+    return math.sqrt(best2) * (1.0 - 16.0 * _U) - 32.0 * _U * big if found else cap
 
 
 @njit(cache=True, inline="always")
@@ -536,32 +538,65 @@ def _tile_origin(ti, nt, tile, out):
         rem //= nt
 
 
+@njit(cache=True)
+def _certify_tile(ti, free, out, n, nt, m, L, lmin, lmax, kind, fp, cmin, cmax, on, A, ex, D, pad, R,
+                  tile, depth, st, sz, lo, hi, idx0, st_lo, st_hi, st_lv, blo, bhi):
+    """One tile, split down to cells (and their voxels' pieces); returns the tests made."""
+    nchild = 1 << m
+    _tile_origin(ti, nt, tile, st[0])
+    sz[0] = tile
+    top = 1
+    tests = 0
+    while top > 0:
+        top -= 1
+        idx0[:] = st[top]
+        size = sz[top]
+        if _tile_cells(free, out, idx0, size, n, False) == 0:
+            continue
+        _tile_box(idx0, size, n, lmin, lmax, L, lo, hi)
+        tests += 1
+        if size == 1:
+            if voxel_ok(kind, lo, hi, depth, fp, cmin, cmax, on, A, ex, D, pad, R, st_lo, st_hi, st_lv, blo, bhi):
+                _tile_cells(free, out, idx0, size, n, True)
+            continue
+        ok, _, _, _ = test_box(kind, lo, hi, fp, cmin, cmax, on, A, ex, D, pad, R, False)
+        if ok:
+            _tile_cells(free, out, idx0, size, n, True)
+            continue
+        half = size // 2
+        for c in range(nchild):
+            for d in range(m):
+                st[top, d] = idx0[d] + (half if (c >> d) & 1 else 0)
+            sz[top] = half
+            top += 1
+    return tests
+
+
 @njit(parallel=True, cache=True)
 def certify_grid(free, m, L, lmin, lmax, kind, fp, cmin, cmax, on, A, ex, D, pad, R, tile, depth):
     """The certified B: ``out[f] = 1`` where cell ``f`` is grid-allowed and its voxel passes.
 
     ``free`` is the grid-mode B flattened (uint8, m = 2 or 3); ``tile`` a power of two.
-    Returns ``(out, tests)`` with the number of tiles and cells tested.
+    Returns ``(out, tests)`` with the number of tiles and cells tested. Tiles are dealt
+    round-robin to the parallel chunks, so every thread gets its share of the boundary.
     """
     n = L + 1
     out = np.zeros(free.shape[0], dtype=np.uint8)
     nt = (n + tile - 1) // tile
     ntiles = nt**m
-    tests = np.zeros(ntiles, dtype=np.int64)
     nchild = 1 << m
     levels = 1
     w = tile
     while w > 1:
         w = w // 2
         levels += 1
+    cap = 1 + levels * nchild
     ncap = 1 + depth * nchild
-    for ti in prange(ntiles):
-        cap = 1 + levels * nchild
+    nchunks = min(ntiles, 512)
+    tests = np.zeros(nchunks, dtype=np.int64)
+    for ch in prange(nchunks):
         st = np.empty((cap, m), dtype=np.int64)
         sz = np.empty(cap, dtype=np.int64)
-        _tile_origin(ti, nt, tile, st[0])
-        sz[0] = tile
-        top = 1
         lo = np.empty(m)
         hi = np.empty(m)
         idx0 = np.empty(m, dtype=np.int64)
@@ -570,29 +605,10 @@ def certify_grid(free, m, L, lmin, lmax, kind, fp, cmin, cmax, on, A, ex, D, pad
         st_lv = np.empty(ncap, dtype=np.int64)
         blo = np.empty(m)
         bhi = np.empty(m)
-        while top > 0:
-            top -= 1
-            idx0[:] = st[top]
-            size = sz[top]
-            if _tile_cells(free, out, idx0, size, n, False) == 0:
-                continue
-            _tile_box(idx0, size, n, lmin, lmax, L, lo, hi)
-            tests[ti] += 1
-            if size == 1:
-                if voxel_ok(kind, lo, hi, depth, fp, cmin, cmax, on, A, ex, D, pad, R,
-                            st_lo, st_hi, st_lv, blo, bhi):
-                    _tile_cells(free, out, idx0, size, n, True)
-                continue
-            ok, _, _, _ = test_box(kind, lo, hi, fp, cmin, cmax, on, A, ex, D, pad, R, False)
-            if ok:
-                _tile_cells(free, out, idx0, size, n, True)
-                continue
-            half = size // 2
-            for c in range(nchild):
-                for d in range(m):
-                    st[top, d] = idx0[d] + (half if (c >> d) & 1 else 0)
-                sz[top] = half
-                top += 1
+        for ti in range(ch, ntiles, nchunks):
+            tests[ch] += _certify_tile(ti, free, out, n, nt, m, L, lmin, lmax, kind, fp, cmin, cmax, on,
+                                       A, ex, D, pad, R, tile, depth, st, sz, lo, hi, idx0, st_lo,
+                                       st_hi, st_lv, blo, bhi)
     return out, tests.sum()
 
 
