@@ -189,13 +189,6 @@ def _build_rows(child, Ls, reps: int, by_L: dict) -> list[dict]:
         except Exception as e:  # noqa: BLE001
             row["note"] = f"n/a: {e}"
         rows.append(row)
-    from framework.certified.bench import bench_row
-
-    for L in (64, 128, 256):
-        try:
-            rows.append(bench_row(L, child(L, "certified", max(2, reps - 2))))
-        except Exception as e:  # noqa: BLE001
-            rows.append({"stage": "B build, safety: certified", "L": L, "note": f"n/a: {e}"})
     return rows
 
 
@@ -257,6 +250,9 @@ def run_bench(scene: str = DEFAULT_SCENE, quick: bool = False, repeats: int | No
 
     by_L: dict[int, dict] = {}
     rows += _build_rows(child, build_Ls, reps, by_L)
+    from framework.certified.bench import certified_rows
+
+    rows += certified_rows(child, max(2, reps - 2))
     rows += _faithful_rows(child, by_L, info)
     rows += _bfs_rows(child, bfs_Ls, reps)
 

@@ -194,6 +194,8 @@ class Problem:
         from framework.dynamics import dynamics_metrics
 
         out.update(dynamics_metrics(self, traj))
+        if self.objective.units == "s":  # the drives' objective is the duration rows report
+            out["objective"] = out["duration_dynamic"]
         if continuous:
             from framework.certified.verdict import certified_path_verdict
 

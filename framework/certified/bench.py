@@ -42,6 +42,17 @@ def bench_row(L: int, r: dict) -> dict:
                     + ", ".join(f"{t:.3f}" for t in r["certify_all"])}
 
 
+def certified_rows(child, repeats: int, Ls=(64, 128, 256)) -> list[dict]:
+    """The certified build rows of ``tripod bench``, each measured in a fresh process."""
+    rows = []
+    for L in Ls:
+        try:
+            rows.append(bench_row(L, child(L, "certified", repeats)))
+        except Exception as e:  # noqa: BLE001
+            rows.append({"stage": "B build, safety: certified", "L": L, "note": f"n/a: {e}"})
+    return rows
+
+
 def goal_line(rows: list[dict]) -> list[str]:
     row = next((r for r in rows if r["stage"].startswith("B build, safety: certified") and r.get("L") == 256
                 and r.get("seconds") is not None), None)
