@@ -258,13 +258,15 @@ def path_motion(lengths: np.ndarray, limits: DriveLimits, corner_deg: float = CO
     """The motion pieces of a path: a ``RunPiece`` per straight run between sharp corners, a
     TOPP-RA ``SmoothPiece`` per chain of gentle turns (with ``amax``; when the spline through
     its points stays within ``smooth_tol`` of them, if given; else the chain stops at every
-    turn too). Without ``amax`` it is the paper's model, straight runs at full speed."""
+    turn too; always with ``jmax``, which TOPP-RA does not model). Without ``amax`` it is the
+    paper's model, straight runs at full speed."""
     L = np.asarray(lengths, dtype=float)
     pieces: list = []
     for i0, i1 in path_pieces(L, corner_deg):
         seg = L[i0 : i1 + 1]
         runs = straight_runs(seg)
-        smooth = len(runs) > 1 and limits.amax is not None
+        # TOPP-RA limits speed and acceleration only: under a jerk limit every run rests
+        smooth = len(runs) > 1 and limits.amax is not None and limits.jmax is None
         if smooth and smooth_tol is not None:
             smooth = spline_deviation(seg) <= smooth_tol
         if smooth:

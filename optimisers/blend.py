@@ -211,9 +211,13 @@ class BlendRefiner(Refiner):
             return RefineResult(trajectory, Status.input_unsafe, f"input returned unchanged: {why}")
         t_in = duration(problem, trajectory)
         info: dict = {"duration_input": t_in}
-        if problem_limits(problem).amax is None:
+        limits = problem_limits(problem)
+        if limits.amax is None:
             return RefineResult(trajectory, Status.not_improved, "without an acceleration limit corners "
                                 "cost nothing", info=info)
+        if limits.jmax is not None:
+            return RefineResult(trajectory, Status.gave_up, "TOPP-RA, which times the blends, does not "
+                                "limit jerk; input returned unchanged", info=info)
         V = corner_vertices(trajectory.lengths)
         if len(V) < 3:
             return RefineResult(trajectory, Status.not_improved, "the input has no corner", info=info)
