@@ -346,13 +346,20 @@ def grid_key(
     h = hashlib.sha256()
     h.update(json.dumps({"kind": mech.kind, "params": mech.params(), "L": grid.L,
                          "clearance": float(clearance), "builder": BUILDER_VERSION, "safety": safety,
-                         "shapes": joint_shapes if safety == "certified" else None},
+                         "shapes": joint_shapes if safety == "certified" else None,
+                         "certify": _certify_key(grid.L) if safety == "certified" else None},
                         sort_keys=True, default=str).encode())
     if workpiece is not None:
         h.update(workpiece.digest().encode())
     if joint_forbidden is not None:
         h.update(np.packbits(joint_forbidden).tobytes())
     return h.hexdigest()[:20]
+
+
+def _certify_key(L: int) -> dict:
+    from framework.certified.build import certify_key
+
+    return certify_key(L)
 
 
 def build_grid(

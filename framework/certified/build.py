@@ -21,6 +21,16 @@ SUBDIVIDE_BELOW = 256
 TILE = 8
 
 
+#: bump when the certified builder's output could change (it is part of B's cache key)
+CERTIFY_VERSION = 1
+
+
+def certify_key(L: int) -> dict:
+    """Everything the certified B depends on beyond the grid-mode B's inputs."""
+    return {"version": CERTIFY_VERSION, "depth": default_depth(L), "piece": PIECE, "tile": TILE,
+            "fine": FINE}
+
+
 def default_depth(L: int) -> int:
     """Bisections of a voxel: enough to bring a piece down to ``PIECE`` of the range."""
     if L >= SUBDIVIDE_BELOW:
