@@ -59,22 +59,46 @@ def scene_rows(scene_path: Path, L: int, seed: int = 0) -> list[dict]:
     return out
 
 
-def build_table(scenes_dir: Path, seed: int = 0, Ls=LS, scenes=SCENES) -> pd.DataFrame:
+def sampled_row(scene_path: Path, L: int) -> dict:
+    """The sampled voxel test (9 points per axis; not rigorous, an upper limit on any exact
+    test) for comparison: allowed fraction, bound, and whether the certified B is inside it."""
+    from framework.certified.reference import sampled_voxel_free
+    from framework.problem import load_problem
+    from framework.wavefront import distance_field
+
+    g = load_problem(scene_path, L=L)
+    c = load_problem(scene_path, L=L, overrides={"safety": "certified"})
+    s = sampled_voxel_free(g.mechanism, g.grid, g.workpiece, g.clearance, g.free, n=9)
+    d = int(distance_field(s, g.goal)[g.start])
+    return {"scene": g.name, "L": L, "safety": "sampled 9/axis (reference)", "allowed_fraction": float(s.mean()),
+            "bound": d * g.grid.h if d >= 0 else math.nan, "bound_steps": d if d >= 0 else None,
+            "certified_vs_sampled_%": 100 * c.free.sum() / s.sum(),
+            "certified_subset": bool(not (c.free & ~s).any()),
+            "certified_extra_steps": (c.bound_steps - d) if c.bound_steps is not None and d >= 0 else None}
+
+
+def build_table(scenes_dir: Path, seed: int = 0, Ls=LS, scenes=SCENES, sampled_L=()) -> pd.DataFrame:
     rows = []
     for name in scenes:
         for L in Ls:
             rows += scene_rows(scenes_dir / f"{name}.yaml", L, seed)
+        for L in sampled_L:
+            rows.append(sampled_row(scenes_dir / f"{name}.yaml", L))
     return pd.DataFrame(rows)
 
 
 def write(df: pd.DataFrame, folder: Path) -> None:
     folder.mkdir(parents=True, exist_ok=True)
-    for c in ("bound_steps", "planned", "certified_safe"):
+    for c in ("bound_steps", "planned", "certified_safe", "certified_extra_steps"):
         if c in df:
             df[c] = df[c].astype("Int64")
     df.to_csv(folder / "certified.csv", index=False)
-    cols = ["scene", "L", "safety", "allowed_fraction", "bound", "bound_change_%", "best_gap",
+    cols = ["scene", "L", "safety", "allowed_fraction", "bound", "bound_steps", "bound_change_%", "best_gap",
             "planned", "certified_safe", "build_seconds", "cost_x"]
+    ref = ["scene", "L", "safety", "allowed_fraction", "bound", "bound_steps", "certified_vs_sampled_%",
+           "certified_subset", "certified_extra_steps"]
+    main_df = df[~df["safety"].str.startswith("sampled")] if "safety" in df else df
+    ref_df = df[df["safety"].str.startswith("sampled")] if "safety" in df else df.iloc[:0]
     text = [
         "# Certified continuous safety: what it costs",
         "",
@@ -86,10 +110,20 @@ def write(df: pd.DataFrame, folder: Path) -> None:
         "the voxel certification, timed in one run (`cost_x` = their ratio; the machine is shared, so "
         "the seconds are noisy, the ratio less so).",
         "",
-        markdown_table(df[[c for c in cols if c in df]]),
+        markdown_table(main_df[[c for c in cols if c in main_df]]),
         "",
     ]
-    (folder / "certified.md").write_text("\n".join(text))
+    if len(ref_df):
+        text += [
+            "Against a sampled voxel test (9 points per axis per voxel, through the numpy FK; not "
+            "rigorous, so an upper limit on what any exact test keeps): the certified allowed cells "
+            "as a percentage of the sampled test's, whether they are a subset of them, and the "
+            "certified bound's extra grid steps over the sampled test's bound.",
+            "",
+            markdown_table(ref_df[[c for c in ref if c in ref_df]]),
+            "",
+        ]
+    (folder / "certified.md").write_text("\n".join(text).replace("<NA>", "-"))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -98,8 +132,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--scenes", default="experiments/scenes")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--L", type=int, nargs="*", default=list(LS))
+    p.add_argument("--sampled-L", type=int, nargs="*", default=[64],
+                   help="grids to compare against the sampled voxel test (slow: minutes at L = 64)")
     a = p.parse_args(argv)
-    df = build_table(Path(a.scenes), a.seed, tuple(a.L))
+    df = build_table(Path(a.scenes), a.seed, tuple(a.L), sampled_L=tuple(a.sampled_L))
     write(df, Path(a.out))
     print((Path(a.out) / "certified.md").read_text())
     return 0
