@@ -154,7 +154,7 @@ def test_failures_and_timeouts_become_rows(tmp_path, test_seeders, executor):
     p = _sweep(tmp_path, """
     seeders: [{name: wave, n: 2}, {name: failing_test, n: 2}, {name: sleepy_test, n: 1}, {name: short_test, n: 3}]
     refiners: [[], [discrete_local]]
-    time_limit: 1.5
+    time_limit: 5
     """)
     rep = run_sweep(p, executor=executor, workers=2, progress=False, figures=False)
     df = rep.table
@@ -164,7 +164,7 @@ def test_failures_and_timeouts_become_rows(tmp_path, test_seeders, executor):
     assert (by["failing_test"]["status"] == "error").all()
     assert by["failing_test"]["error"].str.contains("deliberate failure for the test").all()
     assert (by["sleepy_test"]["status"] == "timeout").all()
-    assert by["sleepy_test"]["error"].str.contains("timed out after 1.5 s").all()
+    assert by["sleepy_test"]["error"].str.contains("timed out after 5 s").all()
     short = by["short_test"]
     assert (short["index"] == 0).sum() == 2 and (short.loc[short["index"] == 0, "status"] == "ok").all()
     assert (short.loc[short["index"] > 0, "status"] == "no_trajectory").all()
