@@ -60,6 +60,8 @@ def format_report(ev: dict) -> list[str]:
         f"lower bound {ev['lower_bound']:.6g}, gap {100 * ev['gap']:.3f} %"
         + (" (off-grid result below the grid bound)" if ev["gap"] < -1e-12 else ""),
         f"min clearance {ev['min_clearance']:.6g}, min aspect*J {ev['min_jacobian']:.6g}",
+        f"on the drives: duration {ev['duration_dynamic']:.6g} s, certified bound {ev['duration_bound']:.6g} s, "
+        f"gap {100 * ev['gap_dynamic']:.3f} %",
     ] + ([f"certified safe {ev['certified_safe']} (proven: clearance >= {ev['certified_min_clearance']:.6g}, "
           f"aspect*J >= {ev['certified_min_jacobian']:.6g})"] if "certified_safe" in ev else [])
 
