@@ -352,3 +352,27 @@ def test_verdict_on_the_grid_faces():
     outside = cert.grid.lengths(np.stack([face[0], face[0]])) + np.array([1e-3, 0.0, 0.0])[: cert.m]
     outside[:, 0] = cert.grid.lmax + 1e-3
     assert not certified_path_verdict(cert, outside)["certified_safe"]
+
+
+def test_segment_safe_on_certified_b_is_certified_even_where_pieces_fail():
+    """A blended path on the narrow scene's certified B: the piecewise box test cannot prove
+    some of its pieces (their boxes cut across voxels with other in labels), but every segment
+    lies in certified voxels, so the verdict is certified_safe (docs/certified.md)."""
+    from framework.certified.build import default_depth, mechanism_args, workpiece_args
+    from framework.certified.kernels import path_pieces
+    from framework.certified.verdict import EXTRA_DEPTH, certified_path_verdict
+    from framework.pipeline import plan
+
+    p = load_problem(ROOT / "experiments/scenes/narrow.yaml", L=64,
+                     overrides={"safety": "certified", "drives": {"vmax": 0.05, "amax": 0.1}})
+    res = plan(p, "wave", [["blend"]], n=1, rng=0)
+    traj = res.trajectories[0]
+    assert res.rows[0]["refine_status"] == "blend=ok" and res.rows[0]["segment_safe"]
+    g = p.grid
+    ok, *_ = path_pieces(*mechanism_args(p.mechanism)[:1], traj.lengths, g.lmin, g.lmax, g.h,
+                         default_depth(g.L) + EXTRA_DEPTH, *mechanism_args(p.mechanism)[1:],
+                         *workpiece_args(p.workpiece, p.clearance))
+    assert not ok  # the piecewise test alone does not prove this path
+    v = certified_path_verdict(p, traj.lengths)
+    assert v["certified_safe"] and res.rows[0]["certified_safe"]
+    assert res.rows[0]["min_clearance"] >= p.clearance  # and the dense samples agree

@@ -45,8 +45,21 @@ def certified_path_verdict(problem, lengths: np.ndarray) -> dict:
         pts = np.vstack([pts, pts])
     ok, aj, cl, _ = path_pieces(kind, pts, grid.lmin, grid.lmax, grid.h,
                                 default_depth(grid.L) + EXTRA_DEPTH, fp, cmin, cmax, on, A, ext, D, pad, R)
-    return {"certified_safe": bool(ok), "certified_min_clearance": float(cl) if R > 0 else math.inf,
+    return {"certified_safe": bool(ok) or _safe_on_certified_b(space, pts),
+            "certified_min_clearance": float(cl) if R > 0 else math.inf,
             "certified_min_jacobian": float(aj)}
+
+
+def _safe_on_certified_b(space, pts: np.ndarray) -> bool:
+    """A segment-safe path on a certified B is continuously safe: every segment lies in the
+    closed voxels it passes through, each of which is proven safe as a whole
+    (docs/certified.md). The piecewise test above can fail on such a path where it cuts a
+    segment's box across voxels; this is the B's own proof."""
+    gr = space.grid_result
+    if gr is None or gr.safety != "certified":
+        return False
+    pt_ok, seg_ok = space.path_safety(space.grid.index(pts))
+    return bool(pt_ok.all() and seg_ok.all())
 
 
 def _joint_verdict(problem, space, pts: np.ndarray) -> bool:
