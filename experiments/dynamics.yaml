@@ -17,9 +17,9 @@ scenes:
   - {file: scenes/default.yaml, name: default_L64, set: {grid.L: 64, safety: certified}}
   - {file: scenes/default.yaml, name: default_L128, set: {grid.L: 128, safety: certified}}
   - {file: scenes/narrow.yaml, name: narrow_L64, set: {grid.L: 64, safety: certified}}
-  - {file: scenes/narrow.yaml, name: narrow_L128, set: {grid.L: 128, safety: certified}}
   - {file: scenes/two_rod.yaml, name: two_rod_L64, set: {grid.L: 64, safety: certified}}
   - {file: scenes/two_rod.yaml, name: two_rod_L128, set: {grid.L: 128, safety: certified}}
+  - {file: scenes/narrow.yaml, name: narrow_L128, set: {grid.L: 128, safety: certified}}
 sweep:
   drives.amax: [0.1, 0.5, 2.0]
 seeders:
