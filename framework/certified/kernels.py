@@ -66,7 +66,7 @@ def _sqrt(a, b):
     return (_dn(math.sqrt(a)) if a > 0.0 else 0.0), _up(math.sqrt(max(b, 0.0)))
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def box_clearance(x0, x1, y0, y1, A, ex0, ex1, ey0, ey1, D, pad, cap, scan):
     """A lower bound on the distance from the box [x0, x1] x [y0, y1] to the forbidden pixels.
 
@@ -212,7 +212,7 @@ def _reach(a, b):
     return _up(_up(max(mid - a, b - mid)) * _up(2.0 * b))
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def box_3rpr(lo, hi, theta, r, jmin, aspect, cmin, cmax, on, A, ex, D, pad, R, scan):
     """The certified test of one box of lengths for the symmetric planar 3-RPR.
 
@@ -228,11 +228,6 @@ def box_3rpr(lo, hi, theta, r, jmin, aspect, cmin, cmax, on, A, ex, D, pad, R, s
     S0, S1, qx0, qx1, qy0, qy1, d0, d1, rho0, rho1 = _fk_box(lo[0], lo[1], lo[2], hi[0], hi[1], hi[2])
     if d1 < 0.0:
         return False, 0, -np.inf, -np.inf
-    # half-width times max |ds_i/dl_i| = 2 l_i: the reach of the mean-value form in s_i
-    ce = (_reach(lo[0], hi[0]), _reach(lo[1], hi[1]), _reach(lo[2], hi[2]))
-    mS0, mS1, mqx0, mqx1, mqy0, mqy1, md0, md1, mr0, mr1 = _fk_box(
-        0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), 0.5 * (lo[2] + hi[2]),
-        0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), 0.5 * (lo[2] + hi[2]))
     K2 = 2.0 * 12.0 * SQRT3 * theta * r
     th2r2 = theta * theta + r * r
     tr2 = 2.0 * theta * r
@@ -241,21 +236,44 @@ def box_3rpr(lo, hi, theta, r, jmin, aspect, cmin, cmax, on, A, ex, D, pad, R, s
     in_mask = 0
     aj_lo = np.inf
     cl_lo = np.inf
-    # d rho / ds_i over the box, for the mean-value forms (where disc > 0 throughout)
+    # the centre's values, half-width reaches and d rho / ds_i over the box (for the
+    # mean-value forms, where disc > 0 throughout) are computed on first use: a root whose
+    # labels plain interval arithmetic already puts out needs none of them (the mean-value
+    # form only narrows cos phi, so it would put them out too)
+    ready = False
+    smooth = False
+    ce = (0.0, 0.0, 0.0)
+    mS0, mS1, mqx0, mqx1, mqy0, mqy1, md0, md1, mr0, mr1 = (0.0,) * 10
     gr = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    if d0 > 0.0 and md0 > 0.0:
-        ir0, ir1 = _dn(1.0 / _up(12.0 * rho1)), _up(1.0 / _dn(12.0 * rho0))
-        a0, a1 = _drho(0, lo, hi, ir0, ir1)
-        b0, b1 = _drho(1, lo, hi, ir0, ir1)
-        e0, e1 = _drho(2, lo, hi, ir0, ir1)
-        gr = (a0, a1, b0, b1, e0, e1)
     for k in range(2):
         m0, m1 = _m2(S0, S1, rho0, rho1, k)
         if m1 < lo_m2 or m0 > hi_m2:
             continue  # no real phi anywhere in the box: both labels absent
         c0 = _dn(_dn(th2r2 - m1) / tr2)
         c1 = _up(_up(th2r2 - m0) / tr2)
-        smooth = d0 > 0.0 and md0 > 0.0
+        live = False
+        for j in range(2):
+            sgn = 1 if k == j else -1
+            if sgn * aspect < 0 or on[j] == 0:
+                continue
+            if not (c1 < cmin[j] - EDGE or c0 > cmax[j] + EDGE or c0 > 1.0 or c1 < -1.0):
+                live = True
+        if not live:
+            continue
+        if not ready and d0 > 0.0:
+            ready = True
+            # half-width times max |ds_i/dl_i| = 2 l_i: the reach of the mean-value form in s_i
+            ce = (_reach(lo[0], hi[0]), _reach(lo[1], hi[1]), _reach(lo[2], hi[2]))
+            mS0, mS1, mqx0, mqx1, mqy0, mqy1, md0, md1, mr0, mr1 = _fk_box(
+                0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), 0.5 * (lo[2] + hi[2]),
+                0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), 0.5 * (lo[2] + hi[2]))
+            smooth = md0 > 0.0
+            if smooth:
+                ir0, ir1 = _dn(1.0 / _up(12.0 * rho1)), _up(1.0 / _dn(12.0 * rho0))
+                a0, a1 = _drho(0, lo, hi, ir0, ir1)
+                b0, b1 = _drho(1, lo, hi, ir0, ir1)
+                e0, e1 = _drho(2, lo, hi, ir0, ir1)
+                gr = (a0, a1, b0, b1, e0, e1)
         if smooth:
             # mean-value form of cos phi = (theta^2 + r^2 - |m|^2) / (2 theta r)
             mm0, mm1 = _m2(mS0, mS1, mr0, mr1, k)
@@ -313,7 +331,7 @@ def _sin_of(c0, c1, j):
     return (s0, s1) if j == 0 else (-s1, -s0)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _label_safe(k, j, lo, hi, ce, theta, r, jmin, S0, S1, qx0, qx1, qy0, qy1, rho0, rho1, gr, c0, c1,
                 m0, m1, mS0, mS1, mqx0, mqx1, mqy0, mqy1, mr0, mr1, K2, A, ex, D, pad, R, scan):
     """Label (k, j), a pose of the robot throughout the box: aspect*J >= jmin and clearance.
@@ -411,7 +429,7 @@ def _pose_reach(k, j, ce, gr, theta, r, qx0, qx1, qy0, qy1, c0, c1, sn0, sn1, ia
     return ax, ay
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def box_two_rod(lo, hi, d, jmin, aspect, A, ex, D, pad, R, scan):
     """The certified test of one box of lengths for the two-rod point.
 
@@ -452,7 +470,7 @@ KIND_3RPR = 0
 KIND_TWO_ROD = 1
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def test_box(kind, lo, hi, fp, cmin, cmax, on, A, ex, D, pad, R, scan):
     """Dispatch to the mechanism's box test; ``fp`` holds its parameters."""
     if kind == KIND_3RPR:
@@ -460,7 +478,7 @@ def test_box(kind, lo, hi, fp, cmin, cmax, on, A, ex, D, pad, R, scan):
     return box_two_rod(lo, hi, fp[0], fp[2], fp[3], A, ex, D, pad, R, scan)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def voxel_ok(kind, lo, hi, depth, fp, cmin, cmax, on, A, ex, D, pad, R, st_lo, st_hi, st_lv, blo, bhi):
     """Every piece of the box, bisected up to ``depth`` times, passes (same labels in all).
 
@@ -468,15 +486,17 @@ def voxel_ok(kind, lo, hi, depth, fp, cmin, cmax, on, A, ex, D, pad, R, st_lo, s
     """
     m = lo.shape[0]
     nchild = 1 << m
-    st_lo[0] = lo
-    st_hi[0] = hi
+    for d in range(m):  # element loops: slice copies would need numba's runtime
+        st_lo[0, d] = lo[d]
+        st_hi[0, d] = hi[d]
     st_lv[0] = 0
     top = 1
     mask = -1
     while top > 0:
         top -= 1
-        blo[:] = st_lo[top]
-        bhi[:] = st_hi[top]
+        for d in range(m):
+            blo[d] = st_lo[top, d]
+            bhi[d] = st_hi[top, d]
         lv = st_lv[top]
         ok, in_mask, _, _ = test_box(kind, blo, bhi, fp, cmin, cmax, on, A, ex, D, pad, R, True)
         if ok:
@@ -508,7 +528,7 @@ def _tile_box(idx0, size, n, lmin, lmax, L, lo, hi):
         hi[d] = min(lmin + b / L * (lmax - lmin) + 0.5 * h, lmax)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _tile_cells(free, out, idx0, size, n, mark):
     """Count the grid-allowed cells of a tile (m = 2 or 3); with ``mark``, certify them."""
     m = idx0.shape[0]
@@ -530,7 +550,7 @@ def _tile_cells(free, out, idx0, size, n, mark):
     return cnt
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _tile_origin(ti, nt, tile, out):
     rem = ti
     for d in range(out.shape[0] - 1, -1, -1):
@@ -538,7 +558,7 @@ def _tile_origin(ti, nt, tile, out):
         rem //= nt
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _certify_tile(ti, free, out, n, nt, m, L, lmin, lmax, kind, fp, cmin, cmax, on, A, ex, D, pad, R,
                   tile, depth, st, sz, lo, hi, idx0, st_lo, st_hi, st_lv, blo, bhi):
     """One tile, split down to cells (and their voxels' pieces); returns the tests made."""
@@ -549,7 +569,8 @@ def _certify_tile(ti, free, out, n, nt, m, L, lmin, lmax, kind, fp, cmin, cmax, 
     tests = 0
     while top > 0:
         top -= 1
-        idx0[:] = st[top]
+        for d in range(m):
+            idx0[d] = st[top, d]
         size = sz[top]
         if _tile_cells(free, out, idx0, size, n, False) == 0:
             continue
