@@ -85,7 +85,7 @@ def box_clearance(x0, x1, y0, y1, A, ex0, ex1, ey0, ey1, D, pad, cap, scan):
     # outside the extent widened by cap: nothing within cap
     gx = max(ex0 - x1, x0 - ex1, 0.0)
     gy = max(ey0 - y1, y0 - ey1, 0.0)
-    if math.hypot(gx, gy) * (1.0 - 1e-12) > cap:
+    if (gx > 0.0 or gy > 0.0) and math.hypot(gx, gy) * (1.0 - 1e-12) > cap:
         return cap
     xc = 0.5 * (x0 + x1)
     yc = 0.5 * (y0 + y1)
@@ -186,11 +186,13 @@ def _m2(S0, S1, rho0, rho1, k):
 
 
 @njit(cache=True, inline="always")
-def _drho(i, lo, hi, ir0, ir1):
-    """d sqrt(disc) / ds_i over the box (rho > 0): (S - 2 s_i) / (12 rho); ir = 1 / (12 rho)."""
+def _drho(i, s00, s01, s10, s11, s20, s21, ir0, ir1):
+    """d sqrt(disc) / ds_i over the box (rho > 0): (S - 2 s_i) / (12 rho); ir = 1 / (12 rho);
+    ``s_j`` in ``[s_j0, s_j1]`` (the squares of the box's lengths)."""
     g0, g1 = 0.0, 0.0
     for j in range(3):
-        s0, s1 = _sqr(lo[j], hi[j])
+        s0 = s00 if j == 0 else (s10 if j == 1 else s20)
+        s1 = s01 if j == 0 else (s11 if j == 1 else s21)
         if j == i:
             g0, g1 = _sub(g0, g1, s0, s1)
         else:
@@ -270,9 +272,12 @@ def box_3rpr(lo, hi, theta, r, jmin, aspect, cmin, cmax, on, A, ex, D, pad, R, s
             smooth = md0 > 0.0
             if smooth:
                 ir0, ir1 = _dn(1.0 / _up(12.0 * rho1)), _up(1.0 / _dn(12.0 * rho0))
-                a0, a1 = _drho(0, lo, hi, ir0, ir1)
-                b0, b1 = _drho(1, lo, hi, ir0, ir1)
-                e0, e1 = _drho(2, lo, hi, ir0, ir1)
+                s00, s01 = _sqr(lo[0], hi[0])
+                s10, s11 = _sqr(lo[1], hi[1])
+                s20, s21 = _sqr(lo[2], hi[2])
+                a0, a1 = _drho(0, s00, s01, s10, s11, s20, s21, ir0, ir1)
+                b0, b1 = _drho(1, s00, s01, s10, s11, s20, s21, ir0, ir1)
+                e0, e1 = _drho(2, s00, s01, s10, s11, s20, s21, ir0, ir1)
                 gr = (a0, a1, b0, b1, e0, e1)
         if smooth:
             # mean-value form of cos phi = (theta^2 + r^2 - |m|^2) / (2 theta r)
