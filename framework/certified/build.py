@@ -82,12 +82,24 @@ def fine_distance(workpiece: Workpiece, R: float, F: int = FINE) -> tuple[np.nda
     return _FINE_CACHE[key]
 
 
+#: no workpiece: empty forbidden-pixel tables (``forbidden_tables`` of a 2 x 2 free A)
+NO_PIXELS = np.stack([np.full((2, 2), -1), np.full((2, 2), 2)]).astype(np.int64)
+_TABLES: dict = {}
+
+
 def workpiece_args(workpiece: Workpiece | None, clearance: float):
-    """``(A, extent, D, pad, R)``: A, its extent and the fine distance lattice (R = 0: none)."""
+    """``(A, extent, D, pad, R)``: A's forbidden pixels as index tables
+    (``framework.certified.kernels.forbidden_tables``), its extent and the fine distance
+    lattice (R = 0: none)."""
     if workpiece is None or clearance <= 0 or not workpiece.A.any():
-        return (np.zeros((2, 2), dtype=np.bool_), np.array([0.0, 1.0, 0.0, 1.0]), np.zeros((1, 1)), 0, 0.0)
+        return (NO_PIXELS, np.array([0.0, 1.0, 0.0, 1.0]), np.zeros((1, 1)), 0, 0.0)
+    from framework.certified.kernels import forbidden_tables
+
     D, pad = fine_distance(workpiece, clearance)
-    return workpiece.A, np.array(workpiece.extent, dtype=float), D, int(pad), float(clearance)
+    key = workpiece.digest()
+    if key not in _TABLES:
+        _TABLES[key] = forbidden_tables(workpiece.A)
+    return _TABLES[key], np.array(workpiece.extent, dtype=float), D, int(pad), float(clearance)
 
 
 def certified_free(
@@ -147,7 +159,7 @@ def warm_up() -> float:
     for kind, fp in ((0, np.array([1.0, 0.4, 0.5, 1.0])), (1, np.array([1.0, 0.0, 0.05, 1.0]))):
         m = 3 if kind == 0 else 2
         args = (fp, np.array([0.0, 1.0]), np.array([2.0, 1.0]), np.array([1, 1], dtype=np.int64),
-                np.zeros((2, 2), dtype=np.bool_), np.array([0.0, 1.0, 0.0, 1.0]), np.zeros((1, 1)), 0, 0.0)
+                NO_PIXELS, np.array([0.0, 1.0, 0.0, 1.0]), np.zeros((1, 1)), 0, 0.0)
         certify_grid(np.ones(3**m, dtype=np.uint8), m, 2, 0.3, 1.3, kind, *args, TILE, 1)
         pts = np.full((2, m), 0.8)
         path_pieces(kind, pts, 0.3, 1.3, 0.1, 1, *args)

@@ -66,6 +66,18 @@ def _sqrt(a, b):
     return (_dn(math.sqrt(a)) if a > 0.0 else 0.0), _up(math.sqrt(max(b, 0.0)))
 
 
+def forbidden_tables(A: np.ndarray) -> np.ndarray:
+    """The index tables of ``box_clearance`` for a boolean pixel array ``A`` (M+1, N+1):
+    ``[0, m, n]`` the last forbidden column of row m at or before n (-1 if none), ``[1, m, n]``
+    the first at or after n (N + 1 if none)."""
+    A = np.asarray(A, dtype=bool)
+    rows, cols = A.shape
+    idx = np.broadcast_to(np.arange(cols), A.shape)
+    prv = np.maximum.accumulate(np.where(A, idx, -1), axis=1)
+    nxt = np.minimum.accumulate(np.where(A, idx, cols)[:, ::-1], axis=1)[:, ::-1]
+    return np.ascontiguousarray(np.stack([prv, nxt]).astype(np.int64))
+
+
 @njit(cache=True, _nrt=False)
 def box_clearance(x0, x1, y0, y1, A, ex0, ex1, ey0, ey1, D, pad, cap, scan):
     """A lower bound on the distance from the box [x0, x1] x [y0, y1] to the forbidden pixels.
@@ -76,9 +88,12 @@ def box_clearance(x0, x1, y0, y1, A, ex0, ex1, ey0, ey1, D, pad, cap, scan):
     (``framework.certified.build.fine_distance``), at the lattice point nearest the box
     centre, less its distance to the centre and the box's half diagonal; then, if that does
     not clear ``cap``, the exact box-to-pixel distance over the window within ``cap``.
+    ``A`` holds the forbidden pixels as two index tables (``forbidden_tables``): ``A[0, m, n]``
+    the last forbidden pixel of row m at or before n (-1: none), ``A[1, m, n]`` the first at
+    or after n (N + 1: none).
     """
-    M = A.shape[0] - 1
-    N = A.shape[1] - 1
+    M = A.shape[1] - 1
+    N = A.shape[2] - 1
     dxp = (ex1 - ex0) / M
     dyp = (ey1 - ey0) / N
     F = (D.shape[0] - 1 - 2 * pad) // M
@@ -107,20 +122,49 @@ def box_clearance(x0, x1, y0, y1, A, ex0, ex1, ey0, ey1, D, pad, cap, scan):
     nhi = min(int(math.ceil((y1 + cap - ey0) / dyp)) + 1, N)
     best2 = cap * cap
     found = False
+    ncf = (yc - ey0) / dyp
     for m in range(mlo, mhi + 1):
         px = ex0 + m * dxp
         ex = max(x0 - px, px - x1, 0.0)
         ex2 = ex * ex
         if ex2 >= best2:
             continue
-        for n in range(nlo, nhi + 1):
-            if A[m, n]:
-                py = ey0 + n * dyp
-                ey = max(y0 - py, py - y1, 0.0)
-                d2 = ex2 + ey * ey
-                if d2 < best2:
-                    best2 = d2
-                    found = True
+        # along the row the distance in y, max(y0 - py, py - y1, 0), falls and then rises
+        # with n (py grows with n), so its least value over the row's forbidden pixels is
+        # found by walking from the box centre's column to the forbidden pixels on either
+        # side, each walk stopping where the distance rises (or is 0): the same minimum as
+        # visiting every pixel of the window, in a few steps
+        nc = min(max(int(math.floor(ncf)), nlo), nhi)
+        n = A[0, m, nc]
+        last = np.inf
+        while n >= nlo:
+            py = ey0 + n * dyp
+            ey = max(y0 - py, py - y1, 0.0)
+            if ey > last:
+                break
+            last = ey
+            d2 = ex2 + ey * ey
+            if d2 < best2:
+                best2 = d2
+                found = True
+            if ey == 0.0 or n == 0:
+                break
+            n = A[0, m, n - 1]
+        n = A[1, m, nc + 1] if nc < N else N + 1
+        last = np.inf
+        while n <= nhi:
+            py = ey0 + n * dyp
+            ey = max(y0 - py, py - y1, 0.0)
+            if ey > last:
+                break
+            last = ey
+            d2 = ex2 + ey * ey
+            if d2 < best2:
+                best2 = d2
+                found = True
+            if ey == 0.0 or n == N:
+                break
+            n = A[1, m, n + 1]
     # a handful of correctly rounded operations on coordinates of at most ``big``: the pixel
     # point (eq. 11, here as ex0 + m dxp) and the distance are each off by a few ulps of it
     big = max(abs(ex0), abs(ex1), abs(ey0), abs(ey1), abs(x0), abs(x1), abs(y0), abs(y1))
