@@ -92,14 +92,15 @@ def workpiece_args(workpiece: Workpiece | None, clearance: float):
     (``framework.certified.kernels.forbidden_tables``), its extent and the fine distance
     lattice (R = 0: none)."""
     if workpiece is None or clearance <= 0 or not workpiece.A.any():
-        return (NO_PIXELS, np.array([0.0, 1.0, 0.0, 1.0]), np.zeros((1, 1)), 0, 0.0)
-    from framework.certified.kernels import forbidden_tables
+        return (NO_PIXELS, np.array([0.0, 1.0, 0.0, 1.0, 1.0, 1.0, 1.0, 1.0]), np.zeros((1, 1)), 0, 0.0)
+    from framework.certified.kernels import extent_args, forbidden_tables
 
     D, pad = fine_distance(workpiece, clearance)
     key = workpiece.digest()
     if key not in _TABLES:
         _TABLES[key] = forbidden_tables(workpiece.A)
-    return _TABLES[key], np.array(workpiece.extent, dtype=float), D, int(pad), float(clearance)
+    ext = extent_args(workpiece.extent, workpiece.A.shape, D.shape[0], int(pad))
+    return _TABLES[key], ext, D, int(pad), float(clearance)
 
 
 def certified_free(
@@ -159,7 +160,7 @@ def warm_up() -> float:
     for kind, fp in ((0, np.array([1.0, 0.4, 0.5, 1.0])), (1, np.array([1.0, 0.0, 0.05, 1.0]))):
         m = 3 if kind == 0 else 2
         args = (fp, np.array([0.0, 1.0]), np.array([2.0, 1.0]), np.array([1, 1], dtype=np.int64),
-                NO_PIXELS, np.array([0.0, 1.0, 0.0, 1.0]), np.zeros((1, 1)), 0, 0.0)
+                NO_PIXELS, np.array([0.0, 1.0, 0.0, 1.0, 1.0, 1.0, 1.0, 1.0]), np.zeros((1, 1)), 0, 0.0)
         certify_grid(np.ones(3**m, dtype=np.uint8), m, 2, 0.3, 1.3, kind, *args, TILE, 1)
         pts = np.full((2, m), 0.8)
         path_pieces(kind, pts, 0.3, 1.3, 0.1, 1, *args)

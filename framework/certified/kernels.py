@@ -66,6 +66,16 @@ def _sqrt(a, b):
     return (_dn(math.sqrt(a)) if a > 0.0 else 0.0), _up(math.sqrt(max(b, 0.0)))
 
 
+def extent_args(extent, A_shape, D_rows: int, pad: int) -> np.ndarray:
+    """``[x0, x1, y0, y1, dxp, dyp, dxf, dyf]`` for ``box_clearance``: the extent, the pixel
+    spacing and that of the lattice ``F`` times finer (``F`` from the rows of ``D``)."""
+    ex0, ex1, ey0, ey1 = (float(v) for v in extent)
+    M, N = A_shape[0] - 1, A_shape[1] - 1
+    dxp, dyp = (ex1 - ex0) / M, (ey1 - ey0) / N
+    F = (D_rows - 1 - 2 * pad) // M
+    return np.array([ex0, ex1, ey0, ey1, dxp, dyp, dxp / F, dyp / F])
+
+
 def forbidden_tables(A: np.ndarray) -> np.ndarray:
     """The index tables of ``box_clearance`` for a boolean pixel array ``A`` (M+1, N+1):
     ``[0, m, n]`` the last forbidden column of row m at or before n (-1 if none), ``[1, m, n]``
@@ -79,7 +89,7 @@ def forbidden_tables(A: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True, _nrt=False)
-def box_clearance(x0, x1, y0, y1, A, ex0, ex1, ey0, ey1, D, pad, cap, scan):
+def box_clearance(x0, x1, y0, y1, A, ex, D, pad, cap, scan):
     """A lower bound on the distance from the box [x0, x1] x [y0, y1] to the forbidden pixels.
 
     Exact (up to rounding, taken off) when it is below ``cap`` and ``scan`` is set; always
@@ -90,13 +100,13 @@ def box_clearance(x0, x1, y0, y1, A, ex0, ex1, ey0, ey1, D, pad, cap, scan):
     not clear ``cap``, the exact box-to-pixel distance over the window within ``cap``.
     ``A`` holds the forbidden pixels as two index tables (``forbidden_tables``): ``A[0, m, n]``
     the last forbidden pixel of row m at or before n (-1: none), ``A[1, m, n]`` the first at
-    or after n (N + 1: none).
+    or after n (N + 1: none). ``ex`` is the extent and the spacings, ``extent_args``.
     """
     M = A.shape[1] - 1
     N = A.shape[2] - 1
-    dxp = (ex1 - ex0) / M
-    dyp = (ey1 - ey0) / N
-    F = (D.shape[0] - 1 - 2 * pad) // M
+    ex0, ex1, ey0, ey1 = ex[0], ex[1], ex[2], ex[3]
+    # the pixel and lattice spacings, computed once per workpiece (``extent_args``)
+    dxp, dyp, dxf, dyf = ex[4], ex[5], ex[6], ex[7]
     # outside the extent widened by cap: nothing within cap
     gx = max(ex0 - x1, x0 - ex1, 0.0)
     gy = max(ey0 - y1, y0 - ey1, 0.0)
@@ -105,8 +115,6 @@ def box_clearance(x0, x1, y0, y1, A, ex0, ex1, ey0, ey1, D, pad, cap, scan):
     xc = 0.5 * (x0 + x1)
     yc = 0.5 * (y0 + y1)
     half = 0.5 * math.hypot(x1 - x0, y1 - y0) * (1.0 + 1e-12)
-    dxf = dxp / F
-    dyf = dyp / F
     iu = int(math.floor((xc - ex0) / dxf + 0.5)) + pad
     iv = int(math.floor((yc - ey0) / dyf + 0.5)) + pad
     lb = -1.0
@@ -397,7 +405,7 @@ def _label_safe(k, j, lo, hi, ce, theta, r, jmin, S0, S1, qx0, qx1, qy0, qy1, rh
     a = _dn(K2 * _dn(rho0 * as0))
     cl = np.inf
     if R > 0.0:
-        cl = box_clearance(x0, x1, y0, y1, A, ex[0], ex[1], ex[2], ex[3], D, pad, R, False)
+        cl = box_clearance(x0, x1, y0, y1, A, ex, D, pad, R, False)
     need_a = a < jmin
     need_p = R > 0.0 and cl < R
     if not need_a and not need_p:
@@ -431,7 +439,7 @@ def _label_safe(k, j, lo, hi, ce, theta, r, jmin, S0, S1, qx0, qx1, qy0, qy1, rh
                          m0, m1, x0, x1, y0, y1)
     x0, x1 = max(x0, _dn(mx0 - ax)), min(x1, _up(mx1 + ax))
     y0, y1 = max(y0, _dn(my0 - ay)), min(y1, _up(my1 + ay))
-    cl = box_clearance(x0, x1, y0, y1, A, ex[0], ex[1], ex[2], ex[3], D, pad, R, scan)
+    cl = box_clearance(x0, x1, y0, y1, A, ex, D, pad, R, scan)
     return cl >= R, a, cl
 
 
@@ -509,7 +517,7 @@ def box_two_rod(lo, hi, d, jmin, aspect, A, ex, D, pad, R, scan):
         y0, y1 = -y1, -y0
     cl = np.inf
     if R > 0.0:
-        cl = box_clearance(x0, x1, y0, y1, A, ex[0], ex[1], ex[2], ex[3], D, pad, R, scan)
+        cl = box_clearance(x0, x1, y0, y1, A, ex, D, pad, R, scan)
         if cl < R:
             return False, 0, a, cl
     return True, 1 if aspect > 0 else 2, a, cl
