@@ -88,7 +88,7 @@ def forbidden_tables(A: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(np.stack([prv, nxt]).astype(np.int64))
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def box_clearance(x0, x1, y0, y1, A, ex, D, pad, cap, scan):
     """A lower bound on the distance from the box [x0, x1] x [y0, y1] to the forbidden pixels.
 
@@ -535,7 +535,7 @@ def test_box(kind, lo, hi, fp, cmin, cmax, on, A, ex, D, pad, R, scan):
     return box_two_rod(lo, hi, fp[0], fp[2], fp[3], A, ex, D, pad, R, scan)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def voxel_ok(kind, lo, hi, depth, fp, cmin, cmax, on, A, ex, D, pad, R, st_lo, st_hi, st_lv, blo, bhi):
     """Every piece of the box, bisected up to ``depth`` times, passes (same labels in all).
 
@@ -585,7 +585,7 @@ def _tile_box(idx0, size, n, lmin, lmax, L, lo, hi):
         hi[d] = min(lmin + b / L * (lmax - lmin) + 0.5 * h, lmax)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def _tile_cells(free, out, idx0, size, n, mark):
     """Count the grid-allowed cells of a tile (m = 2 or 3); with ``mark``, certify them."""
     m = idx0.shape[0]
