@@ -66,8 +66,30 @@ def _sqrt(a, b):
     return (_dn(math.sqrt(a)) if a > 0.0 else 0.0), _up(math.sqrt(max(b, 0.0)))
 
 
-@njit(cache=True)
-def box_clearance(x0, x1, y0, y1, A, ex0, ex1, ey0, ey1, D, pad, cap, scan):
+def extent_args(extent, A_shape, D_rows: int, pad: int) -> np.ndarray:
+    """``[x0, x1, y0, y1, dxp, dyp, dxf, dyf]`` for ``box_clearance``: the extent, the pixel
+    spacing and that of the lattice ``F`` times finer (``F`` from the rows of ``D``)."""
+    ex0, ex1, ey0, ey1 = (float(v) for v in extent)
+    M, N = A_shape[0] - 1, A_shape[1] - 1
+    dxp, dyp = (ex1 - ex0) / M, (ey1 - ey0) / N
+    F = (D_rows - 1 - 2 * pad) // M
+    return np.array([ex0, ex1, ey0, ey1, dxp, dyp, dxp / F, dyp / F])
+
+
+def forbidden_tables(A: np.ndarray) -> np.ndarray:
+    """The index tables of ``box_clearance`` for a boolean pixel array ``A`` (M+1, N+1):
+    ``[0, m, n]`` the last forbidden column of row m at or before n (-1 if none), ``[1, m, n]``
+    the first at or after n (N + 1 if none)."""
+    A = np.asarray(A, dtype=bool)
+    rows, cols = A.shape
+    idx = np.broadcast_to(np.arange(cols), A.shape)
+    prv = np.maximum.accumulate(np.where(A, idx, -1), axis=1)
+    nxt = np.minimum.accumulate(np.where(A, idx, cols)[:, ::-1], axis=1)[:, ::-1]
+    return np.ascontiguousarray(np.stack([prv, nxt]).astype(np.int64))
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def box_clearance(x0, x1, y0, y1, A, ex, D, pad, cap, scan):
     """A lower bound on the distance from the box [x0, x1] x [y0, y1] to the forbidden pixels.
 
     Exact (up to rounding, taken off) when it is below ``cap`` and ``scan`` is set; always
@@ -76,22 +98,23 @@ def box_clearance(x0, x1, y0, y1, A, ex0, ex1, ey0, ey1, D, pad, cap, scan):
     (``framework.certified.build.fine_distance``), at the lattice point nearest the box
     centre, less its distance to the centre and the box's half diagonal; then, if that does
     not clear ``cap``, the exact box-to-pixel distance over the window within ``cap``.
+    ``A`` holds the forbidden pixels as two index tables (``forbidden_tables``): ``A[0, m, n]``
+    the last forbidden pixel of row m at or before n (-1: none), ``A[1, m, n]`` the first at
+    or after n (N + 1: none). ``ex`` is the extent and the spacings, ``extent_args``.
     """
-    M = A.shape[0] - 1
-    N = A.shape[1] - 1
-    dxp = (ex1 - ex0) / M
-    dyp = (ey1 - ey0) / N
-    F = (D.shape[0] - 1 - 2 * pad) // M
+    M = A.shape[1] - 1
+    N = A.shape[2] - 1
+    ex0, ex1, ey0, ey1 = ex[0], ex[1], ex[2], ex[3]
+    # the pixel and lattice spacings, computed once per workpiece (``extent_args``)
+    dxp, dyp, dxf, dyf = ex[4], ex[5], ex[6], ex[7]
     # outside the extent widened by cap: nothing within cap
     gx = max(ex0 - x1, x0 - ex1, 0.0)
     gy = max(ey0 - y1, y0 - ey1, 0.0)
-    if math.hypot(gx, gy) * (1.0 - 1e-12) > cap:
+    if (gx > 0.0 or gy > 0.0) and math.hypot(gx, gy) * (1.0 - 1e-12) > cap:
         return cap
     xc = 0.5 * (x0 + x1)
     yc = 0.5 * (y0 + y1)
     half = 0.5 * math.hypot(x1 - x0, y1 - y0) * (1.0 + 1e-12)
-    dxf = dxp / F
-    dyf = dyp / F
     iu = int(math.floor((xc - ex0) / dxf + 0.5)) + pad
     iv = int(math.floor((yc - ey0) / dyf + 0.5)) + pad
     lb = -1.0
@@ -107,20 +130,49 @@ def box_clearance(x0, x1, y0, y1, A, ex0, ex1, ey0, ey1, D, pad, cap, scan):
     nhi = min(int(math.ceil((y1 + cap - ey0) / dyp)) + 1, N)
     best2 = cap * cap
     found = False
+    ncf = (yc - ey0) / dyp
     for m in range(mlo, mhi + 1):
         px = ex0 + m * dxp
         ex = max(x0 - px, px - x1, 0.0)
         ex2 = ex * ex
         if ex2 >= best2:
             continue
-        for n in range(nlo, nhi + 1):
-            if A[m, n]:
-                py = ey0 + n * dyp
-                ey = max(y0 - py, py - y1, 0.0)
-                d2 = ex2 + ey * ey
-                if d2 < best2:
-                    best2 = d2
-                    found = True
+        # along the row the distance in y, max(y0 - py, py - y1, 0), falls and then rises
+        # with n (py grows with n), so its least value over the row's forbidden pixels is
+        # found by walking from the box centre's column to the forbidden pixels on either
+        # side, each walk stopping where the distance rises (or is 0): the same minimum as
+        # visiting every pixel of the window, in a few steps
+        nc = min(max(int(math.floor(ncf)), nlo), nhi)
+        n = A[0, m, nc]
+        last = np.inf
+        while n >= nlo:
+            py = ey0 + n * dyp
+            ey = max(y0 - py, py - y1, 0.0)
+            if ey > last:
+                break
+            last = ey
+            d2 = ex2 + ey * ey
+            if d2 < best2:
+                best2 = d2
+                found = True
+            if ey == 0.0 or n == 0:
+                break
+            n = A[0, m, n - 1]
+        n = A[1, m, nc + 1] if nc < N else N + 1
+        last = np.inf
+        while n <= nhi:
+            py = ey0 + n * dyp
+            ey = max(y0 - py, py - y1, 0.0)
+            if ey > last:
+                break
+            last = ey
+            d2 = ex2 + ey * ey
+            if d2 < best2:
+                best2 = d2
+                found = True
+            if ey == 0.0 or n == N:
+                break
+            n = A[1, m, n + 1]
     # a handful of correctly rounded operations on coordinates of at most ``big``: the pixel
     # point (eq. 11, here as ex0 + m dxp) and the distance are each off by a few ulps of it
     big = max(abs(ex0), abs(ex1), abs(ey0), abs(ey1), abs(x0), abs(x1), abs(y0), abs(y1))
@@ -186,11 +238,13 @@ def _m2(S0, S1, rho0, rho1, k):
 
 
 @njit(cache=True, inline="always")
-def _drho(i, lo, hi, ir0, ir1):
-    """d sqrt(disc) / ds_i over the box (rho > 0): (S - 2 s_i) / (12 rho); ir = 1 / (12 rho)."""
+def _drho(i, s00, s01, s10, s11, s20, s21, ir0, ir1):
+    """d sqrt(disc) / ds_i over the box (rho > 0): (S - 2 s_i) / (12 rho); ir = 1 / (12 rho);
+    ``s_j`` in ``[s_j0, s_j1]`` (the squares of the box's lengths)."""
     g0, g1 = 0.0, 0.0
     for j in range(3):
-        s0, s1 = _sqr(lo[j], hi[j])
+        s0 = s00 if j == 0 else (s10 if j == 1 else s20)
+        s1 = s01 if j == 0 else (s11 if j == 1 else s21)
         if j == i:
             g0, g1 = _sub(g0, g1, s0, s1)
         else:
@@ -212,7 +266,7 @@ def _reach(a, b):
     return _up(_up(max(mid - a, b - mid)) * _up(2.0 * b))
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def box_3rpr(lo, hi, theta, r, jmin, aspect, cmin, cmax, on, A, ex, D, pad, R, scan):
     """The certified test of one box of lengths for the symmetric planar 3-RPR.
 
@@ -228,11 +282,6 @@ def box_3rpr(lo, hi, theta, r, jmin, aspect, cmin, cmax, on, A, ex, D, pad, R, s
     S0, S1, qx0, qx1, qy0, qy1, d0, d1, rho0, rho1 = _fk_box(lo[0], lo[1], lo[2], hi[0], hi[1], hi[2])
     if d1 < 0.0:
         return False, 0, -np.inf, -np.inf
-    # half-width times max |ds_i/dl_i| = 2 l_i: the reach of the mean-value form in s_i
-    ce = (_reach(lo[0], hi[0]), _reach(lo[1], hi[1]), _reach(lo[2], hi[2]))
-    mS0, mS1, mqx0, mqx1, mqy0, mqy1, md0, md1, mr0, mr1 = _fk_box(
-        0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), 0.5 * (lo[2] + hi[2]),
-        0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), 0.5 * (lo[2] + hi[2]))
     K2 = 2.0 * 12.0 * SQRT3 * theta * r
     th2r2 = theta * theta + r * r
     tr2 = 2.0 * theta * r
@@ -241,21 +290,47 @@ def box_3rpr(lo, hi, theta, r, jmin, aspect, cmin, cmax, on, A, ex, D, pad, R, s
     in_mask = 0
     aj_lo = np.inf
     cl_lo = np.inf
-    # d rho / ds_i over the box, for the mean-value forms (where disc > 0 throughout)
+    # the centre's values, half-width reaches and d rho / ds_i over the box (for the
+    # mean-value forms, where disc > 0 throughout) are computed on first use: a root whose
+    # labels plain interval arithmetic already puts out needs none of them (the mean-value
+    # form only narrows cos phi, so it would put them out too)
+    ready = False
+    smooth = False
+    ce = (0.0, 0.0, 0.0)
+    mS0, mS1, mqx0, mqx1, mqy0, mqy1, md0, md1, mr0, mr1 = (0.0,) * 10
     gr = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    if d0 > 0.0 and md0 > 0.0:
-        ir0, ir1 = _dn(1.0 / _up(12.0 * rho1)), _up(1.0 / _dn(12.0 * rho0))
-        a0, a1 = _drho(0, lo, hi, ir0, ir1)
-        b0, b1 = _drho(1, lo, hi, ir0, ir1)
-        e0, e1 = _drho(2, lo, hi, ir0, ir1)
-        gr = (a0, a1, b0, b1, e0, e1)
     for k in range(2):
         m0, m1 = _m2(S0, S1, rho0, rho1, k)
         if m1 < lo_m2 or m0 > hi_m2:
             continue  # no real phi anywhere in the box: both labels absent
         c0 = _dn(_dn(th2r2 - m1) / tr2)
         c1 = _up(_up(th2r2 - m0) / tr2)
-        smooth = d0 > 0.0 and md0 > 0.0
+        live = False
+        for j in range(2):
+            sgn = 1 if k == j else -1
+            if sgn * aspect < 0 or on[j] == 0:
+                continue
+            if not (c1 < cmin[j] - EDGE or c0 > cmax[j] + EDGE or c0 > 1.0 or c1 < -1.0):
+                live = True
+        if not live:
+            continue
+        if not ready and d0 > 0.0:
+            ready = True
+            # half-width times max |ds_i/dl_i| = 2 l_i: the reach of the mean-value form in s_i
+            ce = (_reach(lo[0], hi[0]), _reach(lo[1], hi[1]), _reach(lo[2], hi[2]))
+            mS0, mS1, mqx0, mqx1, mqy0, mqy1, md0, md1, mr0, mr1 = _fk_box(
+                0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), 0.5 * (lo[2] + hi[2]),
+                0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), 0.5 * (lo[2] + hi[2]))
+            smooth = md0 > 0.0
+            if smooth:
+                ir0, ir1 = _dn(1.0 / _up(12.0 * rho1)), _up(1.0 / _dn(12.0 * rho0))
+                s00, s01 = _sqr(lo[0], hi[0])
+                s10, s11 = _sqr(lo[1], hi[1])
+                s20, s21 = _sqr(lo[2], hi[2])
+                a0, a1 = _drho(0, s00, s01, s10, s11, s20, s21, ir0, ir1)
+                b0, b1 = _drho(1, s00, s01, s10, s11, s20, s21, ir0, ir1)
+                e0, e1 = _drho(2, s00, s01, s10, s11, s20, s21, ir0, ir1)
+                gr = (a0, a1, b0, b1, e0, e1)
         if smooth:
             # mean-value form of cos phi = (theta^2 + r^2 - |m|^2) / (2 theta r)
             mm0, mm1 = _m2(mS0, mS1, mr0, mr1, k)
@@ -313,7 +388,7 @@ def _sin_of(c0, c1, j):
     return (s0, s1) if j == 0 else (-s1, -s0)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _label_safe(k, j, lo, hi, ce, theta, r, jmin, S0, S1, qx0, qx1, qy0, qy1, rho0, rho1, gr, c0, c1,
                 m0, m1, mS0, mS1, mqx0, mqx1, mqy0, mqy1, mr0, mr1, K2, A, ex, D, pad, R, scan):
     """Label (k, j), a pose of the robot throughout the box: aspect*J >= jmin and clearance.
@@ -330,7 +405,7 @@ def _label_safe(k, j, lo, hi, ce, theta, r, jmin, S0, S1, qx0, qx1, qy0, qy1, rh
     a = _dn(K2 * _dn(rho0 * as0))
     cl = np.inf
     if R > 0.0:
-        cl = box_clearance(x0, x1, y0, y1, A, ex[0], ex[1], ex[2], ex[3], D, pad, R, False)
+        cl = box_clearance(x0, x1, y0, y1, A, ex, D, pad, R, False)
     need_a = a < jmin
     need_p = R > 0.0 and cl < R
     if not need_a and not need_p:
@@ -364,7 +439,7 @@ def _label_safe(k, j, lo, hi, ce, theta, r, jmin, S0, S1, qx0, qx1, qy0, qy1, rh
                          m0, m1, x0, x1, y0, y1)
     x0, x1 = max(x0, _dn(mx0 - ax)), min(x1, _up(mx1 + ax))
     y0, y1 = max(y0, _dn(my0 - ay)), min(y1, _up(my1 + ay))
-    cl = box_clearance(x0, x1, y0, y1, A, ex[0], ex[1], ex[2], ex[3], D, pad, R, scan)
+    cl = box_clearance(x0, x1, y0, y1, A, ex, D, pad, R, scan)
     return cl >= R, a, cl
 
 
@@ -411,7 +486,7 @@ def _pose_reach(k, j, ce, gr, theta, r, qx0, qx1, qy0, qy1, c0, c1, sn0, sn1, ia
     return ax, ay
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def box_two_rod(lo, hi, d, jmin, aspect, A, ex, D, pad, R, scan):
     """The certified test of one box of lengths for the two-rod point.
 
@@ -442,7 +517,7 @@ def box_two_rod(lo, hi, d, jmin, aspect, A, ex, D, pad, R, scan):
         y0, y1 = -y1, -y0
     cl = np.inf
     if R > 0.0:
-        cl = box_clearance(x0, x1, y0, y1, A, ex[0], ex[1], ex[2], ex[3], D, pad, R, scan)
+        cl = box_clearance(x0, x1, y0, y1, A, ex, D, pad, R, scan)
         if cl < R:
             return False, 0, a, cl
     return True, 1 if aspect > 0 else 2, a, cl
@@ -452,7 +527,7 @@ KIND_3RPR = 0
 KIND_TWO_ROD = 1
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def test_box(kind, lo, hi, fp, cmin, cmax, on, A, ex, D, pad, R, scan):
     """Dispatch to the mechanism's box test; ``fp`` holds its parameters."""
     if kind == KIND_3RPR:
@@ -460,7 +535,7 @@ def test_box(kind, lo, hi, fp, cmin, cmax, on, A, ex, D, pad, R, scan):
     return box_two_rod(lo, hi, fp[0], fp[2], fp[3], A, ex, D, pad, R, scan)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False, inline="always")
 def voxel_ok(kind, lo, hi, depth, fp, cmin, cmax, on, A, ex, D, pad, R, st_lo, st_hi, st_lv, blo, bhi):
     """Every piece of the box, bisected up to ``depth`` times, passes (same labels in all).
 
@@ -468,15 +543,17 @@ def voxel_ok(kind, lo, hi, depth, fp, cmin, cmax, on, A, ex, D, pad, R, st_lo, s
     """
     m = lo.shape[0]
     nchild = 1 << m
-    st_lo[0] = lo
-    st_hi[0] = hi
+    for d in range(m):  # element loops: slice copies would need numba's runtime
+        st_lo[0, d] = lo[d]
+        st_hi[0, d] = hi[d]
     st_lv[0] = 0
     top = 1
     mask = -1
     while top > 0:
         top -= 1
-        blo[:] = st_lo[top]
-        bhi[:] = st_hi[top]
+        for d in range(m):
+            blo[d] = st_lo[top, d]
+            bhi[d] = st_hi[top, d]
         lv = st_lv[top]
         ok, in_mask, _, _ = test_box(kind, blo, bhi, fp, cmin, cmax, on, A, ex, D, pad, R, True)
         if ok:
@@ -508,7 +585,7 @@ def _tile_box(idx0, size, n, lmin, lmax, L, lo, hi):
         hi[d] = min(lmin + b / L * (lmax - lmin) + 0.5 * h, lmax)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False, inline="always")
 def _tile_cells(free, out, idx0, size, n, mark):
     """Count the grid-allowed cells of a tile (m = 2 or 3); with ``mark``, certify them."""
     m = idx0.shape[0]
@@ -530,7 +607,7 @@ def _tile_cells(free, out, idx0, size, n, mark):
     return cnt
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _tile_origin(ti, nt, tile, out):
     rem = ti
     for d in range(out.shape[0] - 1, -1, -1):
@@ -538,7 +615,7 @@ def _tile_origin(ti, nt, tile, out):
         rem //= nt
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _certify_tile(ti, free, out, n, nt, m, L, lmin, lmax, kind, fp, cmin, cmax, on, A, ex, D, pad, R,
                   tile, depth, st, sz, lo, hi, idx0, st_lo, st_hi, st_lv, blo, bhi):
     """One tile, split down to cells (and their voxels' pieces); returns the tests made."""
@@ -549,7 +626,8 @@ def _certify_tile(ti, free, out, n, nt, m, L, lmin, lmax, kind, fp, cmin, cmax, 
     tests = 0
     while top > 0:
         top -= 1
-        idx0[:] = st[top]
+        for d in range(m):
+            idx0[d] = st[top, d]
         size = sz[top]
         if _tile_cells(free, out, idx0, size, n, False) == 0:
             continue
