@@ -58,6 +58,9 @@ def _safe_on_certified_b(space, pts: np.ndarray) -> bool:
     gr = space.grid_result
     if gr is None or gr.safety != "certified":
         return False
+    g = space.grid
+    if np.any(pts < g.lmin) or np.any(pts > g.lmax):  # outside the grid's box: no voxel holds it
+        return False
     pt_ok, seg_ok = space.path_safety(space.grid.index(pts))
     return bool(pt_ok.all() and seg_ok.all())
 
