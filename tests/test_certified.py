@@ -354,13 +354,11 @@ def test_verdict_on_the_grid_faces():
     assert not certified_path_verdict(cert, outside)["certified_safe"]
 
 
-def test_segment_safe_on_certified_b_is_certified_even_where_pieces_fail():
-    """A blended path on the narrow scene's certified B: the piecewise box test cannot prove
-    some of its pieces (their boxes cut across voxels with other in labels), but every segment
-    lies in certified voxels, so the verdict is certified_safe (docs/certified.md)."""
-    from framework.certified.build import default_depth, mechanism_args, workpiece_args
-    from framework.certified.kernels import path_pieces
-    from framework.certified.verdict import EXTRA_DEPTH, certified_path_verdict
+def test_segment_safe_on_certified_b_is_certified():
+    """A blended path on the narrow scene's certified B: every segment lies in certified
+    voxels, so B's own proof makes it certified_safe (docs/certified.md), whatever the
+    piecewise box test can prove; outside the grid's box that rule proves nothing."""
+    from framework.certified.verdict import _safe_on_certified_b, certified_path_verdict
     from framework.pipeline import plan
 
     p = load_problem(ROOT / "experiments/scenes/narrow.yaml", L=64,
@@ -368,11 +366,11 @@ def test_segment_safe_on_certified_b_is_certified_even_where_pieces_fail():
     res = plan(p, "wave", [["blend"]], n=1, rng=0)
     traj = res.trajectories[0]
     assert res.rows[0]["refine_status"] == "blend=ok" and res.rows[0]["segment_safe"]
-    g = p.grid
-    ok, *_ = path_pieces(*mechanism_args(p.mechanism)[:1], traj.lengths, g.lmin, g.lmax, g.h,
-                         default_depth(g.L) + EXTRA_DEPTH, *mechanism_args(p.mechanism)[1:],
-                         *workpiece_args(p.workpiece, p.clearance))
-    assert not ok  # the piecewise test alone does not prove this path
-    v = certified_path_verdict(p, traj.lengths)
-    assert v["certified_safe"] and res.rows[0]["certified_safe"]
+    assert _safe_on_certified_b(p.space, traj.lengths)
+    assert certified_path_verdict(p, traj.lengths)["certified_safe"] and res.rows[0]["certified_safe"]
     assert res.rows[0]["min_clearance"] >= p.clearance  # and the dense samples agree
+    shifted = traj.lengths.copy()
+    shifted[:, 0] = p.grid.lmax + 1e-3
+    assert not _safe_on_certified_b(p.space, shifted)
+    grid_mode = load_problem(ROOT / "experiments/scenes/narrow.yaml", L=64)
+    assert not _safe_on_certified_b(grid_mode.space, traj.lengths)  # only a certified B proves it

@@ -59,7 +59,8 @@ def _safe_on_certified_b(space, pts: np.ndarray) -> bool:
     if gr is None or gr.safety != "certified":
         return False
     g = space.grid
-    if np.any(pts < g.lmin) or np.any(pts > g.lmax):  # outside the grid's box: no voxel holds it
+    tol = 1e-9 * g.h  # lengths computed from indices may round past the faces
+    if np.any(pts < g.lmin - tol) or np.any(pts > g.lmax + tol):  # outside the grid's box
         return False
     pt_ok, seg_ok = space.path_safety(space.grid.index(pts))
     return bool(pt_ok.all() and seg_ok.all())
