@@ -120,21 +120,6 @@ def metrics(lengths: np.ndarray, objective: Objective | float, vmax: float, idx:
     }
 
 
-def drive_schedule(lengths: np.ndarray, vmax: float) -> pd.DataFrame:
-    """Per step: its duration (largest drive change / vmax) and each drive's constant speed."""
-    d = np.diff(np.asarray(lengths, dtype=float), axis=0)
-    dt = np.abs(d).max(axis=1) / vmax if len(d) else np.zeros(0)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        v = np.where(dt[:, None] > 0, d / dt[:, None], 0.0)
-    df = pd.DataFrame({"step": np.arange(len(d)), "t_start": np.concatenate([[0.0], np.cumsum(dt)[:-1]]) if len(d) else [], "duration": dt})
-    for j in range(d.shape[1]):
-        df[f"v{j + 1}"] = v[:, j]
-    return df
-
-
-# --- CSV I/O -----------------------------------------------------------------------------
-
-
 def write_csv(traj: Trajectory, path: str | Path, poses: np.ndarray | None = None, pose_names=("x", "y", "phi")) -> None:
     """Columns ``l1..lm``, then ``i1..im`` on the grid, then ``x, y, phi`` (phi in degrees)."""
     df = pd.DataFrame({f"l{j + 1}": traj.lengths[:, j] for j in range(traj.m)})

@@ -11,7 +11,6 @@ from framework.grid import JointGrid
 from framework.trajectory import (
     Trajectory,
     chebyshev_length,
-    drive_schedule,
     duration,
     euclidean_length,
     metrics,
@@ -55,15 +54,6 @@ def test_grid_metrics_are_exact_multiples_of_h():
     assert m["chebyshev_length"] == 3 * g.h
     assert m["euclidean_length"] == pytest.approx(3 * math.sqrt(2) * g.h)
     assert m["n_points"] == 4
-
-
-def test_drive_schedule():
-    L = np.array([[0.0, 0.0], [2.0, 1.0], [2.0, 3.0]])
-    df = drive_schedule(L, vmax=1.0)
-    assert df["duration"].tolist() == [2.0, 2.0]
-    assert df["v1"].tolist() == [1.0, 0.0]
-    assert df["v2"].tolist() == [0.5, 1.0]
-    assert df["t_start"].tolist() == [0.0, 2.0]
 
 
 def test_dedupe():
