@@ -417,3 +417,4 @@ def _repair_chain(problem: Problem, chain: np.ndarray, good: np.ndarray, rng) ->
     return np.concatenate(out)
 
 
+

@@ -129,6 +129,7 @@ REFINERS = Registry(
         # duration under the drive limits (docs/dynamics.md)
         "turn_wavefront": "optimisers.turn_wavefront:TurnWavefrontRefiner",
         "blend": "optimisers.blend:BlendRefiner",
+        "fir": "optimisers.fir:FirRefiner",
         # Drake's convex restriction over a box corridor (docs/gcs.md)
         "gcs_corridor": "optimisers.gcs_corridor:GcsCorridorRefiner",
     },

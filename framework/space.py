@@ -73,6 +73,21 @@ class Space:
             out[k] = prev = cand[j]
         return out
 
+    def sample_margins(self, samples: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Per point of ``samples (K, m)``: the smallest workpiece clearance and ``aspect * J``
+        over its poses of the aspect (``inf`` clearance without a workpiece, ``-inf`` J for a
+        point with no pose of the aspect). Needs FK."""
+        poses, mask = self.poses_along(np.asarray(samples, dtype=float))
+        J = self.mechanism.aspect * self.mechanism.jacobian(np.nan_to_num(poses))
+        jac = np.where(mask, J, np.inf).min(axis=1)
+        jac[~mask.any(axis=1)] = -math.inf
+        if self.workpiece is not None and self.workpiece.A.any():
+            d = self.workpiece.clearance(self.mechanism.tool_xy(np.nan_to_num(poses)))
+            clr = np.where(mask, d, np.inf).min(axis=1)
+        else:
+            clr = np.full(len(samples), math.inf)
+        return clr, jac
+
     def continuous_check(self, lengths: np.ndarray, per_cell: int = 4) -> dict:
         """Smallest clearance and aspect*J along the whole path, from dense samples of every
         segment through FK (every aspect pose counts, as in B). NaN without FK."""
@@ -84,18 +99,8 @@ class Space:
             steps = max(1, int(math.ceil(np.abs(b - a).max() / self.grid.h * per_cell)))
             s = np.arange(1, steps + 1)[:, None] / steps
             pts.append(a + s * (b - a))
-        samples = np.concatenate(pts)
-        poses, mask = self.poses_along(samples)
-        J = self.mechanism.aspect * self.mechanism.jacobian(np.nan_to_num(poses))
-        min_j = float(np.where(mask, J, np.inf).min(axis=1).clip(max=np.inf).min()) if mask.any() else -math.inf
-        if not mask.any(axis=1).all():
-            min_j = -math.inf  # some sample has no pose of the aspect at all
-        if self.workpiece is not None and self.workpiece.A.any():
-            d = self.workpiece.clearance(self.mechanism.tool_xy(np.nan_to_num(poses)))
-            min_c = float(np.where(mask, d, np.inf).min())
-        else:
-            min_c = math.inf
-        return {"min_clearance": min_c, "min_jacobian": min_j}
+        clr, jac = self.sample_margins(np.concatenate(pts))
+        return {"min_clearance": float(clr.min()), "min_jacobian": float(jac.min())}
 
 
 def build_space(spec: SceneSpec, base: Path | str = ".", L: int | None = None, use_cache: bool = True) -> Space:

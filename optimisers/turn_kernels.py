@@ -135,3 +135,49 @@ def turn_astar(band_id, cells, offsets, hcost, inc, K, start, goal, penalty, upp
                 keys, vals, n = _push(keys, vals, n, f, s2)
                 pushes += 1
     return -1, np.inf, parent, pops, pushes
+
+
+@njit(cache=True)
+def penalty_astar(free_flat, offsets, penalty, hcost, start, goal):
+    """Least-cost path over the padded flat grid ``free_flat`` (neighbour ``offsets``), a step
+    into cell ``c`` costing ``1 + penalty[c]``; ``hcost`` is a consistent heuristic (the
+    wavefront's step count to the goal). Returns the flat cells from ``start`` to ``goal``
+    (empty when the goal is not reached)."""
+    n = free_flat.shape[0]
+    g = np.full(n, np.inf)
+    parent = np.full(n, -1, dtype=np.int64)
+    done = np.zeros(n, dtype=np.bool_)
+    keys = np.empty(1 << 14, dtype=np.float64)
+    vals = np.empty(1 << 14, dtype=np.int64)
+    g[start] = 0.0
+    keys, vals, size = _push(keys, vals, 0, hcost[start], start)
+    while size > 0:
+        _, c, size = _pop(keys, vals, size)
+        if done[c]:
+            continue
+        done[c] = True
+        if c == goal:
+            break
+        for o in offsets:
+            c2 = c + o
+            if not free_flat[c2] or done[c2]:
+                continue
+            ng = g[c] + 1.0 + penalty[c2]
+            if ng < g[c2]:
+                g[c2] = ng
+                parent[c2] = c
+                keys, vals, size = _push(keys, vals, size, ng + hcost[c2], c2)
+    if not done[goal]:
+        return np.empty(0, dtype=np.int64)
+    k = 0
+    c = goal
+    while c >= 0:
+        k += 1
+        c = parent[c]
+    out = np.empty(k, dtype=np.int64)
+    c = goal
+    while c >= 0:
+        k -= 1
+        out[k] = c
+        c = parent[c]
+    return out

@@ -1,0 +1,303 @@
+"""``fir``: the input path run through moving-average filters of its drive velocities.
+
+The input polyline (cut into pieces of at most ``piece_cells`` grid steps) is run raw at the
+cruise speed, every drive's velocity piecewise constant, and each drive's velocity is passed
+through the same moving averages (``framework.fir``): the result is within ``vmax``,
+``amax`` (and ``jmax``) by construction, rests at both ends and, on a path as long as the
+wavefront's bound, takes the certified lower bound itself (docs/dynamics.md, "FIR-filtered
+motion"). Where the filter would make a drive reverse faster than ``amax`` allows, the raw
+speeds are lowered there.
+
+The filtered curve cuts the input's corners by up to ``vmax^2 / (8 amax)`` per unit of turn.
+It is sampled densely in time (``samples_per_cell`` samples per grid step at the cruise
+speed); every chord between samples passes the exact segment test against B and every
+sample the forward-kinematics check (clearance ``>= R``, ``aspect * J >= jmin``; or the
+input's own smallest values where those are lower). Where a chord fails, the raw speeds of
+the segments that shape it are multiplied by ``shrink`` (the filtered curve then follows the
+input more closely, by the square of the speed) and the motion is built again, at most
+``rounds`` times. The output is the samples with their exact motion attached
+(``framework.dynamics.Motion``): rows and schedules use that motion, not a re-timing.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+import numpy as np
+from pydantic import Field
+
+from framework.dynamics import Motion, problem_limits
+from framework.fir import FirPiece, cruise_speed, fir_motion
+from framework.params import Params, check_params
+from framework.paths import shortcut
+from framework.safety import segments_safe
+from framework.problem import Problem
+from framework.status import Status
+from framework.trajectory import Trajectory
+from optimisers.base import Refiner, RefineResult
+from framework.wavefront import neighbour_steps
+from optimisers.duration_common import duration, input_problem
+from optimisers.turn_kernels import penalty_astar
+
+
+def eroded(free: np.ndarray) -> np.ndarray:
+    """Allowed cells whose every neighbour is allowed."""
+    from scipy.ndimage import binary_erosion
+
+    return binary_erosion(free, np.ones((3,) * free.ndim, dtype=bool), border_value=0)
+
+
+def clear_path(problem: Problem, weight: float, depth: int) -> np.ndarray:
+    """A grid path from C0 to CK that keeps off the walls: each unit step costs 1 plus
+    ``weight * max(0, depth - margin)^2`` of the cell it enters, ``margin`` being the chessboard
+    distance in cells to the nearest forbidden cell or the grid's edge (A*, heuristic: the
+    wavefront's step count). With ``weight = 0`` it is a shortest path; cells at least
+    ``depth`` from every wall cost nothing extra."""
+    from scipy.ndimage import distance_transform_cdt
+
+    free = problem.free
+    pad = np.pad(free, 1)
+    margin = distance_transform_cdt(pad, metric="chessboard").astype(float)
+    pen = weight * np.maximum(0.0, depth - margin) ** 2
+    hc = np.pad(np.where(problem.dist >= 0, problem.dist, 0).astype(float), 1)
+    pshape = np.array(pad.shape)
+    strides = np.cumprod(np.concatenate([[1], pshape[::-1][:-1]]))[::-1]
+    offsets = (neighbour_steps(free.ndim) @ strides).astype(np.int64)
+    flat = lambda c: int(np.dot(np.asarray(c) + 1, strides))  # noqa: E731
+    cells = penalty_astar(pad.ravel(), offsets, pen.ravel(), hc.ravel(), flat(problem.start), flat(problem.goal))
+    return np.stack(np.unravel_index(cells, tuple(pshape)), axis=1) - 1
+
+
+def straighten(free: np.ndarray, path: np.ndarray) -> np.ndarray:
+    """Greedy farthest-visible chords (``framework.paths.shortcut``) that keep a cell off the
+    walls (segment-safe in the eroded B) where they can, and then chords safe in B over what
+    is left: a staircase through a passage too thin for the eroded B becomes one line. No
+    chord lengthens the path (triangle inequality)."""
+    keep = shortcut(eroded(free), path)
+    out = [keep[:1]]
+    for a, b in zip(keep[:-1], keep[1:], strict=True):
+        i, j = (int(np.flatnonzero((path == x).all(axis=1))[0]) for x in (a, b))
+        out.append(shortcut(free, path[i : j + 1])[1:] if j > i + 1 else b[None])
+    return np.vstack(out)
+
+
+def relax(free: np.ndarray, grid, V: np.ndarray, passes: int = 3) -> np.ndarray:
+    """Staircases smoothed: each vertex between two segments of at most 1.5 grid steps moves
+    to ``(V_{i-1} + 2 V_i + V_{i+1}) / 4`` where both new chords are segment-safe (a drive's
+    +1/0/-1 grid jitter becomes a gentle slope, which the filter need not slow down for)."""
+    V = np.asarray(V, dtype=float).copy()
+    for _ in range(passes):
+        seg = np.abs(np.diff(V, axis=0)).max(axis=1) / grid.h
+        inner = np.flatnonzero((seg[:-1] <= 1.5) & (seg[1:] <= 1.5)) + 1
+        moved = False
+        for par in (0, 1):  # alternate vertices, so neighbours of a moved vertex stay put
+            i = inner[inner % 2 == par]
+            if not len(i):
+                continue
+            new = (V[i - 1] + 2 * V[i] + V[i + 1]) / 4
+            ok = segments_safe(free, grid.index(V[i - 1]), grid.index(new)) & \
+                segments_safe(free, grid.index(new), grid.index(V[i + 1]))
+            V[i[ok]] = new[ok]
+            moved |= bool(ok.any())
+        if not moved:
+            break
+    return V
+
+
+def subdivide(points: np.ndarray, piece: float) -> np.ndarray:
+    """The polyline with each segment cut into equal parts of Chebyshev length ``<= piece``
+    (repeated points dropped)."""
+    P = np.asarray(points, dtype=float)
+    d = np.diff(P, axis=0)
+    cheb = np.abs(d).max(axis=1)
+    keep = cheb > 0
+    P = np.vstack([P[:1], P[1:][keep]])
+    d, cheb = d[keep], cheb[keep]
+    n = np.maximum(1, np.ceil(cheb / piece - 1e-9)).astype(int)
+    parts = [P[:1]]
+    for a, dk, nk in zip(P[:-1], d, n, strict=True):
+        parts.append(a + (np.arange(1, nk + 1) / nk)[:, None] * dk)
+    out = np.vstack(parts)
+    out[-1] = P[-1]
+    return out
+
+
+#: chord ratios ``b / a`` and reaches ``a`` (multiples of the chord length) tried by ``chamfer``
+RATIOS = np.geomspace(1e-2, 1e2, 81)
+REACHES = np.geomspace(0.25, 8.0, 31)
+
+
+def _at_arc(V: np.ndarray, s: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Points at Chebyshev arc lengths ``x`` along the polyline ``V`` (vertex arcs ``s``) and
+    the Chebyshev-unit direction of the segment each lies on."""
+    k = np.clip(np.searchsorted(s, x, side="right") - 1, 0, len(V) - 2)
+    d = V[k + 1] - V[k]
+    n = np.abs(d).max(axis=1)
+    return V[k] + ((x - s[k]) / n)[:, None] * d, d / n[:, None]
+
+
+def _fast_reversal(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Per row: a drive changes sign between Chebyshev-unit directions ``a`` and ``b`` by more
+    than the filter absorbs at full speed (``a_j b_j < 0`` and ``|a_j| + |b_j| > 1``)."""
+    return np.any((a * b < 0) & (np.abs(a) + np.abs(b) > 1 + 1e-9), axis=-1)
+
+
+def chamfer(free: np.ndarray, grid, V: np.ndarray, length: float) -> np.ndarray:
+    """Corners where a drive reverses too fast for the filter replaced by a chord.
+
+    At a corner at arc length ``s_i`` the chord runs from the point at ``s_i - a`` to the one
+    at ``s_i + b`` (it may skip shorter segments); of the ``(a, b)`` tried (``REACHES`` x
+    ``RATIOS``) it is the one with the shortest reach ``max(a, b)`` whose Chebyshev length
+    is at least ``length`` (the filter's first box at the cruise speed, so the reversing
+    drive changes speed by at most ``v_c`` per box) and with no fast reversal at either end.
+    By the triangle inequality the chord is no longer than the path it replaces. Corners
+    where no chord works, or none is segment-safe, are kept."""
+    V = np.asarray(V, dtype=float)
+    s = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(V, axis=0)).max(axis=1))])
+    dirs = np.diff(V, axis=0) / np.diff(s)[:, None]
+    out, done = [V[0]], 0.0  # arc length reached by the output so far
+    rr, aa = np.meshgrid(RATIOS, REACHES * length)
+    aa, bb = aa.ravel(), (aa * rr).ravel()
+    for i in range(1, len(V) - 1):
+        if s[i] <= done:
+            continue
+        if not _fast_reversal(dirs[i - 1], dirs[i]):
+            out.append(V[i])
+            done = s[i]
+            continue
+        ok = (s[i] - aa > done + 1e-12) & (s[i] + bb < s[-1] - 1e-12)
+        p, dp = _at_arc(V, s, s[i] - aa[ok])
+        q, dq = _at_arc(V, s, s[i] + bb[ok])
+        c = q - p
+        nc = np.abs(c).max(axis=1)
+        uc = c / np.maximum(nc, 1e-300)[:, None]
+        good = (nc >= length) & ~_fast_reversal(dp, uc) & ~_fast_reversal(uc, dq)
+        cand = np.flatnonzero(good)
+        cand = cand[np.argsort(np.maximum(aa[ok][cand], bb[ok][cand]), kind="stable")]
+        for c_i in cand[:8]:
+            if segments_safe(free, grid.index(p[c_i])[None], grid.index(q[c_i])[None])[0]:
+                out += [p[c_i], q[c_i]]
+                done = s[i] + bb[ok][c_i]
+                break
+        else:
+            out.append(V[i])
+            done = s[i]
+    out.append(V[-1])
+    return np.array(out)
+
+
+def sample_times(piece: FirPiece, dt: float) -> np.ndarray:
+    """Times ``0 .. duration`` at most ``dt`` apart, every raw vertex time shifted by the
+    filter's lag included (where the curve passes closest to the input's vertices)."""
+    n = max(2, int(np.ceil(piece.duration / dt)) + 1)
+    t = np.concatenate([np.linspace(0.0, piece.duration, n), piece.times + piece.span / 2])
+    return np.unique(np.clip(t, 0.0, piece.duration))
+
+
+class FirRefiner(Refiner):
+    """The input path timed by moving-average filters of the drive velocities; within the
+    drive limits by construction, every chord and sample checked, never slower than the input.
+
+    Parameters
+    ----------
+    piece_cells: longest raw segment, in grid steps (the resolution of the speed changes).
+    samples_per_cell: samples per grid step at the cruise speed along the output curve.
+    shrink: factor on the raw speeds that shape an unsafe chord.
+    rounds: most rebuilds before the input is returned unchanged.
+    """
+
+    name = "fir"
+
+    class Params(Params):
+        piece_cells: Annotated[float, Field(gt=0, le=64, allow_inf_nan=False)] = 1.0
+        samples_per_cell: Annotated[float, Field(ge=1, le=64)] = 4.0
+        shrink: Annotated[float, Field(gt=0, lt=1)] = 0.7
+        rounds: Annotated[int, Field(ge=1, le=1000)] = 60
+        wall_weights: list[Annotated[float, Field(ge=0, allow_inf_nan=False)]] = Field([0.05, 0.25], min_length=1)
+        wall_depth: Annotated[int, Field(ge=0, le=64)] = 3
+
+    def __init__(self, piece_cells: float = 1.0, samples_per_cell: float = 4.0, shrink: float = 0.7,
+                 rounds: int = 60, wall_weights: tuple[float, ...] = (0.05, 0.25), wall_depth: int = 3) -> None:
+        p = self.Params(**check_params(self.Params, {"piece_cells": piece_cells, "samples_per_cell": samples_per_cell,
+                                                     "shrink": shrink, "rounds": rounds, "wall_weights": list(wall_weights),
+                                                     "wall_depth": wall_depth}, "fir"))
+        self.piece_cells, self.per_cell, self.shrink, self.rounds = p.piece_cells, p.samples_per_cell, p.shrink, p.rounds
+        self.wall_weights, self.wall_depth = tuple(p.wall_weights), p.wall_depth
+
+    def refine(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
+        why = input_problem(problem, trajectory)
+        if why:
+            return RefineResult(trajectory, Status.input_unsafe, f"input returned unchanged: {why}")
+        t_in = duration(problem, trajectory)
+        info: dict = {"duration_input": t_in}
+        limits = problem_limits(problem)
+        if limits.amax is None:
+            return RefineResult(trajectory, Status.not_improved, "without an acceleration limit corners "
+                                "cost nothing", info=info)
+        cands = [self._candidate(problem, limits, w) for w in self.wall_weights]
+        info["candidates"] = {c["wall_weight"]: c["duration"] for c in cands}
+        best = min(cands, key=lambda c: c["duration"])
+        piece = best.pop("piece")
+        info.update(best)
+        if piece is None:
+            return RefineResult(trajectory, Status.gave_up, f"the filtered curve still leaves B or the FK "
+                                f"margins after {self.rounds} slow-downs; input returned unchanged", info=info)
+        T = piece.duration
+        if not T < t_in:
+            return RefineResult(trajectory, Status.not_improved, f"the filtered motion ({T:.6g} s) is not faster "
+                                f"than the input ({t_in:.6g} s)", info=info)
+        out = Trajectory(info.pop("points"), motion=Motion((piece,), limits))
+        return RefineResult(out, Status.ok, f"{T:.6g} s (input {t_in:.6g} s), {best['rounds']} build(s), "
+                            f"{best['slowed']:.1%} of the raw segments slowed", info=info, iterations=best["rounds"])
+
+    def _candidate(self, problem: Problem, limits, weight: float) -> dict:
+        """The filtered motion along the path of one wall weight: the path straightened,
+        relaxed and chamfered, then built and slowed where a chord fails, at most ``rounds``
+        times. ``piece`` is None when it never passes."""
+        h = problem.grid.h
+        base = problem.grid.lengths(straighten(problem.free, clear_path(problem, weight, self.wall_depth)))
+        base = relax(problem.free, problem.grid, base)
+        floor = self._floor(problem, Trajectory(base))
+        v_c = cruise_speed(float(np.abs(np.diff(base, axis=0)).max(axis=1).sum()), limits)
+        base = chamfer(problem.free, problem.grid, base, v_c * v_c / limits.amax * (1 + 1e-9))
+        P = subdivide(base, self.piece_cells * h)
+        cheb = np.abs(np.diff(P, axis=0)).max(axis=1)
+        sigma = np.full(len(cheb), v_c)
+        out: dict = {"wall_weight": weight, "raw_segments": len(cheb), "piece": None, "duration": np.inf}
+        for rnd in range(1, self.rounds + 1):
+            piece = fir_motion(P, sigma, limits)
+            sigma = cheb / np.diff(piece.times)  # with the reversal caps
+            t = sample_times(piece, h / (v_c * self.per_cell))
+            pts = piece.at(t)[0]
+            bad = self._unsafe_chords(problem, pts, floor)
+            out.update(rounds=rnd, slowed=float(np.mean(sigma < v_c * (1 - 1e-9))), unsafe_chords=int(bad.sum()))
+            if not bad.any():
+                out.update(piece=piece, duration=piece.duration, points=pts, boxes=list(piece.boxes))
+                return out
+            # raw segments active in [t_i - span, t_{i+1}] shape the chord i
+            lo = np.searchsorted(piece.times, t[:-1][bad] - piece.span, side="right") - 1
+            hi = np.searchsorted(piece.times, t[1:][bad], side="left")
+            slow = np.zeros(len(sigma) + 1, dtype=int)
+            np.add.at(slow, np.clip(lo, 0, len(sigma)), 1)
+            np.add.at(slow, np.clip(hi, 0, len(sigma)), -1)
+            sigma = np.where(np.cumsum(slow)[:-1] > 0, sigma * self.shrink, sigma)
+        return out
+
+    def _floor(self, problem: Problem, path: Trajectory) -> tuple[float, float] | None:
+        """The FK margins the output keeps: ``R`` and ``jmin``, or the grid path's own smallest
+        values along dense samples where those are lower (None without FK)."""
+        if not problem.mechanism.has_fk:
+            return None
+        cc = problem.continuous_check(path, per_cell=max(1, int(self.per_cell)))
+        return min(problem.clearance, cc["min_clearance"]), min(problem.mechanism.jmin, cc["min_jacobian"])
+
+    @staticmethod
+    def _unsafe_chords(problem: Problem, pts: np.ndarray, floor: tuple[float, float] | None) -> np.ndarray:
+        """Per chord between consecutive samples: not segment-safe, or an end below ``floor``."""
+        pt_ok, seg_ok = problem.space.path_safety(problem.grid.index(pts))
+        ok = pt_ok[:-1] & pt_ok[1:] & seg_ok
+        if floor is not None:
+            clr, jac = problem.space.sample_margins(pts)
+            fine = (clr >= floor[0]) & (jac >= floor[1])
+            ok &= fine[:-1] & fine[1:]
+        return ~ok
