@@ -113,13 +113,20 @@ class FirPiece:
         """Largest ``|v|``, ``|a|`` and (two boxes) ``|jerk|`` over the whole motion, exact: the
         speed and acceleration are piecewise polynomial between ``breakpoints`` (linear or
         constant acceleration), so their extremes are at breakpoints; the jerk and one box's
-        acceleration are constant between breakpoints, read at the midpoints."""
+        acceleration are constant between breakpoints, read at the midpoints; with two boxes the
+        speed's inner extremes are where the (linear) acceleration crosses zero."""
         bp = self.breakpoints()
         mid = 0.5 * (bp[:-1] + bp[1:])
-        pts = np.concatenate([bp, mid])
-        _, v, a, j = self.at(pts, jerk=True)
-        out = {"v": float(np.abs(v).max()), "a": float(np.abs(a[len(bp):] if len(self.boxes) == 1 else a).max())}
-        out["j"] = float(np.abs(j[len(bp):]).max()) if len(self.boxes) >= 2 else math.inf
+        pts = [bp, mid]
+        if len(self.boxes) >= 2:  # the speed is quadratic between breakpoints: add where a = 0
+            a = self.at(bp)[2]
+            k, j = np.nonzero(a[:-1] * a[1:] < 0)
+            pts.append(bp[k] - a[k, j] * (bp[k + 1] - bp[k]) / (a[k + 1, j] - a[k, j]))
+        pts = np.concatenate(pts)
+        _, v, a, jk = self.at(pts, jerk=True)
+        n = len(bp)
+        out = {"v": float(np.abs(v).max()), "a": float(np.abs(a[n : 2 * n - 1] if len(self.boxes) == 1 else a).max())}
+        out["j"] = float(np.abs(jk[n : 2 * n - 1]).max()) if len(self.boxes) >= 2 else math.inf
         return out
 
 
@@ -187,7 +194,7 @@ def fir_motion(points: np.ndarray, sigma: np.ndarray, limits: DriveLimits) -> Fi
     times = raw_times(cheb, sigma)
     if limits.jmax is None:
         return FirPiece(P, times, (b1,))
-    b2 = limits.amax / limits.jmax
+    b2 = limits.amax / limits.jmax * (1 + 1e-12)
     piece = FirPiece(P, times, (b1, b2))
     if piece.peaks()["j"] > limits.jmax:
         piece = FirPiece(P, times, (b1, 2 * b2 * (1 + 1e-12)))

@@ -30,12 +30,12 @@ from framework.dynamics import Motion, problem_limits
 from framework.fir import FirPiece, cruise_speed, fir_motion
 from framework.params import Params, check_params
 from framework.paths import shortcut
-from framework.safety import segments_safe
 from framework.problem import Problem
+from framework.safety import segments_safe
 from framework.status import Status
 from framework.trajectory import Trajectory
-from optimisers.base import Refiner, RefineResult
 from framework.wavefront import neighbour_steps
+from optimisers.base import Refiner, RefineResult
 from optimisers.duration_common import duration, input_problem
 from optimisers.turn_kernels import penalty_astar
 
@@ -234,14 +234,15 @@ class FirRefiner(Refiner):
         if limits.amax is None:
             return RefineResult(trajectory, Status.not_improved, "without an acceleration limit corners "
                                 "cost nothing", info=info)
-        cands = [self._candidate(problem, limits, w) for w in self.wall_weights]
+        cands = [self._candidate(problem, limits, w, t_in) for w in self.wall_weights]
         info["candidates"] = {c["wall_weight"]: c["duration"] for c in cands}
         best = min(cands, key=lambda c: c["duration"])
         piece = best.pop("piece")
         info.update(best)
         if piece is None:
-            return RefineResult(trajectory, Status.gave_up, f"the filtered curve still leaves B or the FK "
-                                f"margins after {self.rounds} slow-downs; input returned unchanged", info=info)
+            why = best.get("why", f"the filtered curve still leaves B or the FK margins after {self.rounds} builds")
+            return RefineResult(trajectory, Status.not_improved if "no faster" in why else Status.gave_up,
+                                f"{why}; input returned unchanged", info=info)
         T = piece.duration
         if not T < t_in:
             return RefineResult(trajectory, Status.not_improved, f"the filtered motion ({T:.6g} s) is not faster "
@@ -250,22 +251,26 @@ class FirRefiner(Refiner):
         return RefineResult(out, Status.ok, f"{T:.6g} s (input {t_in:.6g} s), {best['rounds']} build(s), "
                             f"{best['slowed']:.1%} of the raw segments slowed", info=info, iterations=best["rounds"])
 
-    def _candidate(self, problem: Problem, limits, weight: float) -> dict:
+    def _candidate(self, problem: Problem, limits, weight: float, t_max: float) -> dict:
         """The filtered motion along the path of one wall weight: the path straightened,
         relaxed and chamfered, then built and slowed where a chord fails, at most ``rounds``
         times. ``piece`` is None when it never passes."""
         h = problem.grid.h
         base = problem.grid.lengths(straighten(problem.free, clear_path(problem, weight, self.wall_depth)))
         base = relax(problem.free, problem.grid, base)
-        floor = self._floor(problem, Trajectory(base))
         v_c = cruise_speed(float(np.abs(np.diff(base, axis=0)).max(axis=1).sum()), limits)
         base = chamfer(problem.free, problem.grid, base, v_c * v_c / limits.amax * (1 + 1e-9))
+        floor = self._floor(problem, Trajectory(base))  # the filtered curve tends to it when slowed
         P = subdivide(base, self.piece_cells * h)
         cheb = np.abs(np.diff(P, axis=0)).max(axis=1)
         sigma = np.full(len(cheb), v_c)
-        out: dict = {"wall_weight": weight, "raw_segments": len(cheb), "piece": None, "duration": np.inf}
+        out: dict = {"wall_weight": weight, "raw_segments": len(cheb), "piece": None, "duration": np.inf,
+                     "floor": floor}
         for rnd in range(1, self.rounds + 1):
             piece = fir_motion(P, sigma, limits)
+            if piece.duration >= t_max:
+                out["why"] = f"slowed down to {piece.duration:.6g} s, no faster than the input"
+                return out
             sigma = cheb / np.diff(piece.times)  # with the reversal caps
             t = sample_times(piece, h / (v_c * self.per_cell))
             pts = piece.at(t)[0]

@@ -17,7 +17,7 @@ from framework.problem import load_problem
 from .conftest import DEFAULT
 
 PIPELINES = [[], ["discrete_local"], ["turn_wavefront"], ["blend"], ["discrete_local", "blend"],
-             ["turn_wavefront", "blend"]]
+             ["turn_wavefront", "blend"], ["fir"], ["discrete_local", "fir"]]
 if importlib.util.find_spec("pydrake") is not None:
     PIPELINES.append([("gcs_corridor", {"rounds": 1, "max_lps": 80, "time_search": "descent"})])
 
