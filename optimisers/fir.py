@@ -125,6 +125,8 @@ def subdivide(points: np.ndarray, piece: float) -> np.ndarray:
 #: chord ratios ``b / a`` and reaches ``a`` (multiples of the chord length) tried by ``chamfer``
 RATIOS = np.geomspace(1e-2, 1e2, 81)
 REACHES = np.geomspace(0.25, 8.0, 31)
+#: grid steps by which ``chamfer`` slides a corner that has no chord
+SLIDES = (1, 2, 3, 4, 6, 8)
 
 
 def _at_arc(V: np.ndarray, s: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -142,7 +144,49 @@ def _fast_reversal(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.any((a * b < 0) & (np.abs(a) + np.abs(b) > 1 + 1e-9), axis=-1)
 
 
-def chamfer(free: np.ndarray, grid, V: np.ndarray, length: float) -> np.ndarray:
+def _arcs(V: np.ndarray) -> np.ndarray:
+    return np.concatenate([[0.0], np.cumsum(np.abs(np.diff(V, axis=0)).max(axis=1))])
+
+
+def _chord(free: np.ndarray, grid, V: np.ndarray, i: int, done: float, length: float):
+    """The chamfer of corner ``V[i]`` (see ``chamfer``): ``(p, kp, q, kq)``, the chord's ends
+    and the segments they lie on, or None."""
+    s = _arcs(V)
+    rr, aa = np.meshgrid(RATIOS, REACHES * length)
+    aa, bb = aa.ravel(), (aa * rr).ravel()
+    ok = (s[i] - aa > done + 1e-12) & (s[i] + bb < s[-1] - 1e-12)
+    aa, bb = aa[ok], bb[ok]
+    p, dp = _at_arc(V, s, s[i] - aa)
+    q, dq = _at_arc(V, s, s[i] + bb)
+    c = q - p
+    nc = np.abs(c).max(axis=1)
+    uc = c / np.maximum(nc, 1e-300)[:, None]
+    good = np.flatnonzero((nc >= length) & ~_fast_reversal(dp, uc) & ~_fast_reversal(uc, dq))
+    for k in good[np.argsort(np.maximum(aa[good], bb[good]), kind="stable")][:8]:
+        if segments_safe(free, grid.index(p[k])[None], grid.index(q[k])[None])[0]:
+            kp = int(np.clip(np.searchsorted(s, s[i] - aa[k], side="right") - 1, 0, len(V) - 2))
+            kq = int(np.clip(np.searchsorted(s, s[i] + bb[k], side="right") - 1, 0, len(V) - 2))
+            return p[k], kp, q[k], kq
+    return None
+
+
+def _slides(free: np.ndarray, grid, V: np.ndarray, i: int, most: float):
+    """The corner ``V[i]`` moved along the extension of either side (by ``SLIDES`` grid steps)
+    where both new segments are segment-safe and the path grows by at most ``most``: the
+    reversal can then happen where there is room for its chord (e.g. past a slot's exit)."""
+    A, Bv = V[i] - V[i - 1], V[i + 1] - V[i]
+    base = np.abs(A).max() + np.abs(Bv).max()
+    for k in SLIDES:
+        for X in (V[i] + k * grid.h * A / np.abs(A).max(), V[i] - k * grid.h * Bv / np.abs(Bv).max()):
+            grow = np.abs(X - V[i - 1]).max() + np.abs(V[i + 1] - X).max() - base
+            if grow > most:
+                continue
+            ends = grid.index(np.stack([V[i - 1], X, V[i + 1]]))
+            if segments_safe(free, ends[:-1], ends[1:]).all():
+                yield np.vstack([V[:i], X[None], V[i + 1 :]])
+
+
+def chamfer(free: np.ndarray, grid, V: np.ndarray, length: float, most: float = 0.0) -> np.ndarray:
     """Corners where a drive reverses too fast for the filter replaced by a chord.
 
     At a corner at arc length ``s_i`` the chord runs from the point at ``s_i - a`` to the one
@@ -150,40 +194,31 @@ def chamfer(free: np.ndarray, grid, V: np.ndarray, length: float) -> np.ndarray:
     ``RATIOS``) it is the one with the shortest reach ``max(a, b)`` whose Chebyshev length
     is at least ``length`` (the filter's first box at the cruise speed, so the reversing
     drive changes speed by at most ``v_c`` per box) and with no fast reversal at either end.
-    By the triangle inequality the chord is no longer than the path it replaces. Corners
-    where no chord works, or none is segment-safe, are kept."""
+    By the triangle inequality the chord is no longer than the path it replaces. Where no
+    segment-safe chord exists the corner is slid along either side (``_slides``, growing the
+    path by at most ``most``) and tried again; corners where nothing works are kept."""
     V = np.asarray(V, dtype=float)
-    s = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(V, axis=0)).max(axis=1))])
-    dirs = np.diff(V, axis=0) / np.diff(s)[:, None]
-    out, done = [V[0]], 0.0  # arc length reached by the output so far
-    rr, aa = np.meshgrid(RATIOS, REACHES * length)
-    aa, bb = aa.ravel(), (aa * rr).ravel()
-    for i in range(1, len(V) - 1):
-        if s[i] <= done:
+    i, done = 1, 0.0  # arc length reached by the finished part
+    while i < len(V) - 1:
+        d = np.diff(V[i - 1 : i + 2], axis=0)
+        u = d / np.abs(d).max(axis=1)[:, None]
+        if not _fast_reversal(u[0], u[1]):
+            done, i = _arcs(V)[i], i + 1
             continue
-        if not _fast_reversal(dirs[i - 1], dirs[i]):
-            out.append(V[i])
-            done = s[i]
+        found = _chord(free, grid, V, i, done, length)
+        if found is None:
+            for W in _slides(free, grid, V, i, most):
+                found = _chord(free, grid, W, i, done, length)
+                if found is not None:
+                    V = W
+                    break
+        if found is None:
+            done, i = _arcs(V)[i], i + 1
             continue
-        ok = (s[i] - aa > done + 1e-12) & (s[i] + bb < s[-1] - 1e-12)
-        p, dp = _at_arc(V, s, s[i] - aa[ok])
-        q, dq = _at_arc(V, s, s[i] + bb[ok])
-        c = q - p
-        nc = np.abs(c).max(axis=1)
-        uc = c / np.maximum(nc, 1e-300)[:, None]
-        good = (nc >= length) & ~_fast_reversal(dp, uc) & ~_fast_reversal(uc, dq)
-        cand = np.flatnonzero(good)
-        cand = cand[np.argsort(np.maximum(aa[ok][cand], bb[ok][cand]), kind="stable")]
-        for c_i in cand[:8]:
-            if segments_safe(free, grid.index(p[c_i])[None], grid.index(q[c_i])[None])[0]:
-                out += [p[c_i], q[c_i]]
-                done = s[i] + bb[ok][c_i]
-                break
-        else:
-            out.append(V[i])
-            done = s[i]
-    out.append(V[-1])
-    return np.array(out)
+        p, kp, q, kq = found
+        V = np.vstack([V[: kp + 1], p[None], q[None], V[kq + 1 :]])
+        done, i = _arcs(V)[kp + 2], kp + 3
+    return V
 
 
 def sample_times(piece: FirPiece, dt: float) -> np.ndarray:
@@ -215,14 +250,19 @@ class FirRefiner(Refiner):
         rounds: Annotated[int, Field(ge=1, le=1000)] = 60
         wall_weights: list[Annotated[float, Field(ge=0, allow_inf_nan=False)]] = Field([0.05, 0.25], min_length=1)
         wall_depth: Annotated[int, Field(ge=0, le=64)] = 3
+        slide_growth: Annotated[float, Field(ge=0, le=64, allow_inf_nan=False)] = 1.0
+        compensate: Annotated[int, Field(ge=0, le=100)] = 3
 
     def __init__(self, piece_cells: float = 1.0, samples_per_cell: float = 4.0, shrink: float = 0.7,
-                 rounds: int = 60, wall_weights: tuple[float, ...] = (0.05, 0.25), wall_depth: int = 3) -> None:
+                 rounds: int = 60, wall_weights: tuple[float, ...] = (0.05, 0.25), wall_depth: int = 3,
+                 slide_growth: float = 1.0, compensate: int = 3) -> None:
         p = self.Params(**check_params(self.Params, {"piece_cells": piece_cells, "samples_per_cell": samples_per_cell,
                                                      "shrink": shrink, "rounds": rounds, "wall_weights": list(wall_weights),
-                                                     "wall_depth": wall_depth}, "fir"))
+                                                     "wall_depth": wall_depth, "slide_growth": slide_growth,
+                                                     "compensate": compensate}, "fir"))
         self.piece_cells, self.per_cell, self.shrink, self.rounds = p.piece_cells, p.samples_per_cell, p.shrink, p.rounds
-        self.wall_weights, self.wall_depth = tuple(p.wall_weights), p.wall_depth
+        self.wall_weights, self.wall_depth, self.slide_growth = tuple(p.wall_weights), p.wall_depth, p.slide_growth
+        self.compensate = p.compensate
 
     def refine(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
         why = input_problem(problem, trajectory)
@@ -259,13 +299,14 @@ class FirRefiner(Refiner):
         base = problem.grid.lengths(straighten(problem.free, clear_path(problem, weight, self.wall_depth)))
         base = relax(problem.free, problem.grid, base)
         v_c = cruise_speed(float(np.abs(np.diff(base, axis=0)).max(axis=1).sum()), limits)
-        base = chamfer(problem.free, problem.grid, base, v_c * v_c / limits.amax * (1 + 1e-9))
+        base = chamfer(problem.free, problem.grid, base, v_c * v_c / limits.amax * (1 + 1e-9), self.slide_growth * h)
         floor = self._floor(problem, Trajectory(base))  # the filtered curve tends to it when slowed
         P = subdivide(base, self.piece_cells * h)
         cheb = np.abs(np.diff(P, axis=0)).max(axis=1)
         sigma = np.full(len(cheb), v_c)
         out: dict = {"wall_weight": weight, "raw_segments": len(cheb), "piece": None, "duration": np.inf,
                      "floor": floor}
+        P0, comp = P.copy(), 0
         for rnd in range(1, self.rounds + 1):
             piece = fir_motion(P, sigma, limits)
             if piece.duration >= t_max:
@@ -279,6 +320,11 @@ class FirRefiner(Refiner):
             if not bad.any():
                 out.update(piece=piece, duration=piece.duration, points=pts, boxes=list(piece.boxes))
                 return out
+            if comp < self.compensate:  # move the raw vertices near the failing chords
+                comp += 1
+                P = self._compensate(piece, P, P0, t, bad)
+                cheb = np.abs(np.diff(P, axis=0)).max(axis=1)
+                continue
             # raw segments active in [t_i - span, t_{i+1}] shape the chord i
             lo = np.searchsorted(piece.times, t[:-1][bad] - piece.span, side="right") - 1
             hi = np.searchsorted(piece.times, t[1:][bad], side="left")
@@ -286,6 +332,20 @@ class FirRefiner(Refiner):
             np.add.at(slow, np.clip(lo, 0, len(sigma)), 1)
             np.add.at(slow, np.clip(hi, 0, len(sigma)), -1)
             sigma = np.where(np.cumsum(slow)[:-1] > 0, sigma * self.shrink, sigma)
+        return out
+
+    @staticmethod
+    def _compensate(piece: FirPiece, P: np.ndarray, P0: np.ndarray, t: np.ndarray, bad: np.ndarray) -> np.ndarray:
+        """One step of Van Cittert deconvolution near the failing chords: each inner raw vertex
+        whose lagged time (``times + span / 2``, when the curve passes it) lies within half a
+        span of a failing chord moves by what the curve misses of its place on the path
+        ``P0``, so the next filtered curve passes closer to ``P0`` there."""
+        lag = piece.times + piece.span / 2
+        lo, hi = t[:-1][bad] - piece.span / 2, t[1:][bad] + piece.span / 2
+        near = ((lag[:, None] >= lo[None]) & (lag[:, None] <= hi[None])).any(axis=1)
+        near[[0, -1]] = False
+        out = P.copy()
+        out[near] += P0[near] - piece.at(lag[near])[0]
         return out
 
     def _floor(self, problem: Problem, path: Trajectory) -> tuple[float, float] | None:
