@@ -21,6 +21,7 @@ input more closely, by the square of the speed) and the motion is built again, a
 
 from __future__ import annotations
 
+import weakref
 from typing import Annotated
 
 import numpy as np
@@ -39,12 +40,25 @@ from optimisers.base import Refiner, RefineResult
 from optimisers.duration_common import duration, input_problem
 from optimisers.turn_kernels import penalty_astar
 
+_MARGIN: list = []  # (weak reference to a free array, its margin field): the last one
+
+
+def wall_margin(free: np.ndarray) -> np.ndarray:
+    """Per cell of the padded grid (one forbidden cell on every side): the chessboard distance
+    in cells to the nearest forbidden cell or the grid's edge (0 on forbidden cells). The
+    last field is kept while its B lives (a sweep job refines one problem many times)."""
+    from scipy.ndimage import distance_transform_cdt
+
+    if _MARGIN and _MARGIN[0][0]() is free:
+        return _MARGIN[0][1]
+    margin = distance_transform_cdt(np.pad(free, 1), metric="chessboard").astype(np.int32)
+    _MARGIN[:] = [(weakref.ref(free), margin)]
+    return margin
+
 
 def eroded(free: np.ndarray) -> np.ndarray:
-    """Allowed cells whose every neighbour is allowed."""
-    from scipy.ndimage import binary_erosion
-
-    return binary_erosion(free, np.ones((3,) * free.ndim, dtype=bool), border_value=0)
+    """Allowed cells whose every neighbour is an allowed cell of the grid."""
+    return wall_margin(free)[(slice(1, -1),) * free.ndim] >= 2
 
 
 def clear_path(problem: Problem, weight: float, depth: int) -> np.ndarray:
@@ -53,12 +67,9 @@ def clear_path(problem: Problem, weight: float, depth: int) -> np.ndarray:
     distance in cells to the nearest forbidden cell or the grid's edge (A*, heuristic: the
     wavefront's step count). With ``weight = 0`` it is a shortest path; cells at least
     ``depth`` from every wall cost nothing extra."""
-    from scipy.ndimage import distance_transform_cdt
-
     free = problem.free
     pad = np.pad(free, 1)
-    margin = distance_transform_cdt(pad, metric="chessboard").astype(float)
-    pen = weight * np.maximum(0.0, depth - margin) ** 2
+    pen = weight * np.maximum(0.0, depth - wall_margin(free).astype(float)) ** 2
     hc = np.pad(np.where(problem.dist >= 0, problem.dist, 0).astype(float), 1)
     pshape = np.array(pad.shape)
     strides = np.cumprod(np.concatenate([[1], pshape[::-1][:-1]]))[::-1]

@@ -2,8 +2,8 @@
 
 For each scene, ``amax`` and seed: a wave path (one random descent), then the pipelines
 ``turn_wavefront``, ``turn_wavefront,blend``, ``discrete_local,blend``,
-``discrete_local,turn_wavefront,blend`` (turn_wavefront uses its input only as the duration
-to beat). Reported per row: ``gap_dynamic = duration / duration_bound - 1`` (the blended
+``discrete_local,turn_wavefront,blend`` and ``fir`` (turn_wavefront and fir use their input
+only as the duration to beat). Reported per row: ``gap_dynamic = duration / duration_bound - 1`` (the blended
 ``duration_dynamic`` of the result rows, ``framework.dynamics.dynamics_metrics``), planning seconds (seeding + refiners;
 B and the wavefront are built before the clock starts), whether the output is segment-safe
 and its smallest clearance and ``aspect * J`` along dense samples. Then the best pipeline per
@@ -34,6 +34,7 @@ PIPELINES = {
     "turn+blend": ["turn_wavefront", "blend"],
     "dl+blend": ["discrete_local", "blend"],
     "dl+turn+blend": ["discrete_local", "turn_wavefront", "blend"],
+    "fir": ["fir"],
 }
 
 
@@ -61,13 +62,15 @@ def main() -> None:
     ap.add_argument("--amax", type=float, nargs="+", default=[0.1, 0.5, 2.0])
     ap.add_argument("--scenes", nargs="+", default=list(SCENES))
     ap.add_argument("--pipelines", nargs="+", default=list(PIPELINES))
+    ap.add_argument("--safety", choices=["grid", "certified"], default="grid",
+                    help="B's safety mode (experiments/dynamics.yaml uses certified)")
     ap.add_argument("--out", type=Path, default=None, help="also write the rows as CSV")
     args = ap.parse_args()
     rows = []
     for scene in args.scenes:
         for amax in args.amax:
             p = load_problem(ROOT / "experiments" / "scenes" / SCENES[scene], L=args.L,
-                             overrides={"drives.amax": amax})
+                             overrides={"drives.amax": amax, "safety": args.safety})
             p.dist  # noqa: B018
             for seed in args.seeds:
                 for name in args.pipelines:

@@ -129,3 +129,16 @@ def test_goal_checks_pass_and_fail_by_the_numbers():
     assert g["goal_gap"].tolist() == [0.03, 0.01, 0.01]
     assert g["gap_ok"].tolist() == [True, False, True]
     assert g["seconds_ok"].tolist() == [True, True, False]
+
+
+def test_goal_checks_pick_the_quickest_method_that_meets_the_gap():
+    rows = pd.DataFrame({"scene": ["d"], "scene_file": ["x/default.yaml"]})
+    best = pd.DataFrame({"scene": ["d"], "L": [128], "drives.amax": [0.1], "best_method": ["slow"],
+                         "gap_dynamic_median": [0.0], "seconds_per_trajectory_median": [12.0]})
+    methods = pd.DataFrame({"scene": ["d"] * 3, "L": [128] * 3, "drives.amax": [0.1] * 3,
+                            "method": ["slow", "quick", "quicker_but_worse"], "ok_rows": [3, 3, 3],
+                            "gap_dynamic_median": [0.0, 0.02, 0.04], "seconds_per_trajectory_median": [12.0, 0.5, 0.1]})
+    g = dyn.goal_checks(best, rows, methods).iloc[0]
+    assert g["method"] == "quick" and g["gap_ok"] and g["seconds_ok"]
+    g = dyn.goal_checks(best, rows, methods.iloc[[0, 2]]).iloc[0]
+    assert g["method"] == "slow" and g["gap_ok"] and not g["seconds_ok"]

@@ -149,3 +149,15 @@ def test_refiner_without_acceleration_limit_and_bad_params():
     for bad in ({"shrink": 1.5}, {"rounds": 0}, {"wall_weights": []}, {"piece_cells": "x"}):
         with pytest.raises(TripodError):
             REFINERS.make("fir", **bad)
+
+
+def test_eroded_is_the_cube_erosion():
+    from scipy.ndimage import binary_erosion
+
+    from optimisers.fir import eroded
+
+    rng = np.random.default_rng(0)
+    for shape in ((12, 13, 11), (9, 17)):
+        f = rng.random(shape) > 0.2
+        want = binary_erosion(f, np.ones((3,) * len(shape), dtype=bool), border_value=0)
+        assert np.array_equal(eroded(f), want)

@@ -153,19 +153,31 @@ def _scene_stem(rows: pd.DataFrame, scene: str) -> str:
     return Path(str(files.iloc[0])).stem if len(files) else str(scene)
 
 
-def goal_checks(best: pd.DataFrame, rows: pd.DataFrame) -> pd.DataFrame:
-    """The goals: the best method's median ``gap_dynamic`` at most 3 % (amax 0.1) and 1 %
-    (amax 0.5) on the default and narrow scenes at L = 128, its planning time at most 2 s."""
+def goal_checks(best: pd.DataFrame, rows: pd.DataFrame, methods: pd.DataFrame | None = None) -> pd.DataFrame:
+    """The goals: on the default and narrow scenes at L = 128 a pipeline whose median
+    ``gap_dynamic`` is at most 3 % (amax 0.1) or 1 % (amax 0.5) and whose planning time is
+    at most 2 s. With ``methods``, the method checked per group is the fastest to plan among
+    those that meet the gap goal (the fastest on the drives when none does); without it, the
+    group's fastest method on the drives (``best``)."""
+    keys = group_keys(best)
     out = []
     for _, b in best.iterrows():
         key = (_scene_stem(rows, b["scene"]), int(b["L"]) if "L" in b else -1, float(b.get(AMAX, math.nan)))
         goal = next((v for (s, L, a), v in GOALS.items() if (s, L) == key[:2] and math.isclose(a, key[2])), None)
         if goal is None:
             continue
-        gap, secs = float(b["gap_dynamic_median"]), float(b["seconds_per_trajectory_median"])
-        out.append({"scene": b["scene"], "L": key[1], AMAX: key[2], "method": b["best_method"],
-                    "gap_dynamic_median": gap, "goal_gap": goal, "gap_ok": bool(gap <= goal),
-                    "seconds": secs, "goal_seconds": GOAL_SECONDS, "seconds_ok": bool(secs <= GOAL_SECONDS)})
+        pick = {"method": b["best_method"], "gap": float(b["gap_dynamic_median"]),
+                "secs": float(b["seconds_per_trajectory_median"])}
+        if methods is not None:
+            g = methods[(methods[keys] == b[keys]).all(axis=1) & (methods["ok_rows"] > 0)
+                        & (methods["gap_dynamic_median"] <= goal)]
+            if len(g):
+                m = g.sort_values(["seconds_per_trajectory_median", "gap_dynamic_median"]).iloc[0]
+                pick = {"method": m["method"], "gap": float(m["gap_dynamic_median"]),
+                        "secs": float(m["seconds_per_trajectory_median"])}
+        out.append({"scene": b["scene"], "L": key[1], AMAX: key[2], "method": pick["method"],
+                    "gap_dynamic_median": pick["gap"], "goal_gap": goal, "gap_ok": bool(pick["gap"] <= goal),
+                    "seconds": pick["secs"], "goal_seconds": GOAL_SECONDS, "seconds_ok": bool(pick["secs"] <= GOAL_SECONDS)})
     return pd.DataFrame(out)
 
 
@@ -455,7 +467,7 @@ def write_dynamics_report(results_dir: str | Path, figures: bool = True, log=Non
     rows = prepare(res.table, job_clearances(jobs))
     methods = methods_table(rows)
     best = best_table(methods)
-    goals = goal_checks(best, rows)
+    goals = goal_checks(best, rows, methods)
     counts = unsafe_counts(rows)
     methods.to_csv(folder / "dynamics_methods.csv", index=False, float_format="%.10g")
     made: list[Path] = []
