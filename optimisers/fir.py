@@ -27,7 +27,7 @@ from typing import Annotated
 import numpy as np
 from pydantic import Field
 
-from framework.dynamics import Motion, problem_limits
+from framework.dynamics import Motion, duration_bound, problem_limits
 from framework.fir import FirPiece, cruise_speed, fir_motion
 from framework.params import Params, check_params
 from framework.paths import shortcut
@@ -250,6 +250,12 @@ class FirRefiner(Refiner):
     samples_per_cell: samples per grid step at the cruise speed along the output curve.
     shrink: factor on the raw speeds that shape an unsafe chord.
     rounds: most rebuilds before the input is returned unchanged.
+    wall_weights: one candidate path per weight ``w``, tried in order (the fastest is kept; one
+        that reaches the certified bound ends the search): a step into a cell costs
+        ``1 + w max(0, wall_depth - margin)^2``.
+    wall_depth: margin (cells) from which a cell costs nothing extra.
+    slide_growth: most grid steps by which sliding a corner may lengthen the path.
+    compensate: rounds of local deconvolution before speeds are lowered.
     """
 
     name = "fir"
@@ -259,13 +265,13 @@ class FirRefiner(Refiner):
         samples_per_cell: Annotated[float, Field(ge=1, le=64)] = 4.0
         shrink: Annotated[float, Field(gt=0, lt=1)] = 0.7
         rounds: Annotated[int, Field(ge=1, le=1000)] = 60
-        wall_weights: list[Annotated[float, Field(ge=0, allow_inf_nan=False)]] = Field([0.05, 0.25], min_length=1)
+        wall_weights: list[Annotated[float, Field(ge=0, allow_inf_nan=False)]] = Field([0.0, 0.05, 0.25], min_length=1)
         wall_depth: Annotated[int, Field(ge=0, le=64)] = 3
         slide_growth: Annotated[float, Field(ge=0, le=64, allow_inf_nan=False)] = 1.0
         compensate: Annotated[int, Field(ge=0, le=100)] = 3
 
     def __init__(self, piece_cells: float = 1.0, samples_per_cell: float = 4.0, shrink: float = 0.7,
-                 rounds: int = 60, wall_weights: tuple[float, ...] = (0.05, 0.25), wall_depth: int = 3,
+                 rounds: int = 60, wall_weights: tuple[float, ...] = (0.0, 0.05, 0.25), wall_depth: int = 3,
                  slide_growth: float = 1.0, compensate: int = 3) -> None:
         p = self.Params(**check_params(self.Params, {"piece_cells": piece_cells, "samples_per_cell": samples_per_cell,
                                                      "shrink": shrink, "rounds": rounds, "wall_weights": list(wall_weights),
@@ -285,7 +291,12 @@ class FirRefiner(Refiner):
         if limits.amax is None:
             return RefineResult(trajectory, Status.not_improved, "without an acceleration limit corners "
                                 "cost nothing", info=info)
-        cands = [self._candidate(problem, limits, w, t_in) for w in self.wall_weights]
+        bound = duration_bound(problem.lower_bound, limits)
+        cands = []
+        for w in self.wall_weights:  # in order; one that reaches the certified bound ends the search
+            cands.append(self._candidate(problem, limits, w, t_in))
+            if cands[-1]["duration"] <= bound * (1 + 1e-9):
+                break
         info["candidates"] = {c["wall_weight"]: c["duration"] for c in cands}
         best = min(cands, key=lambda c: c["duration"])
         piece = best.pop("piece")
