@@ -26,14 +26,14 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import Field
 
-from framework.dynamics import problem_limits, straight_runs
+from framework.dynamics import straight_runs
 from framework.params import Params, check_params
 from framework.problem import Problem
 from framework.safety import path_safety
 from framework.status import Status
 from framework.trajectory import Trajectory
 from optimisers.base import Refiner, RefineResult
-from optimisers.duration_common import duration, input_problem
+from optimisers.duration_common import duration, precheck
 
 #: blend shapes; ``auto`` tries each and keeps the fastest safe path
 SHAPES = ("quadratic", "cubic")
@@ -206,15 +206,10 @@ class BlendRefiner(Refiner):
         self.shape = p.shape
 
     def refine(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
-        why = input_problem(problem, trajectory)
-        if why:
-            return RefineResult(trajectory, Status.input_unsafe, f"input returned unchanged: {why}")
-        t_in = duration(problem, trajectory)
-        info: dict = {"duration_input": t_in}
-        limits = problem_limits(problem)
-        if limits.amax is None:
-            return RefineResult(trajectory, Status.not_improved, "without an acceleration limit corners "
-                                "cost nothing", info=info)
+        start = precheck(problem, trajectory)
+        if isinstance(start, RefineResult):
+            return start
+        t_in, info, limits = start
         if limits.jmax is not None:
             return RefineResult(trajectory, Status.gave_up, "TOPP-RA, which times the blends, does not "
                                 "limit jerk; input returned unchanged", info=info)

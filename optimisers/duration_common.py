@@ -24,6 +24,26 @@ def input_problem(problem: Problem, trajectory: Trajectory) -> str:
     return ""
 
 
+def precheck(problem: Problem, trajectory: Trajectory):
+    """The start of a refiner of corners: the input's duration, the ``info`` with it and the
+    drive limits, or the ``RefineResult`` that returns the input (unsafe input, or no
+    acceleration limit, where corners cost nothing)."""
+    from framework.dynamics import problem_limits
+    from framework.status import Status
+    from optimisers.base import RefineResult
+
+    why = input_problem(problem, trajectory)
+    if why:
+        return RefineResult(trajectory, Status.input_unsafe, f"input returned unchanged: {why}")
+    t_in = duration(problem, trajectory)
+    info: dict = {"duration_input": t_in}
+    limits = problem_limits(problem)
+    if limits.amax is None:
+        return RefineResult(trajectory, Status.not_improved, "without an acceleration limit corners "
+                            "cost nothing", info=info)
+    return t_in, info, limits
+
+
 def duration(problem: Problem, trajectory: Trajectory) -> float:
     """The duration a result row reports (``duration_dynamic``): rest at sharp corners,
     TOPP-RA along blended curves (``framework.dynamics.duration_for``)."""

@@ -27,7 +27,7 @@ from typing import Annotated
 import numpy as np
 from pydantic import Field
 
-from framework.dynamics import Motion, duration_bound, problem_limits
+from framework.dynamics import Motion, duration_bound
 from framework.fir import FirPiece, cruise_speed, fir_motion
 from framework.params import Params, check_params
 from framework.paths import shortcut
@@ -37,7 +37,7 @@ from framework.status import Status
 from framework.trajectory import Trajectory
 from framework.wavefront import neighbour_steps
 from optimisers.base import Refiner, RefineResult
-from optimisers.duration_common import duration, input_problem
+from optimisers.duration_common import precheck
 from optimisers.turn_kernels import penalty_astar
 
 _MARGIN: list = []  # (weak reference to a free array, its margin field): the last one
@@ -282,15 +282,10 @@ class FirRefiner(Refiner):
         self.compensate = p.compensate
 
     def refine(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
-        why = input_problem(problem, trajectory)
-        if why:
-            return RefineResult(trajectory, Status.input_unsafe, f"input returned unchanged: {why}")
-        t_in = duration(problem, trajectory)
-        info: dict = {"duration_input": t_in}
-        limits = problem_limits(problem)
-        if limits.amax is None:
-            return RefineResult(trajectory, Status.not_improved, "without an acceleration limit corners "
-                                "cost nothing", info=info)
+        start = precheck(problem, trajectory)
+        if isinstance(start, RefineResult):
+            return start
+        t_in, info, limits = start
         bound = duration_bound(problem.lower_bound, limits)
         cands = []
         for w in self.wall_weights:  # in order; one that reaches the certified bound ends the search
