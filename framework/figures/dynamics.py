@@ -323,7 +323,9 @@ def schedule_choice(rows: pd.DataFrame, best: pd.DataFrame) -> pd.Series | None:
 
 def schedule_figure(folder: Path, row: pd.Series, jobs: dict, path: Path, rate: float = 1000.0) -> Path | None:
     """Speed and acceleration of each drive over time (``schedule_for``) for one row: its
-    trajectory file, its problem rebuilt from the sweep."""
+    trajectory file, its problem rebuilt from the sweep. A file holds points, not a refiner's
+    own motion (``fir``, ``gcs_corridor``): those points are timed again, and the title says
+    so when that differs from the row's duration."""
     from framework.dynamics import problem_limits, schedule_for
     from framework.figures.schedule import plot_schedule
     from framework.trajectory import read_csv
@@ -335,8 +337,10 @@ def schedule_figure(folder: Path, row: pd.Series, jobs: dict, path: Path, rate: 
     problem = job.build_problem()
     traj = read_csv(traj_path, problem.m, problem.grid)
     sched = schedule_for(problem, traj, rate)
+    T, own = float(sched["t"].iloc[-1]), float(row["duration_dynamic"])
+    note = "" if math.isclose(T, own, rel_tol=1e-5) else f" (timed from the file's points; the row's own motion: {own:.3f} s)"
     title = (f"{row['scene']}, amax = {float(row[AMAX]):g} m/s$^2$: {row['method']} (seed {row['seed']})\n"
-             f"T = {float(sched['t'].iloc[-1]):.3f} s, bound {float(row['duration_bound']):.3f} s")
+             f"T = {T:.3f} s, bound {float(row['duration_bound']):.3f} s{note}")
     return plot_schedule(sched, path, problem_limits(problem), title)
 
 
@@ -440,10 +444,18 @@ wavefront not counted). Regenerate with `tripod figures {folder}`.
 """
 
 
+def _shown(folder: Path) -> str:
+    """The results folder as a user types it: relative to the working directory when inside it."""
+    try:
+        return str(Path(folder).resolve().relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(folder)
+
+
 def report_markdown(name: str, folder: Path, rows: pd.DataFrame, methods: pd.DataFrame, best: pd.DataFrame,
                     goals: pd.DataFrame, counts: dict[str, int], figures: list[Path]) -> str:
     changed = int((methods["rank_change"].abs() > 0).sum()) if "rank_change" in methods else 0
-    text = [INTRO.format(name=name, rows=len(rows), ok=int((rows["status"] == "ok").sum()), folder=folder),
+    text = [INTRO.format(name=name, rows=len(rows), ok=int((rows["status"] == "ok").sum()), folder=_shown(folder)),
             "## Goals\n\n" + goals_markdown(goals),
             "## Safety\n\n" + safety_markdown(counts),
             "## Best method per group\n\nThe fastest method on the drives, beside the method that is best "
