@@ -169,20 +169,19 @@ class TurnWavefrontRefiner(Refiner):
         if fits < D:
             return RefineResult(trajectory, Status.gave_up, "even the band of shortest paths exceeds "
                                 f"max_states={self.max_states}; input returned unchanged", info=info)
-        n_need = step_limit(limits, h, t_in, D, len(counts) - 1)
-        best = None
+        # the band of shortest paths first: its result is a tight bound that prunes the wider
+        # bands (started from the input's duration, the first search could hold every state)
+        best, n, upper = None, D, t_in
         while True:
-            n = min(n_need, fits)
-            res = turn_search(problem, limits, total, n, t_in if best is None else best["cost"])
+            res = turn_search(problem, limits, total, n, upper)
             info["searches"] += 1
             info.update(band_steps=n, **{k: res[k] for k in ("band_cells", "states", "pops", "pushes", "run_states")})
             if res["path"] is not None and (best is None or res["cost"] < best["cost"]):
-                best = res
-            if best is None:
-                break
-            n_need = step_limit(limits, h, best["cost"], D, len(counts) - 1)
+                best, upper = res, res["cost"]
+            n_need = step_limit(limits, h, upper, D, len(counts) - 1)
             if n_need <= n or n >= fits:
                 break
+            n = min(n_need, fits)
         info["certified"] = best is not None and n_need <= info["band_steps"]
         return self._result(problem, trajectory, best, limits, info)
 
