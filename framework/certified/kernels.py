@@ -36,23 +36,23 @@ _TINY = 1e-300
 EDGE = 1e-12
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, inline="always")
 def _dn(v):
     return v - abs(v) * _U - _TINY
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, inline="always")
 def _up(v):
     return v + abs(v) * _U + _TINY
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, inline="always")
 def _mul(a, b, c, d):
     p1, p2, p3, p4 = a * c, a * d, b * c, b * d
     return _dn(min(min(p1, p2), min(p3, p4))), _up(max(max(p1, p2), max(p3, p4)))
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, inline="always")
 def _sqr(a, b):
     if a >= 0.0:
         return _dn(a * a), _up(b * b)
@@ -61,7 +61,7 @@ def _sqr(a, b):
     return 0.0, _up(max(a * a, b * b))
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, inline="always")
 def _sqrt(a, b):
     return (_dn(math.sqrt(a)) if a > 0.0 else 0.0), _up(math.sqrt(max(b, 0.0)))
 
@@ -88,7 +88,7 @@ def forbidden_tables(A: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(np.stack([prv, nxt]).astype(np.int64))
 
 
-@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+@njit(cache=True, _nrt=False, inline="always")
 def box_clearance(x0, x1, y0, y1, A, ex, D, pad, cap, scan):
     """A lower bound on the distance from the box [x0, x1] x [y0, y1] to the forbidden pixels.
 
@@ -179,28 +179,28 @@ def box_clearance(x0, x1, y0, y1, A, ex, D, pad, cap, scan):
     return math.sqrt(best2) * (1.0 - 16.0 * _U) - 32.0 * _U * big if found else cap
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, inline="always")
 def _add(a, b, c, d):
     return _dn(a + c), _up(b + d)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, inline="always")
 def _sub(a, b, c, d):
     return _dn(a - d), _up(b - c)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, inline="always")
 def _scl(k, a, b):
     p, q = k * a, k * b
     return _dn(min(p, q)), _up(max(p, q))
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, inline="always")
 def _mag(a, b):
     return max(abs(a), abs(b))
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, inline="always")
 def _fk_box(a0, a1, a2, b0, b1, b2):
     """S, q = (1/3) sum s_i u_i, disc = P f1 f2 f3 / 12 and sqrt(disc) over a box of lengths."""
     S0, S1 = 0.0, 0.0
@@ -229,7 +229,7 @@ def _fk_box(a0, a1, a2, b0, b1, b2):
     return S0, S1, qx0, qx1, qy0, qy1, d0, d1, rho0, rho1
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, inline="always")
 def _m2(S0, S1, rho0, rho1, k):
     """|m|^2 = S/6 + rho (k = 0) or S/6 - rho (k = 1)."""
     if k == 0:
@@ -237,7 +237,7 @@ def _m2(S0, S1, rho0, rho1, k):
     return _dn(_dn(S0 / 6.0) - rho1), _up(_up(S1 / 6.0) - rho0)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, inline="always")
 def _drho(i, s00, s01, s10, s11, s20, s21, ir0, ir1):
     """d sqrt(disc) / ds_i over the box (rho > 0): (S - 2 s_i) / (12 rho); ir = 1 / (12 rho);
     ``s_j`` in ``[s_j0, s_j1]`` (the squares of the box's lengths)."""
@@ -252,7 +252,7 @@ def _drho(i, s00, s01, s10, s11, s20, s21, ir0, ir1):
     return _mul(g0, g1, ir0, ir1)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, inline="always")
 def _dm2(g0, g1, k):
     """d|m|^2 / ds_i over the box from d rho / ds_i in [g0, g1]: 1/6 +- d rho / ds_i."""
     if k == 1:
@@ -260,13 +260,13 @@ def _dm2(g0, g1, k):
     return _add(g0, g1, 1.0 / 6.0 - _U, 1.0 / 6.0 + _U)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, inline="always")
 def _reach(a, b):
     mid = 0.5 * (a + b)
     return _up(_up(max(mid - a, b - mid)) * _up(2.0 * b))
 
 
-@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+@njit(cache=True, _nrt=False)
 def box_3rpr(lo, hi, theta, r, jmin, aspect, cmin, cmax, on, A, ex, D, pad, R, scan):
     """The certified test of one box of lengths for the symmetric planar 3-RPR.
 
@@ -365,7 +365,7 @@ def box_3rpr(lo, hi, theta, r, jmin, aspect, cmin, cmax, on, A, ex, D, pad, R, s
     return in_mask != 0, in_mask, aj_lo, cl_lo
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, inline="always")
 def _pose(r, theta, c0, c1, sn0, sn1, qx0, qx1, qy0, qy1, m0, m1):
     """p = M q / |m|^2 with M = r R(phi) - theta I (plain interval arithmetic)."""
     mc0, mc1 = _dn(r * c0 - theta), _up(r * c1 - theta)
@@ -380,7 +380,7 @@ def _pose(r, theta, c0, c1, sn0, sn1, qx0, qx1, qy0, qy1, m0, m1):
     return x0, x1, y0, y1
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, inline="always")
 def _sin_of(c0, c1, j):
     """sin phi for cos phi in [c0, c1] on label j (phi >= 0 for j = 0), |c| < 1."""
     cc0, cc1 = _sqr(c0, c1)
@@ -388,7 +388,7 @@ def _sin_of(c0, c1, j):
     return (s0, s1) if j == 0 else (-s1, -s0)
 
 
-@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+@njit(cache=True, _nrt=False, inline="always")
 def _label_safe(k, j, ce, theta, r, jmin, q, rho0, rho1, gr, c0, c1, m0, m1, mid, K2, A, ex, D, pad, R, scan):
     """Label (k, j), a pose of the robot throughout the box: aspect*J >= jmin and clearance.
 
@@ -446,7 +446,7 @@ def _label_safe(k, j, ce, theta, r, jmin, q, rho0, rho1, gr, c0, c1, m0, m1, mid
     return cl >= R, a, cl
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, inline="always")
 def _pose_reach(k, j, ce, gr, theta, r, qx0, qx1, qy0, qy1, c0, c1, sn0, sn1, ias0, ias1,
                 m0, m1, x0, x1, y0, y1):
     """Bounds of sum_i |dx/ds_i| reach_i and of the same for y (the pose's mean-value form)."""
@@ -489,7 +489,7 @@ def _pose_reach(k, j, ce, gr, theta, r, qx0, qx1, qy0, qy1, c0, c1, sn0, sn1, ia
     return ax, ay
 
 
-@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+@njit(cache=True, _nrt=False)
 def box_two_rod(lo, hi, d, jmin, aspect, A, ex, D, pad, R, scan):
     """The certified test of one box of lengths for the two-rod point.
 
@@ -530,7 +530,7 @@ KIND_3RPR = 0
 KIND_TWO_ROD = 1
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, _nrt=False)
 def test_box(kind, lo, hi, fp, cmin, cmax, on, A, ex, D, pad, R, scan):
     """Dispatch to the mechanism's box test; ``fp`` holds its parameters."""
     if kind == KIND_3RPR:
@@ -538,7 +538,7 @@ def test_box(kind, lo, hi, fp, cmin, cmax, on, A, ex, D, pad, R, scan):
     return box_two_rod(lo, hi, fp[0], fp[2], fp[3], A, ex, D, pad, R, scan)
 
 
-@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+@njit(cache=True, _nrt=False, inline="always")
 def voxel_ok(kind, lo, hi, depth, fp, cmin, cmax, on, A, ex, D, pad, R, st_lo, st_hi, st_lv, blo, bhi):
     """Every piece of the box, bisected up to ``depth`` times, passes (same labels in all).
 
@@ -578,7 +578,7 @@ def voxel_ok(kind, lo, hi, depth, fp, cmin, cmax, on, A, ex, D, pad, R, st_lo, s
     return True
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, inline="always")
 def _tile_box(idx0, size, n, lmin, lmax, L, lo, hi):
     h = (lmax - lmin) / L
     for d in range(idx0.shape[0]):
@@ -588,7 +588,7 @@ def _tile_box(idx0, size, n, lmin, lmax, L, lo, hi):
         hi[d] = min(lmin + b / L * (lmax - lmin) + 0.5 * h, lmax)
 
 
-@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+@njit(cache=True, _nrt=False, inline="always")
 def _tile_cells(free, out, idx0, size, n, mark):
     """With ``mark``, certify the grid-allowed cells of a tile (m = 2 or 3) and return 1;
     without, return 1 if it has a grid-allowed cell (stopping at the first), else 0."""
@@ -612,7 +612,7 @@ def _tile_cells(free, out, idx0, size, n, mark):
     return 1 if mark else 0
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, _nrt=False)
 def _tile_origin(ti, nt, tile, out):
     rem = ti
     for d in range(out.shape[0] - 1, -1, -1):
@@ -620,7 +620,7 @@ def _tile_origin(ti, nt, tile, out):
         rem //= nt
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, _nrt=False)
 def _certify_tile(ti, free, out, n, nt, m, L, lmin, lmax, kind, fp, cmin, cmax, on, A, ex, D, pad, R,
                   tile, depth, st, sz, lo, hi, idx0, st_lo, st_hi, st_lv, blo, bhi):
     """One tile, split down to cells (and their voxels' pieces); returns the tests made."""
@@ -655,16 +655,38 @@ def _certify_tile(ti, free, out, n, nt, m, L, lmin, lmax, kind, fp, cmin, cmax, 
     return tests
 
 
-@njit(parallel=True, cache=True, error_model="numpy")
+#: consecutive tiles per parallel work item of ``certify_grid``
+BLOCK = 16
+
+
 def certify_grid(free, m, L, lmin, lmax, kind, fp, cmin, cmax, on, A, ex, D, pad, R, tile, depth):
     """The certified B: ``out[f] = 1`` where cell ``f`` is grid-allowed and its voxel passes.
 
     ``free`` is the grid-mode B flattened (uint8, m = 2 or 3); ``tile`` a power of two.
-    Returns ``(out, tests)`` with the number of tiles and cells tested. Tiles are dealt
-    round-robin to the parallel chunks, so every thread gets its share of the boundary.
+    Returns ``(out, tests)`` with the number of tiles and cells tested. Runs of ``BLOCK``
+    consecutive tiles (neighbours in the grid, so their poses and the distance lattice they
+    read are close: fewer cache misses) are handed to the threads one at a time as each
+    becomes free (dynamic scheduling), which balances the load on a shared machine too.
     """
-    n = L + 1
+    import numba
+
+    nt = (L + tile) // tile
     out = np.zeros(free.shape[0], dtype=np.uint8)
+    tests = np.zeros((nt**m + BLOCK - 1) // BLOCK, dtype=np.int64)
+    before = numba.set_parallel_chunksize(1)  # (inside the kernel it would not be cached)
+    try:
+        _certify_blocks(free, out, tests, m, L, lmin, lmax, kind, fp, cmin, cmax, on, A, ex, D, pad, R,
+                        tile, depth)
+    finally:
+        numba.set_parallel_chunksize(before)
+    return out, int(tests.sum())
+
+
+@njit(parallel=True, cache=True)
+def _certify_blocks(free, out, tests, m, L, lmin, lmax, kind, fp, cmin, cmax, on, A, ex, D, pad, R, tile,
+                    depth):
+    """``certify_grid``'s parallel loop: block ``bi`` of tiles, its tests in ``tests[bi]``."""
+    n = L + 1
     nt = (n + tile - 1) // tile
     ntiles = nt**m
     nchild = 1 << m
@@ -675,9 +697,7 @@ def certify_grid(free, m, L, lmin, lmax, kind, fp, cmin, cmax, on, A, ex, D, pad
         levels += 1
     cap = 1 + levels * nchild
     ncap = 1 + depth * nchild
-    nchunks = min(ntiles, 512)
-    tests = np.zeros(nchunks, dtype=np.int64)
-    for ch in prange(nchunks):
+    for bi in prange(tests.shape[0]):
         st = np.empty((cap, m), dtype=np.int64)
         sz = np.empty(cap, dtype=np.int64)
         lo = np.empty(m)
@@ -688,14 +708,13 @@ def certify_grid(free, m, L, lmin, lmax, kind, fp, cmin, cmax, on, A, ex, D, pad
         st_lv = np.empty(ncap, dtype=np.int64)
         blo = np.empty(m)
         bhi = np.empty(m)
-        for ti in range(ch, ntiles, nchunks):
-            tests[ch] += _certify_tile(ti, free, out, n, nt, m, L, lmin, lmax, kind, fp, cmin, cmax, on,
+        for ti in range(bi * BLOCK, min((bi + 1) * BLOCK, ntiles)):
+            tests[bi] += _certify_tile(ti, free, out, n, nt, m, L, lmin, lmax, kind, fp, cmin, cmax, on,
                                        A, ex, D, pad, R, tile, depth, st, sz, lo, hi, idx0, st_lo,
                                        st_hi, st_lv, blo, bhi)
-    return out, tests.sum()
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True)
 def path_pieces(kind, pts, lmin, lmax, piece, depth, fp, cmin, cmax, on, A, ex, D, pad, R):
     """The certified test along a polyline of lengths ``pts`` (K, m).
 
