@@ -22,7 +22,7 @@ TILE = 8
 
 
 #: bump when the certified builder's output could change (it is part of B's cache key)
-CERTIFY_VERSION = 1
+CERTIFY_VERSION = 2
 
 
 def certify_key(L: int) -> dict:

@@ -590,8 +590,9 @@ def _tile_box(idx0, size, n, lmin, lmax, L, lo, hi):
 
 @njit(cache=True, _nrt=False, inline="always")
 def _tile_cells(free, out, idx0, size, n, mark):
-    """With ``mark``, certify the grid-allowed cells of a tile (m = 2 or 3) and return 1;
-    without, return 1 if it has a grid-allowed cell (stopping at the first), else 0."""
+    """With ``mark``, certify the grid-allowed cells of a tile (m = 2 or 3) and return 2;
+    without, return 0 if none of its cells is grid-allowed, 2 if all are, else 1 (stopping
+    as soon as it has seen both kinds)."""
     m = idx0.shape[0]
     e0 = min(size, n - idx0[0])
     e1 = min(size, n - idx0[1])
@@ -599,6 +600,8 @@ def _tile_cells(free, out, idx0, size, n, mark):
     s0 = n if m == 2 else n * n
     s1 = 1 if m == 2 else n
     base = idx0[0] * s0 + idx0[1] * s1 + (idx0[2] if m == 3 else 0)
+    seen_free = False
+    seen_forbidden = False
     for a in range(e0):
         for b in range(e1):
             f0 = base + a * s0 + b * s1
@@ -608,8 +611,14 @@ def _tile_cells(free, out, idx0, size, n, mark):
             else:
                 for c in range(e2):
                     if free[f0 + c]:
-                        return 1
-    return 1 if mark else 0
+                        seen_free = True
+                    else:
+                        seen_forbidden = True
+                if seen_free and seen_forbidden:
+                    return 1
+    if mark:
+        return 2
+    return 2 if seen_free and not seen_forbidden else 0  # (a tile past the grid's end: none)
 
 
 @njit(cache=True, _nrt=False)
@@ -634,18 +643,24 @@ def _certify_tile(ti, free, out, n, nt, m, L, lmin, lmax, kind, fp, cmin, cmax, 
         for d in range(m):
             idx0[d] = st[top, d]
         size = sz[top]
-        if _tile_cells(free, out, idx0, size, n, False) == 0:
+        cells = _tile_cells(free, out, idx0, size, n, False)
+        if cells == 0:
             continue
-        _tile_box(idx0, size, n, lmin, lmax, L, lo, hi)
-        tests += 1
+        if size == 1 or cells == 2:
+            _tile_box(idx0, size, n, lmin, lmax, L, lo, hi)
+            tests += 1
         if size == 1:
             if voxel_ok(kind, lo, hi, depth, fp, cmin, cmax, on, A, ex, D, pad, R, st_lo, st_hi, st_lv, blo, bhi):
                 _tile_cells(free, out, idx0, size, n, True)
             continue
-        ok, _, _, _ = test_box(kind, lo, hi, fp, cmin, cmax, on, A, ex, D, pad, R, False)
-        if ok:
-            _tile_cells(free, out, idx0, size, n, True)
-            continue
+        # a tile with a grid-forbidden cell is split untested: its box holds that cell's grid
+        # point, where grid mode found a violation, so the test cannot prove it safe (unless
+        # grid mode's floating-point FK erred there, within a few ulps of a threshold)
+        if cells == 2:
+            ok, _, _, _ = test_box(kind, lo, hi, fp, cmin, cmax, on, A, ex, D, pad, R, False)
+            if ok:
+                _tile_cells(free, out, idx0, size, n, True)
+                continue
         half = size // 2
         for c in range(nchild):
             for d in range(m):
