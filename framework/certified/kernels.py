@@ -11,7 +11,8 @@ box has at least one pose of the aspect with phi in range and every such pose is
 
 The driver: tiles of ``tile`` cells per axis are tested as one box (the union of their
 voxels); a tile that passes certifies every grid-allowed cell in it, one that fails is split
-in 2^m. A single cell's voxel that fails is bisected up to ``depth`` times along every axis,
+in 2^m, and so is one with a grid-forbidden cell, untested (its box holds a grid point where
+grid mode found a violation). A single cell's voxel that fails is bisected up to ``depth`` times along every axis,
 and the cell is kept only if every piece passes. Only cells allowed in grid mode are tested:
 a certified cell's own grid point is one of the vectors of its voxel. (One module, so
 numba's on-disk cache never serves a driver compiled against older box tests.)
