@@ -11,7 +11,8 @@ box has at least one pose of the aspect with phi in range and every such pose is
 
 The driver: tiles of ``tile`` cells per axis are tested as one box (the union of their
 voxels); a tile that passes certifies every grid-allowed cell in it, one that fails is split
-in 2^m. A single cell's voxel that fails is bisected up to ``depth`` times along every axis,
+in 2^m, and so is one with a grid-forbidden cell, untested (its box holds a grid point where
+grid mode found a violation). A single cell's voxel that fails is bisected up to ``depth`` times along every axis,
 and the cell is kept only if every piece passes. Only cells allowed in grid mode are tested:
 a certified cell's own grid point is one of the vectors of its voxel. (One module, so
 numba's on-disk cache never serves a driver compiled against older box tests.)
@@ -354,9 +355,9 @@ def box_3rpr(lo, hi, theta, r, jmin, aspect, cmin, cmax, on, A, ex, D, pad, R, s
                       and c0 >= cmin[j] + EDGE and c1 <= cmax[j] - EDGE)
             if not inside:
                 return False, 0, -np.inf, -np.inf
-            ok, a, cl = _label_safe(k, j, lo, hi, ce, theta, r, jmin, S0, S1, qx0, qx1, qy0, qy1,
-                                    rho0, rho1, gr, c0, c1, m0, m1, mS0, mS1, mqx0, mqx1, mqy0, mqy1,
-                                    mr0, mr1, K2, A, ex, D, pad, R, scan)
+            ok, a, cl = _label_safe(k, j, ce, theta, r, jmin, (qx0, qx1, qy0, qy1), rho0, rho1, gr,
+                                    c0, c1, m0, m1, (mS0, mS1, mqx0, mqx1, mqy0, mqy1, mr0, mr1), K2,
+                                    A, ex, D, pad, R, scan)
             aj_lo = min(aj_lo, a)
             cl_lo = min(cl_lo, cl)
             if not ok:
@@ -388,15 +389,18 @@ def _sin_of(c0, c1, j):
     return (s0, s1) if j == 0 else (-s1, -s0)
 
 
-@njit(cache=True, _nrt=False)
-def _label_safe(k, j, lo, hi, ce, theta, r, jmin, S0, S1, qx0, qx1, qy0, qy1, rho0, rho1, gr, c0, c1,
-                m0, m1, mS0, mS1, mqx0, mqx1, mqy0, mqy1, mr0, mr1, K2, A, ex, D, pad, R, scan):
+@njit(cache=True, _nrt=False, inline="always")
+def _label_safe(k, j, ce, theta, r, jmin, q, rho0, rho1, gr, c0, c1, m0, m1, mid, K2, A, ex, D, pad, R, scan):
     """Label (k, j), a pose of the robot throughout the box: aspect*J >= jmin and clearance.
 
     Returns ``(ok, aj_lo, clear_lo)``. aspect*J = K2 rho |sin phi| and the pose are each
     enclosed by the mean-value form (derivatives in s_i = l_i^2 by the chain rule through
-    |m|^2, cos phi and sin phi) intersected with plain interval arithmetic.
+    |m|^2, cos phi and sin phi) intersected with plain interval arithmetic. ``q`` is the box's
+    ``(qx0, qx1, qy0, qy1)``, ``mid`` the centre's ``(S0, S1, qx0, qx1, qy0, qy1, rho0, rho1)``
+    (fewer than 30 arguments, so numba can inline the call).
     """
+    qx0, qx1, qy0, qy1 = q
+    mS0, mS1, mqx0, mqx1, mqy0, mqy1, mr0, mr1 = mid
     sn0, sn1 = _sin_of(c0, c1, j)
     as0, as1 = (sn0, sn1) if j == 0 else (-sn1, -sn0)  # |sin phi|, > 0
     x0, x1, y0, y1 = _pose(r, theta, c0, c1, sn0, sn1, qx0, qx1, qy0, qy1, m0, m1)
@@ -587,7 +591,9 @@ def _tile_box(idx0, size, n, lmin, lmax, L, lo, hi):
 
 @njit(cache=True, _nrt=False, inline="always")
 def _tile_cells(free, out, idx0, size, n, mark):
-    """Count the grid-allowed cells of a tile (m = 2 or 3); with ``mark``, certify them."""
+    """With ``mark``, certify the grid-allowed cells of a tile (m = 2 or 3) and return 2;
+    without, return 0 if none of its cells is grid-allowed, 2 if all are, else 1 (stopping
+    as soon as it has seen both kinds)."""
     m = idx0.shape[0]
     e0 = min(size, n - idx0[0])
     e1 = min(size, n - idx0[1])
@@ -595,16 +601,25 @@ def _tile_cells(free, out, idx0, size, n, mark):
     s0 = n if m == 2 else n * n
     s1 = 1 if m == 2 else n
     base = idx0[0] * s0 + idx0[1] * s1 + (idx0[2] if m == 3 else 0)
-    cnt = 0
+    seen_free = False
+    seen_forbidden = False
     for a in range(e0):
         for b in range(e1):
             f0 = base + a * s0 + b * s1
-            for c in range(e2):
-                if free[f0 + c]:
-                    cnt += 1
-                    if mark:
-                        out[f0 + c] = 1
-    return cnt
+            if mark:
+                for c in range(e2):  # out is 0 here: copying free sets exactly its cells
+                    out[f0 + c] = free[f0 + c]
+            else:
+                for c in range(e2):
+                    if free[f0 + c]:
+                        seen_free = True
+                    else:
+                        seen_forbidden = True
+                if seen_free and seen_forbidden:
+                    return 1
+    if mark:
+        return 2
+    return 2 if seen_free and not seen_forbidden else 0  # (a tile past the grid's end: none)
 
 
 @njit(cache=True, _nrt=False)
@@ -629,18 +644,24 @@ def _certify_tile(ti, free, out, n, nt, m, L, lmin, lmax, kind, fp, cmin, cmax, 
         for d in range(m):
             idx0[d] = st[top, d]
         size = sz[top]
-        if _tile_cells(free, out, idx0, size, n, False) == 0:
+        cells = _tile_cells(free, out, idx0, size, n, False)
+        if cells == 0:
             continue
-        _tile_box(idx0, size, n, lmin, lmax, L, lo, hi)
-        tests += 1
+        if size == 1 or cells == 2:
+            _tile_box(idx0, size, n, lmin, lmax, L, lo, hi)
+            tests += 1
         if size == 1:
             if voxel_ok(kind, lo, hi, depth, fp, cmin, cmax, on, A, ex, D, pad, R, st_lo, st_hi, st_lv, blo, bhi):
                 _tile_cells(free, out, idx0, size, n, True)
             continue
-        ok, _, _, _ = test_box(kind, lo, hi, fp, cmin, cmax, on, A, ex, D, pad, R, False)
-        if ok:
-            _tile_cells(free, out, idx0, size, n, True)
-            continue
+        # a tile with a grid-forbidden cell is split untested: its box holds that cell's grid
+        # point, where grid mode found a violation, so the test cannot prove it safe (unless
+        # grid mode's floating-point FK erred there, within a few ulps of a threshold)
+        if cells == 2:
+            ok, _, _, _ = test_box(kind, lo, hi, fp, cmin, cmax, on, A, ex, D, pad, R, False)
+            if ok:
+                _tile_cells(free, out, idx0, size, n, True)
+                continue
         half = size // 2
         for c in range(nchild):
             for d in range(m):
@@ -650,16 +671,38 @@ def _certify_tile(ti, free, out, n, nt, m, L, lmin, lmax, kind, fp, cmin, cmax, 
     return tests
 
 
-@njit(parallel=True, cache=True)
+#: consecutive tiles per parallel work item of ``certify_grid``
+BLOCK = 16
+
+
 def certify_grid(free, m, L, lmin, lmax, kind, fp, cmin, cmax, on, A, ex, D, pad, R, tile, depth):
     """The certified B: ``out[f] = 1`` where cell ``f`` is grid-allowed and its voxel passes.
 
     ``free`` is the grid-mode B flattened (uint8, m = 2 or 3); ``tile`` a power of two.
-    Returns ``(out, tests)`` with the number of tiles and cells tested. Tiles are dealt
-    round-robin to the parallel chunks, so every thread gets its share of the boundary.
+    Returns ``(out, tests)`` with the number of tiles and cells tested. Runs of ``BLOCK``
+    consecutive tiles (neighbours in the grid, so their poses and the distance lattice they
+    read are close: fewer cache misses) are handed to the threads one at a time as each
+    becomes free (dynamic scheduling), which balances the load on a shared machine too.
     """
-    n = L + 1
+    import numba
+
+    nt = (L + tile) // tile
     out = np.zeros(free.shape[0], dtype=np.uint8)
+    tests = np.zeros((nt**m + BLOCK - 1) // BLOCK, dtype=np.int64)
+    before = numba.set_parallel_chunksize(1)  # (inside the kernel it would not be cached)
+    try:
+        _certify_blocks(free, out, tests, m, L, lmin, lmax, kind, fp, cmin, cmax, on, A, ex, D, pad, R,
+                        tile, depth)
+    finally:
+        numba.set_parallel_chunksize(before)
+    return out, int(tests.sum())
+
+
+@njit(parallel=True, cache=True)
+def _certify_blocks(free, out, tests, m, L, lmin, lmax, kind, fp, cmin, cmax, on, A, ex, D, pad, R, tile,
+                    depth):
+    """``certify_grid``'s parallel loop: block ``bi`` of tiles, its tests in ``tests[bi]``."""
+    n = L + 1
     nt = (n + tile - 1) // tile
     ntiles = nt**m
     nchild = 1 << m
@@ -670,9 +713,7 @@ def certify_grid(free, m, L, lmin, lmax, kind, fp, cmin, cmax, on, A, ex, D, pad
         levels += 1
     cap = 1 + levels * nchild
     ncap = 1 + depth * nchild
-    nchunks = min(ntiles, 512)
-    tests = np.zeros(nchunks, dtype=np.int64)
-    for ch in prange(nchunks):
+    for bi in prange(tests.shape[0]):
         st = np.empty((cap, m), dtype=np.int64)
         sz = np.empty(cap, dtype=np.int64)
         lo = np.empty(m)
@@ -683,11 +724,10 @@ def certify_grid(free, m, L, lmin, lmax, kind, fp, cmin, cmax, on, A, ex, D, pad
         st_lv = np.empty(ncap, dtype=np.int64)
         blo = np.empty(m)
         bhi = np.empty(m)
-        for ti in range(ch, ntiles, nchunks):
-            tests[ch] += _certify_tile(ti, free, out, n, nt, m, L, lmin, lmax, kind, fp, cmin, cmax, on,
+        for ti in range(bi * BLOCK, min((bi + 1) * BLOCK, ntiles)):
+            tests[bi] += _certify_tile(ti, free, out, n, nt, m, L, lmin, lmax, kind, fp, cmin, cmax, on,
                                        A, ex, D, pad, R, tile, depth, st, sz, lo, hi, idx0, st_lo,
                                        st_hi, st_lv, blo, bhi)
-    return out, tests.sum()
 
 
 @njit(cache=True)
