@@ -1,22 +1,23 @@
-"""``fir``: the input path run through moving-average filters of its drive velocities.
+"""``fir``: a clear grid path timed by moving-average filters of the drive velocities.
 
-The input polyline (cut into pieces of at most ``piece_cells`` grid steps) is run raw at the
-cruise speed, every drive's velocity piecewise constant, and each drive's velocity is passed
-through the same moving averages (``framework.fir``): the result is within ``vmax``,
-``amax`` (and ``jmax``) by construction, rests at both ends and, on a path as long as the
-wavefront's bound, takes the certified lower bound itself (docs/dynamics.md, "FIR-filtered
-motion"). Where the filter would make a drive reverse faster than ``amax`` allows, the raw
-speeds are lowered there.
+The refiner plans its own path (the input is only the duration to beat, as for
+``turn_wavefront``): an A* with a wall-margin cost (``clear_path``), farthest-visible chords
+(``straighten``), smoothed staircases (``relax``) and chords across the corners where a drive
+reverses too fast for the filter (``chamfer``). That polyline, cut into pieces of at most
+``piece_cells`` grid steps, is run raw at the cruise speed and each drive's velocity is passed
+through the same moving averages (``framework.fir``): the motion is within ``vmax``, ``amax``
+(and ``jmax``) by construction, rests at both ends and, on a path as long as the wavefront's
+bound, takes the certified lower bound itself (docs/dynamics.md, section 4b).
 
-The filtered curve cuts the input's corners by up to ``vmax^2 / (8 amax)`` per unit of turn.
-It is sampled densely in time (``samples_per_cell`` samples per grid step at the cruise
-speed); every chord between samples passes the exact segment test against B and every
-sample the forward-kinematics check (clearance ``>= R``, ``aspect * J >= jmin``; or the
-input's own smallest values where those are lower). Where a chord fails, the raw speeds of
-the segments that shape it are multiplied by ``shrink`` (the filtered curve then follows the
-input more closely, by the square of the speed) and the motion is built again, at most
-``rounds`` times. The output is the samples with their exact motion attached
-(``framework.dynamics.Motion``): rows and schedules use that motion, not a re-timing.
+The filtered curve cuts corners by up to ``vmax^2 / (8 amax)`` per unit of turn. It is sampled
+densely in time (``samples_per_cell`` samples per grid step at the cruise speed); every chord
+between samples passes the exact segment test against B and every sample the
+forward-kinematics check (clearance ``>= R``, ``aspect * J >= jmin``; or the polyline's own
+smallest values where those are lower). Where a chord fails, the raw vertices near it are
+first moved by local deconvolution (``compensate`` rounds), then the raw speeds that shape it
+are multiplied by ``shrink`` (the curve follows the polyline more closely, by the square of
+the speed), at most ``rounds`` builds. The output is the samples with their exact motion
+attached (``framework.dynamics.Motion``): rows and schedules use that motion.
 """
 
 from __future__ import annotations
