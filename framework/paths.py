@@ -417,4 +417,3 @@ def _repair_chain(problem: Problem, chain: np.ndarray, good: np.ndarray, rng) ->
     return np.concatenate(out)
 
 
-

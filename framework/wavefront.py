@@ -16,6 +16,16 @@ def neighbour_steps(m: int) -> np.ndarray:
     return steps[np.any(steps != 0, axis=1)]
 
 
+def padded_layout(shape: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """Strides and the 3^m - 1 neighbour offsets of the flat grid padded by one cell on every
+    side (C order): cell ``c`` is at ``dot(c + 1, strides)``."""
+    pshape = np.array(shape, dtype=np.int64) + 2
+    strides = np.ones(len(shape), dtype=np.int64)
+    for d in range(len(shape) - 2, -1, -1):
+        strides[d] = strides[d + 1] * pshape[d + 1]
+    return strides, neighbour_steps(len(shape)) @ strides
+
+
 def distance_field(free: np.ndarray, source: tuple[int, ...] | np.ndarray) -> np.ndarray:
     """Breadth-first (3^m - 1)-neighbour distance in steps from ``source``; -1 = unreachable."""
     free = np.asarray(free, dtype=bool)
@@ -25,10 +35,7 @@ def distance_field(free: np.ndarray, source: tuple[int, ...] | np.ndarray) -> np
     # padded flat layout: one forbidden cell on every side, so neighbour offsets are
     # constants; built row by row straight into the int32 field (no padded mask copy)
     pshape = np.array(free.shape, dtype=np.int64) + 2
-    pstrides = np.ones(free.ndim, dtype=np.int64)
-    for d in range(free.ndim - 2, -1, -1):
-        pstrides[d] = pstrides[d + 1] * pshape[d + 1]
-    offsets = neighbour_steps(free.ndim) @ pstrides
+    pstrides, offsets = padded_layout(free.shape)
     base = np.zeros((1,), dtype=np.int64) + pstrides[-1]  # +1 along the last axis
     for d in range(free.ndim - 1):
         base = (base[:, None] + (np.arange(free.shape[d], dtype=np.int64) + 1) * pstrides[d]).reshape(-1)

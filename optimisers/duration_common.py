@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from framework.dynamics import duration_for
+from framework.dynamics import duration_for, problem_limits
 from framework.problem import Problem
 from framework.safety import path_safety
+from framework.status import Status
 from framework.trajectory import Trajectory
+from optimisers.base import RefineResult
 
 
 def input_problem(problem: Problem, trajectory: Trajectory) -> str:
@@ -28,10 +30,6 @@ def precheck(problem: Problem, trajectory: Trajectory):
     """The start of a refiner of corners: the input's duration, the ``info`` with it and the
     drive limits, or the ``RefineResult`` that returns the input (unsafe input, or no
     acceleration limit, where corners cost nothing)."""
-    from framework.dynamics import problem_limits
-    from framework.status import Status
-    from optimisers.base import RefineResult
-
     why = input_problem(problem, trajectory)
     if why:
         return RefineResult(trajectory, Status.input_unsafe, f"input returned unchanged: {why}")

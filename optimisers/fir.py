@@ -36,7 +36,7 @@ from framework.problem import Problem
 from framework.safety import segments_safe
 from framework.status import Status
 from framework.trajectory import Trajectory
-from framework.wavefront import neighbour_steps
+from framework.wavefront import padded_layout
 from optimisers.base import Refiner, RefineResult
 from optimisers.duration_common import precheck
 from optimisers.turn_kernels import penalty_astar
@@ -72,12 +72,10 @@ def clear_path(problem: Problem, weight: float, depth: int) -> np.ndarray:
     pad = np.pad(free, 1)
     pen = weight * np.maximum(0.0, depth - wall_margin(free).astype(float)) ** 2
     hc = np.pad(np.where(problem.dist >= 0, problem.dist, 0).astype(float), 1)
-    pshape = np.array(pad.shape)
-    strides = np.cumprod(np.concatenate([[1], pshape[::-1][:-1]]))[::-1]
-    offsets = (neighbour_steps(free.ndim) @ strides).astype(np.int64)
-    flat = lambda c: int(np.dot(np.asarray(c) + 1, strides))  # noqa: E731
-    cells = penalty_astar(pad.ravel(), offsets, pen.ravel(), hc.ravel(), flat(problem.start), flat(problem.goal))
-    return np.stack(np.unravel_index(cells, tuple(pshape)), axis=1) - 1
+    strides, offsets = padded_layout(free.shape)
+    start, goal = (int(np.dot(np.asarray(c) + 1, strides)) for c in (problem.start, problem.goal))
+    cells = penalty_astar(pad.ravel(), offsets, pen.ravel(), hc.ravel(), start, goal)
+    return np.stack(np.unravel_index(cells, pad.shape), axis=1) - 1
 
 
 def straighten(free: np.ndarray, path: np.ndarray) -> np.ndarray:
@@ -139,6 +137,8 @@ RATIOS = np.geomspace(1e-2, 1e2, 81)
 REACHES = np.geomspace(0.25, 8.0, 31)
 #: grid steps by which ``chamfer`` slides a corner that has no chord
 SLIDES = (1, 2, 3, 4, 6, 8)
+_RR, _AA = np.meshgrid(RATIOS, REACHES)
+_REACH_A, _REACH_B = _AA.ravel(), (_AA * _RR).ravel()  # (a, b) per unit of chord length
 
 
 def _at_arc(V: np.ndarray, s: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -164,8 +164,7 @@ def _chord(free: np.ndarray, grid, V: np.ndarray, i: int, done: float, length: f
     """The chamfer of corner ``V[i]`` (see ``chamfer``): ``(p, kp, q, kq)``, the chord's ends
     and the segments they lie on, or None."""
     s = _arcs(V)
-    rr, aa = np.meshgrid(RATIOS, REACHES * length)
-    aa, bb = aa.ravel(), (aa * rr).ravel()
+    aa, bb = _REACH_A * length, _REACH_B * length
     ok = (s[i] - aa > done + 1e-12) & (s[i] + bb < s[-1] - 1e-12)
     aa, bb = aa[ok], bb[ok]
     p, dp = _at_arc(V, s, s[i] - aa)
@@ -233,7 +232,7 @@ def chamfer(free: np.ndarray, grid, V: np.ndarray, length: float, most: float = 
     return V
 
 
-def sample_times(piece: FirPiece, dt: float) -> np.ndarray:
+def curve_times(piece: FirPiece, dt: float) -> np.ndarray:
     """Times ``0 .. duration`` at most ``dt`` apart, every raw vertex time shifted by the
     filter's lag included (where the curve passes closest to the input's vertices)."""
     n = max(2, int(np.ceil(piece.duration / dt)) + 1)
@@ -331,7 +330,7 @@ class FirRefiner(Refiner):
                 out["why"] = f"slowed down to {piece.duration:.6g} s, no faster than the input"
                 return out
             sigma = cheb / np.diff(piece.times)  # with the reversal caps
-            t = sample_times(piece, h / (v_c * self.per_cell))
+            t = curve_times(piece, h / (v_c * self.per_cell))
             pts = piece.at(t)[0]
             bad = self._unsafe_chords(problem, pts, floor)
             out.update(rounds=rnd, slowed=float(np.mean(sigma < v_c * (1 - 1e-9))), unsafe_chords=int(bad.sum()))

@@ -34,7 +34,7 @@ from framework.problem import Problem
 from framework.safety import path_safety
 from framework.status import Status
 from framework.trajectory import Trajectory
-from framework.wavefront import distance_field, neighbour_steps
+from framework.wavefront import distance_field, neighbour_steps, padded_layout
 from optimisers.base import Refiner, RefineResult
 from optimisers.duration_common import duration, input_problem
 from optimisers.turn_kernels import turn_astar
@@ -95,9 +95,7 @@ class _Band:
         self.cells = np.flatnonzero(mask).astype(np.int64)
         self.band_id = np.full(mask.size, -1, dtype=np.int32)
         self.band_id[self.cells] = np.arange(len(self.cells))
-        strides = np.cumprod(np.concatenate([[1], pshape[::-1][:-1]]))[::-1]
-        self.offsets = (neighbour_steps(free.ndim) @ strides).astype(np.int64)
-        self.strides = strides
+        self.strides, self.offsets = padded_layout(free.shape)
 
     def id_of(self, cell) -> int:
         return int(self.band_id[int(np.dot(np.asarray(cell) + 1, self.strides))])
