@@ -9,7 +9,10 @@ One module per command group, each with ``add_parser(sub)``:
 - ``framework.viz.animate``, ``framework.viz.report``, ``framework.viz.export_ompl``:
   ``animate``, ``report``, ``export-ompl``.
 
-A new command group is a module with ``add_parser(sub)``, listed in ``GROUPS``.
+A new command group is a module with ``add_parser(sub)``, listed in ``GROUPS``. Only the
+group of the command being run is imported (start-up cost: the groups import numpy, pandas,
+pydantic...); the others appear in ``tripod --help`` through ``COMMANDS``, their names and
+help lines. A group missing from ``COMMANDS`` is imported for every command.
 """
 
 from __future__ import annotations
@@ -21,21 +24,42 @@ import math
 import os
 import sys
 
-import numpy as np
-
 from framework.errors import TripodError
 
 #: the modules whose ``add_parser(sub)`` add the commands, in help order
 GROUPS = ("framework.cli.grid", "framework.cli.plan", "framework.cli.run", "framework.cli.bench",
           "framework.viz.animate", "framework.viz.report", "framework.viz.export_ompl")
 
+#: command -> (its group, its help line): ``tripod --help`` without importing the groups
+#: (tests/test_cli_startup.py checks these against what the groups register)
+COMMANDS = {
+    "grid": ("framework.cli.grid", "build (or load) the constraint grid B of a scene"),
+    "check": ("framework.cli.grid", "metrics, safety, bound and gap of a trajectory CSV"),
+    "plan": ("framework.cli.plan", "one trajectory of a scene: seeder, then refiners"),
+    "refine": ("framework.cli.plan", "refine a trajectory CSV that came from anywhere"),
+    "run": ("framework.cli.run", "run a YAML sweep (resumes: finished jobs are skipped)"),
+    "figures": ("framework.cli.run", "redraw the figures of a results folder"),
+    "list": ("framework.cli.run", "registered seeders and refiners with their parameters"),
+    "bench": ("framework.cli.bench",
+              "the performance report: B, faithful reference, wavefront, seeders, refiners"),
+    "animate": ("framework.viz.animate",
+                "the mechanism moving along a trajectory (GIF, MP4 or a PNG frame strip)"),
+    "report": ("framework.viz.report", "one self-contained interactive HTML page of a results folder"),
+    "export-ompl": ("framework.viz.export_ompl",
+                    "a sweep as an OMPL benchmark log and database (Planner Arena)"),
+}
+
 
 def jsonable(obj):
     """Numbers, arrays and non-finite floats as JSON (NaN and inf become null)."""
+    import numpy as np  # start-up cost: `tripod --help` does not need numpy
+
     if isinstance(obj, dict):
         return {k: jsonable(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
         return [jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return jsonable(obj.tolist())
     if isinstance(obj, (np.bool_, bool)):
         return bool(obj)
     if isinstance(obj, (np.integer,)):
@@ -54,16 +78,30 @@ def emit(result: dict, as_json: bool, lines: list[str] | None = None) -> None:
             print(line)
 
 
-def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="tripod", description="Time-optimal positioning trajectories of parallel robots.")
+def _command_of(argv: list[str]) -> str | None:
+    """The command word of ``argv`` (the top-level parser has no option but ``-h``)."""
+    return next((a for a in argv if not a.startswith("-")), None)
+
+
+def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
+    """The parser; with ``argv``, only the group of its command is imported (the others get
+    stubs that carry their help line), without, every group."""
+    p = argparse.ArgumentParser(prog="tripod",
+                                description="Time-optimal positioning trajectories of parallel robots.")
     sub = p.add_subparsers(dest="command", required=True)
+    wanted = _command_of(argv) if argv is not None else None
     for mod in GROUPS:
-        importlib.import_module(mod).add_parser(sub)
+        names = [c for c, (m, _) in COMMANDS.items() if m == mod]
+        if argv is not None and names and wanted not in names:
+            for c in names:
+                sub.add_parser(c, help=COMMANDS[c][1], add_help=False)
+        else:
+            importlib.import_module(mod).add_parser(sub)
     return p
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
+    parser = build_parser(sys.argv[1:] if argv is None else argv)
     args = parser.parse_args(argv)
     try:
         code = int(args.func(args) or 0)
@@ -86,4 +124,4 @@ def main(argv: list[str] | None = None) -> int:
     return code
 
 
-__all__ = ["GROUPS", "build_parser", "emit", "jsonable", "main"]
+__all__ = ["COMMANDS", "GROUPS", "build_parser", "emit", "jsonable", "main"]
