@@ -13,15 +13,18 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 
 from framework.drives import DriveLimits
 from framework.errors import TripodError
 from framework.objective import Objective
 from framework.profiles import double_s_phases, duration_bound, rest_to_rest_time, trapezoid_at
 from framework.topp import SmoothPiece, spline_deviation
+
+if TYPE_CHECKING:  # start-up cost: pandas only where a table is made
+    import pandas as pd
 
 __all__ = [
     "DriveObjective", "double_s_phases", "duration_bound", "polyline_duration", "polyline_schedule",
@@ -149,6 +152,8 @@ def _ruckig_run(p0: np.ndarray, p1: np.ndarray, limits: DriveLimits):
 
 def schedule_frame(t, pos, vel, acc) -> pd.DataFrame:
     """The schedule table: columns ``t, l1..lm, v1..vm, a1..am``."""
+    import pandas as pd  # start-up cost: `tripod plan` writes its schedule without pandas
+
     m = pos.shape[1]
     cols = {"t": t}
     for name, arr in (("l", pos), ("v", vel), ("a", acc)):
@@ -185,6 +190,12 @@ def assemble(pieces: list, first: np.ndarray, last: np.ndarray, rate: float, res
 
     With ``limits``, a smooth piece with a written sample over a limit is slowed down by the
     excess and everything sampled again (TOPP-RA's own check is on a finite sampling)."""
+    return schedule_frame(*assemble_arrays(pieces, first, last, rate, rest, limits, tries))
+
+
+def assemble_arrays(pieces: list, first: np.ndarray, last: np.ndarray, rate: float, rest: bool,
+                    limits: DriveLimits | None = None, tries: int = 8) -> tuple[np.ndarray, ...]:
+    """``assemble``'s samples as arrays ``(t, pos, vel, acc)``."""
     rate = check_rate(rate)
     for _ in range(tries):
         t, pos, vel, acc, k = _sample(pieces, first, last, rate, rest)
@@ -200,7 +211,7 @@ def assemble(pieces: list, first: np.ndarray, last: np.ndarray, rate: float, res
                 bumped = True
         if not bumped:
             break
-    return schedule_frame(t, pos, vel, acc)
+    return t, pos, vel, acc
 
 
 def polyline_schedule(lengths: np.ndarray, limits: DriveLimits, rate: float = 1000.0) -> pd.DataFrame:
@@ -326,10 +337,15 @@ SMOOTH_TOL_STEPS = 0.01
 def schedule_for(problem, traj, rate: float = 1000.0) -> pd.DataFrame:
     """The executable schedule of a trajectory under the problem's drive limits: rest at every
     sharp corner, TOPP-RA along densely sampled blended curves (``path_schedule``)."""
+    return schedule_frame(*schedule_arrays(problem, traj, rate))
+
+
+def schedule_arrays(problem, traj, rate: float = 1000.0) -> tuple[np.ndarray, ...]:
+    """``schedule_for``'s samples as arrays ``(t, pos, vel, acc)``."""
     limits = problem_limits(problem)
     L = np.asarray(traj.lengths, dtype=float)
-    return assemble(motion_of(problem, traj), L[0], L[-1], check_rate(rate),
-                    rest=limits.amax is not None, limits=limits)
+    return assemble_arrays(motion_of(problem, traj), L[0], L[-1], check_rate(rate),
+                           rest=limits.amax is not None, limits=limits)
 
 
 def duration_for(problem, traj) -> float:

@@ -32,12 +32,16 @@ def attach_endpoints(problem, traj: Trajectory) -> Trajectory:
     """``traj`` with the requested start prepended and the requested goal appended (where they
     differ from its first and last points); the result is off the grid (``idx`` None).
 
-    Raises ``TripodError`` when a connecting segment is not segment-safe.
+    Raises ``TripodError`` when a connecting segment is not segment-safe. When the requested
+    start is the requested goal, the move is that one point (duration 0, gap 0).
     """
     L = np.asarray(traj.lengths, dtype=float)
     rs, rg = requested_lengths(problem)
     grid = problem.grid
     tol = 1e-9 * grid.h
+    if np.abs(rs - rg).max() <= tol:
+        on_grid = np.abs(grid.lengths(np.array(problem.start)) - rs).max() <= tol
+        return Trajectory(rs[None], np.array(problem.start)[None] if on_grid else None)
     pts = [L]
     for end, req, near in (("start", rs, L[0]), ("goal", rg, L[-1])):
         if np.abs(req - near).max() <= tol:

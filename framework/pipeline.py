@@ -51,6 +51,8 @@ class PlanResult:
     trajectories: list[Trajectory | None]
     seeds: Any = None
     seconds: dict[str, float] = field(default_factory=dict)
+    #: per row, each refiner's ``{name, status, message, seconds, ...}`` (what the CLI prints)
+    stages: list[list[dict]] = field(default_factory=list)
 
     @property
     def table(self):
@@ -154,6 +156,7 @@ def refine_all(problem: Problem, trajs: list[Trajectory], pipes: list[tuple], n:
     """Rows ``pipeline x index`` for ``n`` seeds (the missing ones are ``no_trajectory``)."""
     rows: list[dict] = []
     finals: list[Trajectory | None] = []
+    stage_info: list[list[dict]] = []
     spent: list[float] = []
     for i in range(n):
         seed = trajs[i] if i < len(trajs) else None
@@ -165,6 +168,7 @@ def refine_all(problem: Problem, trajs: list[Trajectory], pipes: list[tuple], n:
                 row.update(status="no_trajectory", error=reason or f"the seeder returned {len(trajs)} of {n} trajectories")
                 rows.append(row)
                 finals.append(None)
+                stage_info.append([])
                 continue
             if seed_ev is not None:
                 row.update(seed_chebyshev_length=seed_ev["chebyshev_length"], seed_objective=seed_ev["objective"])
@@ -175,7 +179,8 @@ def refine_all(problem: Problem, trajs: list[Trajectory], pipes: list[tuple], n:
                 row["error"] = (row["error"] + "; " if row["error"] else "") + reason
             rows.append(row)
             finals.append(final)
-    return PlanResult(rows, finals, seconds={"refining": float(sum(spent))})
+            stage_info.append(info)
+    return PlanResult(rows, finals, seconds={"refining": float(sum(spent))}, stages=stage_info)
 
 
 def _safe_eval(problem: Problem, traj: Trajectory | None) -> dict | None:

@@ -215,10 +215,15 @@ class Problem:
 
 
 def write_trajectory(problem: Problem, traj: Trajectory, path: str | Path) -> None:
-    """The trajectory CSV: ``l1..lm``, ``i1..im`` on the grid, and the poses where FK exists."""
+    """The trajectory CSV: ``l1..lm``, ``i1..im`` on the grid, and the poses where FK exists;
+    beside it the sidecar ``TRAJ.meta.json`` (``framework.sidecar``: L, scene, safety)."""
+    from framework.sidecar import scene_meta, write_meta
     from framework.trajectory import write_csv
 
+    meta = scene_meta(problem.spec, problem.grid.L) if problem.spec is not None else None
     write_csv(traj, path, problem.path_poses(traj.lengths), problem.mechanism.pose_names)
+    if meta is not None:
+        write_meta(path, meta)
 
 
 _WAVEFRONT_WARM: list[bool] = []

@@ -107,7 +107,7 @@ def build_space(spec: SceneSpec, base: Path | str = ".", L: int | None = None, u
     """Scene spec -> Space: the mechanism, the workpiece and B (built or loaded from the cache)."""
     base = Path(base)
     mech = spec.mechanism.build()
-    L = int(L or spec.grid.L)
+    L = int(spec.grid.L if L is None else L)  # --L 0 is an error, not "the scene's L"
     workpiece = build_workpiece(spec.workpiece, base) if spec.workpiece is not None else None
     forbidden = joint_forbidden_mask(spec.forbidden, mech, L, base) if mech.kind == "joint_space" else None
     shapes = spec.forbidden.shapes if spec.forbidden is not None else None

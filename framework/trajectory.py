@@ -6,7 +6,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
 from framework.errors import TripodError
 from framework.objective import Objective, PaperObjective, grid_sums, sums
@@ -120,55 +119,151 @@ def metrics(lengths: np.ndarray, objective: Objective | float, vmax: float, idx:
     }
 
 
+def format_table(names: list[str], columns: list[np.ndarray]) -> str:
+    """CSV text of equal-length columns, as ``pandas.DataFrame.to_csv(index=False,
+    float_format="%.12g")`` writes it: integer columns as integers, floats ``%.12g``, NaN as
+    an empty field (tests/test_cli_files.py checks the bytes against pandas)."""
+    cols = [np.asarray(c) for c in columns]
+    n = len(cols[0]) if cols else 0
+    fmts = ["%d" if np.issubdtype(c.dtype, np.integer) else "%.12g" for c in cols]
+    head = ",".join(names) + "\n"
+    if n == 0:
+        return head
+    objs = [c.astype(np.int64 if f == "%d" else float).astype(object) for c, f in zip(cols, fmts, strict=True)]
+    flat = np.column_stack(objs).ravel().tolist()
+    body = (",".join(fmts) + "\n") * n % tuple(flat)
+    if any(f != "%d" and np.isnan(c.astype(float)).any() for c, f in zip(cols, fmts, strict=True)):
+        body = _blank_nan(cols, fmts)
+    return head + body
+
+
+def _blank_nan(cols: list[np.ndarray], fmts: list[str]) -> str:
+    """The rows of ``format_table`` with NaN written as an empty field (the slow path)."""
+    cells = [[("" if f != "%d" and np.isnan(v) else f % v) for v in c.tolist()]
+             for c, f in zip(cols, fmts, strict=True)]
+    return "".join(",".join(row) + "\n" for row in zip(*cells, strict=True))
+
+
+def write_table(path: str | Path, names: list[str], columns: list[np.ndarray]) -> None:
+    """Write ``format_table`` to ``path`` (its folder is made)."""
+    path = Path(path)
+    text = format_table(names, columns)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(text)
+
+
+def trajectory_columns(traj: Trajectory, poses: np.ndarray | None = None,
+                       pose_names=("x", "y", "phi")) -> tuple[list[str], list[np.ndarray]]:
+    """Columns ``l1..lm``, then ``i1..im`` on the grid, then ``x, y, phi`` (phi in degrees)."""
+    names = [f"l{j + 1}" for j in range(traj.m)]
+    cols = [traj.lengths[:, j] for j in range(traj.m)]
+    if traj.idx is not None:
+        names += [f"i{j + 1}" for j in range(traj.m)]
+        cols += [traj.idx[:, j] for j in range(traj.m)]
+    if poses is not None:
+        names += list(pose_names)
+        cols += [np.degrees(poses[:, j]) if name == "phi" else poses[:, j] for j, name in enumerate(pose_names)]
+    return names, cols
+
+
 def write_csv(traj: Trajectory, path: str | Path, poses: np.ndarray | None = None, pose_names=("x", "y", "phi")) -> None:
     """Columns ``l1..lm``, then ``i1..im`` on the grid, then ``x, y, phi`` (phi in degrees)."""
-    df = pd.DataFrame({f"l{j + 1}": traj.lengths[:, j] for j in range(traj.m)})
-    if traj.idx is not None:
-        for j in range(traj.m):
-            df[f"i{j + 1}"] = traj.idx[:, j]
-    if poses is not None:
-        for j, name in enumerate(pose_names):
-            df[name] = np.degrees(poses[:, j]) if name == "phi" else poses[:, j]
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    df.to_csv(path, index=False, float_format="%.12g")
+    write_table(path, *trajectory_columns(traj, poses, pose_names))
+
+
+def _read_rows(path: Path) -> tuple[list[str], list[list[str]]]:
+    """Header and non-blank rows of a CSV file (one line on any problem)."""
+    import csv
+
+    try:
+        with path.open(newline="") as f:
+            rows = [r for r in csv.reader(f) if any(v.strip() for v in r)]
+    except (OSError, UnicodeDecodeError, csv.Error) as e:
+        raise TripodError(f"trajectory: cannot read {path}: {type(e).__name__}: {e}") from None
+    if not rows:
+        raise TripodError(f"trajectory {path}: empty file (need a header line such as l1,l2,l3)")
+    head, body = rows[0], rows[1:]
+    for r, row in enumerate(body):
+        if len(row) > len(head):
+            raise TripodError(f"trajectory {path}: row {r + 1} has {len(row)} fields, the header {len(head)}")
+    return head, body
+
+
+def _numbers(body: list[list[str]], k: int) -> np.ndarray:
+    """Column ``k`` as floats; missing and unreadable fields are NaN."""
+    out = np.full(len(body), np.nan)
+    for r, row in enumerate(body):
+        if k < len(row):
+            try:
+                out[r] = float(row[k])
+            except ValueError:
+                pass
+    return out
+
+
+def _columns(head: list[str], body: list[list[str]], names: list[str]) -> np.ndarray:
+    return np.column_stack([_numbers(body, head.index(c)) for c in names]) if names else np.zeros((len(body), 0))
 
 
 def read_csv(path: str | Path, m: int, grid=None) -> Trajectory:
-    """Read a trajectory CSV; ``l1..lm`` are required, ``i1..im`` are used when present."""
+    """Read a trajectory CSV; ``l1..lm`` are required, ``i1..im`` are used when present.
+    With ``grid``, every length must lie in ``[lmin, lmax]``."""
     path = Path(path)
     if not path.exists():
         raise TripodError(f"trajectory: file not found: {path}")
-    try:
-        df = pd.read_csv(path)
-    except Exception as e:
-        raise TripodError(f"trajectory: cannot read {path}: {type(e).__name__}: {e}") from None
+    head, body = _read_rows(path)
     lcols = [f"l{j + 1}" for j in range(m)]
     icols = [f"i{j + 1}" for j in range(m)]
-    missing = [c for c in lcols if c not in df.columns]
-    has_idx = all(c in df.columns for c in icols)
+    missing = [c for c in lcols if c not in head]
+    has_idx = all(c in head for c in icols)
     if missing and not (has_idx and grid is not None):
         raise TripodError(f"trajectory {path}: missing column(s) {', '.join(missing)} (need {', '.join(lcols)})")
-    if len(df) < 1:
+    if len(body) < 1:
         raise TripodError(f"trajectory {path}: no points")
     cols = icols if missing else lcols
-    vals = df[cols].apply(pd.to_numeric, errors="coerce").to_numpy(float)
+    vals = _columns(head, body, cols)
     bad = np.argwhere(~np.isfinite(vals))
     if len(bad):
         r, c = bad[0]
         raise TripodError(f"trajectory {path}: row {r + 1}, column {cols[c]} is NaN or not a number")
     if missing:
         idx = vals.astype(np.int64)
+        out = np.argwhere((idx < 0) | (idx > grid.L) | (vals != idx))
+        if len(out):
+            r, c = out[0]
+            raise TripodError(f"trajectory {path}: row {r + 1}, column {icols[c]} = {vals[r, c]:.6g} is not "
+                              f"a grid index 0..{grid.L}")
         return Trajectory(grid.lengths(idx), idx)
-    lengths = vals
-    idx = None
+    if grid is not None:
+        _check_range(path, vals, grid, lcols)
+    return Trajectory(vals, _grid_indices(head, body, vals, icols, has_idx, grid))
+
+
+def _grid_indices(head, body, lengths: np.ndarray, icols: list[str], has_idx: bool, grid) -> np.ndarray | None:
+    """The rows' grid indices: the ``i`` columns when they agree with the lengths, else the
+    lengths' own when they lie on the grid, else None."""
     if has_idx:
-        iv = df[icols].apply(pd.to_numeric, errors="coerce").to_numpy(float)
+        iv = _columns(head, body, icols)
         if np.all(np.isfinite(iv)) and np.all(iv == np.round(iv)):
             idx = iv.astype(np.int64)
             if grid is not None and not np.allclose(grid.lengths(idx), lengths, atol=1e-9 * grid.h + 1e-12):
-                idx = None  # indices of another grid: keep the lengths, they are the truth
-    elif grid is not None:
+                return None  # indices of another grid: keep the lengths, they are the truth
+            return idx
+        return None
+    if grid is not None:
         fi = grid.index(lengths)
         if np.allclose(fi, np.round(fi), atol=1e-7):
-            idx = np.round(fi).astype(np.int64)
-    return Trajectory(lengths, idx)
+            return np.round(fi).astype(np.int64)
+    return None
+
+
+def _check_range(path: Path, lengths: np.ndarray, grid, cols: list[str]) -> None:
+    """Every length in the grid's ``[lmin, lmax]`` (up to rounding), else one line."""
+    tol = 1e-9 * (grid.lmax - grid.lmin)
+    out = np.argwhere((lengths < grid.lmin - tol) | (lengths > grid.lmax + tol))
+    if len(out):
+        r, c = out[0]
+        raise TripodError(
+            f"trajectory {path}: row {r + 1}, column {cols[c]} = {lengths[r, c]:.6g} is outside the "
+            f"scene's drive range [{grid.lmin:.6g}, {grid.lmax:.6g}] ({len(out)} value(s) outside)"
+        )

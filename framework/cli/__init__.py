@@ -100,11 +100,34 @@ def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
     return p
 
 
+def sidecar_warnings(args) -> list[str]:
+    """A command run on a trajectory CSV (``scene`` and ``traj`` arguments: check, refine,
+    animate) on another L, scene or safety than its sidecar records (``framework.sidecar``)."""
+    scene, traj = getattr(args, "scene", None), getattr(args, "traj", None)
+    if not scene or not traj:
+        return []
+    from framework.sidecar import mismatches, read_meta, scene_meta
+
+    if read_meta(traj) is None:  # no sidecar: no warning, and no scene to read here
+        return []
+    from framework.scene import load_scene
+
+    try:
+        spec, _ = load_scene(scene)
+        L = spec.grid.L if getattr(args, "L", None) is None else args.L
+        return mismatches(traj, scene_meta(spec, L))
+    except TripodError:  # the command itself says what is wrong with the scene
+        return []
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser(sys.argv[1:] if argv is None else argv)
     args = parser.parse_args(argv)
     try:
+        warnings = sidecar_warnings(args)
         code = int(args.func(args) or 0)
+        for w in warnings:  # after the command's own output; the exit code is its own
+            print(f"tripod: warning: {w}", file=sys.stderr)
     except TripodError as e:
         print(f"tripod: error: {e}", file=sys.stderr)
         code = 2
@@ -124,4 +147,4 @@ def main(argv: list[str] | None = None) -> int:
     return code
 
 
-__all__ = ["COMMANDS", "GROUPS", "build_parser", "emit", "jsonable", "main"]
+__all__ = ["COMMANDS", "GROUPS", "build_parser", "emit", "jsonable", "main", "sidecar_warnings"]

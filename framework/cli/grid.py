@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -66,17 +67,47 @@ def format_report(ev: dict) -> list[str]:
           f"aspect*J >= {ev['certified_min_jacobian']:.6g})"] if "certified_safe" in ev else [])
 
 
+#: the keys ``check`` requires to be true (and ``certified_safe`` in certified mode)
+REQUIRED = ("point_safe", "segment_safe", "endpoints_match")
+
+
+def verdict(prob, ev: dict) -> tuple[list[str], list[str]]:
+    """``(failed keys, warnings)`` of a ``check_report``: every ``REQUIRED`` key, and
+    ``certified_safe`` under ``safety: certified``, must hold; in grid mode (the paper's B) a
+    clearance below R between the grid points is a warning (docs/certified.md)."""
+    certified = prob.grid_result is not None and prob.grid_result.safety == "certified"
+    keys = REQUIRED + (("certified_safe",) if certified else ())
+    failed = [k for k in keys if not ev.get(k, False)]
+    warnings = []
+    clr = ev.get("min_clearance", float("nan"))
+    if not certified and prob.workpiece is not None and clr < prob.clearance:
+        warnings.append(f"min clearance {clr:.6g} < R = {prob.clearance:.6g} between the grid points "
+                        "(grid mode tests the cells, the paper's B; safety: certified proves the "
+                        "segments)")
+    return failed, warnings
+
+
 def cmd_check(args) -> int:
+    """Exit 0 when the trajectory passes, 1 when a required key fails, 2 for a file that is
+    not a trajectory of this scene (README.md, "Command line")."""
     from framework.problem import load_problem
     from framework.trajectory import read_csv
 
     prob = load_problem(args.scene, L=args.L)
     traj = read_csv(args.traj, prob.m, prob.grid)
+    if traj.n_points < 2 and prob.start != prob.goal:
+        raise TripodError(f"trajectory {args.traj}: a single point, but the scene's start and goal "
+                          "differ (need at least 2 rows)")
     if not prob.reachable:
         raise TripodError(prob.unreachable_reason())
     ev = check_report(prob, traj)
-    emit(ev, args.json, format_report(ev))
-    return 0
+    failed, warnings = verdict(prob, ev)
+    ev["failed"], ev["warnings"] = failed, warnings
+    for w in warnings:
+        print(f"tripod: warning: {w}", file=sys.stderr)
+    verdict_line = f"failed: {', '.join(failed)}" if failed else "passed"
+    emit(ev, args.json, format_report(ev) + [verdict_line])
+    return 1 if failed else 0
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:

@@ -26,26 +26,42 @@ def _make_refiners(text: str | None) -> list:
     return [REFINERS.make(name, **params) for name, params in _refine_specs(text)]
 
 
-def _write(prob, traj, out: str, rate: float) -> tuple[Path, Path]:
-    """The trajectory CSV and its executable schedule (``t, l1..lm, v1..vm, a1..am`` at
-    ``rate`` Hz under the scene's drive limits), both computed before either is written."""
-    from framework.dynamics import schedule_for
-    from framework.problem import write_trajectory
+def schedule_columns(t, pos, vel, acc) -> tuple[list[str], list]:
+    """The schedule's columns ``t, l1..lm, v1..vm, a1..am`` (``framework.dynamics.schedule_frame``)."""
+    m = pos.shape[1]
+    names, cols = ["t"], [t]
+    for key, arr in (("l", pos), ("v", vel), ("a", acc)):
+        names += [f"{key}{j + 1}" for j in range(m)]
+        cols += [arr[:, j] for j in range(m)]
+    return names, cols
 
-    sched_df = schedule_for(prob, traj, rate)
+
+def _write(prob, traj, out: str, rate: float) -> tuple[Path, Path]:
+    """The trajectory CSV (with its sidecar ``.meta.json``) and its executable schedule
+    (``t, l1..lm, v1..vm, a1..am`` at ``rate`` Hz under the scene's drive limits), both
+    computed before either is written; a path that cannot be written is one line."""
+    from framework.dynamics import schedule_arrays
+    from framework.problem import write_trajectory
+    from framework.trajectory import write_table
+
+    sched_cols = schedule_columns(*schedule_arrays(prob, traj, rate))
     path = Path(out)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    write_trajectory(prob, traj, path)
     sched = path.with_name(path.stem + "_schedule.csv")
-    sched_df.to_csv(sched, index=False, float_format="%.12g")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        write_trajectory(prob, traj, path)
+        write_table(sched, *sched_cols)
+    except OSError as e:
+        raise TripodError(f"--out {out}: cannot write: {e.strerror or e}") from None
     return path, sched
 
 
-def _stage_lines(row: dict) -> list[str]:
+def _stage_lines(stages: list[dict]) -> list[str]:
+    """One line per refiner: its status, its seconds and its message (the reason)."""
     out = []
-    for part in filter(None, str(row.get("refine_status", "")).split(";")):
-        name, _, status = part.partition("=")
-        out.append(f"{name}: {status} ({row.get(f'seconds_{name}', 0.0):.3f} s)")
+    for st in stages:
+        line = f"{st['name']}: {st['status']} ({st['seconds']:.3f} s)"
+        out.append(line + (f": {st['message']}" if st.get("message") else ""))
     return out
 
 
@@ -100,7 +116,9 @@ def _report(prob, traj, res, args, header: str) -> int:
     ev = check_report(prob, traj)
     ev["seconds"] = dict(res.seconds)
     s = res.seconds
-    lines = [header, *_stage_lines(res.rows[0])] + format_report(ev)
+    stages = res.stages[0] if res.stages else []
+    ev["refiners"] = [{k: st[k] for k in ("name", "status", "message", "seconds")} for st in stages]
+    lines = [header, *_stage_lines(stages)] + format_report(ev)
     lines += [f"seconds: seeding {s['seeding']:.3f}, refining {s['refining']:.3f}, wavefront {s['wavefront']:.3f}",
               f"wrote {path} and {sched}"]
     emit(ev, args.json, lines)

@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import re
 import subprocess
 import sys
@@ -174,6 +175,31 @@ def ompl_parse(db: Path, logs: list[Path]) -> None:
                           f"{lines[-1] if lines else f'exit {r.returncode}'}")
 
 
+def require_writable(out: Path, folder_logs: Path) -> None:
+    """One line, before anything is written, when the database ``out`` or its logs folder
+    cannot be written (a folder in the way, a file where a folder should be, no permission)."""
+    for p, kind in ((out, "file"), (folder_logs, "folder")):
+        if p.exists() and p.is_dir() != (kind == "folder"):
+            raise TripodError(f"--out {out}: cannot write: {p} exists and is not a {kind}")
+    anc = out.parent
+    while not anc.exists() and anc != anc.parent:
+        anc = anc.parent
+    if not anc.is_dir() or not os.access(anc, os.W_OK | os.X_OK):
+        raise TripodError(f"--out {out}: cannot write: {anc} is not a writable folder")
+
+
+def _write_logs(folder_logs: Path, logs: list[tuple[str, str]]) -> list[Path]:
+    folder_logs.mkdir(parents=True, exist_ok=True)
+    for old in folder_logs.glob("*.log"):
+        old.unlink()
+    paths = []
+    for i, (name, text) in enumerate(logs):
+        p = folder_logs / f"{i:03d}_{re.sub(r'[^A-Za-z0-9_.=,-]', '_', name)}.log"
+        p.write_text(text)
+        paths.append(p)
+    return paths
+
+
 def export_ompl(folder: str | Path, out: str | Path) -> dict:
     """Write the logs (one per experiment, as OMPL's parser reads them, in ``OUT_logs/``) and
     the database ``out`` that OMPL's parser makes of them (with its summary views)."""
@@ -185,15 +211,12 @@ def export_ompl(folder: str | Path, out: str | Path) -> dict:
         raise TripodError(f"--out {out}: give the SQLite database to write (e.g. bench.db)")
     logs = benchmark_logs(res)
     folder_logs = out.with_name(out.stem + "_logs")
-    folder_logs.mkdir(parents=True, exist_ok=True)
-    for old in folder_logs.glob("*.log"):
-        old.unlink()
-    paths = []
-    for i, (name, text) in enumerate(logs):
-        p = folder_logs / f"{i:03d}_{re.sub(r'[^A-Za-z0-9_.=,-]', '_', name)}.log"
-        p.write_text(text)
-        paths.append(p)
-    out.unlink(missing_ok=True)
+    require_writable(out, folder_logs)
+    try:
+        paths = _write_logs(folder_logs, logs)
+        out.unlink(missing_ok=True)
+    except OSError as e:
+        raise TripodError(f"--out {out}: cannot write: {e.strerror or e}") from None
     ompl_parse(out, paths)
     return {"db": str(out), "logs": str(folder_logs), "experiments": len(logs), "runs": len(res.table),
             "planners": int(res.table.groupby(["seeder", "pipeline"]).ngroups)}
