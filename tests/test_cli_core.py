@@ -77,9 +77,10 @@ def test_check_reports_unsafe_straight_line(capsys, tmp_path, two_link_problem):
     p = two_link_problem
     path = tmp_path / "line.csv"
     path.write_text(f"l1,l2\n{p.start_lengths[0]},{p.start_lengths[1]}\n60,70\n{p.goal_lengths[0]},{p.goal_lengths[1]}\n")
-    assert main(["check", str(TWO_LINK), str(path), "--json"]) == 0
+    assert main(["check", str(TWO_LINK), str(path), "--json"]) == 1
     ev = json.loads(capsys.readouterr().out)
     assert ev["point_safe"] is False  # (60, 70) is the disc's centre
+    assert ev["failed"] == ["point_safe", "segment_safe"]
 
 
 @pytest.mark.parametrize(

@@ -209,9 +209,9 @@ def export_ompl(folder: str | Path, out: str | Path) -> dict:
     out = Path(out)
     if out.suffix.lower() in (".log", ".csv", ".parquet", ".html"):
         raise TripodError(f"--out {out}: give the SQLite database to write (e.g. bench.db)")
-    logs = benchmark_logs(res)
     folder_logs = out.with_name(out.stem + "_logs")
     require_writable(out, folder_logs)
+    logs = benchmark_logs(res)
     try:
         paths = _write_logs(folder_logs, logs)
         out.unlink(missing_ok=True)
