@@ -70,19 +70,55 @@ class Workpiece:
         return h.hexdigest()[:16]
 
     def clearance(self, xy: np.ndarray) -> np.ndarray:
-        """Exact distance from each point ``(..., 2)`` to the nearest forbidden pixel (inf if none)."""
+        """Exact distance from each point ``(..., 2)`` to the nearest forbidden pixel (inf if none).
 
+        The nearest forbidden pixel is a boundary one (``boundary_points``) or the pixel
+        nearest the point: from a pixel whose four neighbours are forbidden, the neighbour
+        towards a point more than half a pixel away along an axis is closer. So the distance
+        is the least over the boundary pixels and that one pixel, without a k-d tree (scipy's
+        import is most of a command's start-up) unless there are very many of both."""
         xy = np.asarray(xy, dtype=float)
-        if len(self.forbidden_points) == 0:
+        pts = xy.reshape(-1, 2)
+        bnd = self.boundary_points
+        if len(bnd) == 0:
             return np.full(xy.shape[:-1], np.inf)
-        d, _ = self._tree.query(xy.reshape(-1, 2))
-        return d.reshape(xy.shape[:-1])
+        if len(pts) * len(bnd) > _BRUTE_PAIRS:
+            d = self._tree.query(pts)[0]
+        else:
+            d = np.full(len(pts), np.inf)
+            step = max(1, _CHUNK_PAIRS // len(bnd))
+            for s in range(0, len(pts), step):
+                diff = pts[s : s + step, None, :] - bnd[None, :, :]
+                d[s : s + step] = np.sqrt(np.einsum("kbi,kbi->kb", diff, diff).min(axis=1))
+        return np.minimum(d, self._own_pixel_distance(pts)).reshape(xy.shape[:-1])
+
+    def _own_pixel_distance(self, pts: np.ndarray) -> np.ndarray:
+        """Distance to the pixel nearest each point where that pixel is forbidden, else inf."""
+        xmin, _, ymin, _ = self.extent
+        dx, dy = self.spacing
+        with np.errstate(invalid="ignore"):
+            m = np.clip(np.rint((pts[:, 0] - xmin) / dx), 0, self.A.shape[0] - 1)
+            n = np.clip(np.rint((pts[:, 1] - ymin) / dy), 0, self.A.shape[1] - 1)
+        ok = np.isfinite(m) & np.isfinite(n)
+        mi, ni = np.where(ok, m, 0).astype(np.int64), np.where(ok, n, 0).astype(np.int64)
+        px, py = self.pixel_xy(mi, ni)
+        own = np.hypot(pts[:, 0] - px, pts[:, 1] - py)
+        return np.where(ok & self.A[mi, ni], own, np.inf)
+
+    @cached_property
+    def boundary_points(self) -> np.ndarray:
+        """(K, 2) coordinates of the forbidden pixels with a free 4-neighbour or on the edge
+        of the matrix (outside the extent there is no workpiece)."""
+        P = np.pad(self.A, 1, constant_values=False)
+        inner = P[:-2, 1:-1] & P[2:, 1:-1] & P[1:-1, :-2] & P[1:-1, 2:]
+        m, n = np.nonzero(self.A & ~inner)
+        return np.column_stack(self.pixel_xy(m, n))
 
     @cached_property
     def _tree(self):
-        from scipy.spatial import cKDTree
+        from scipy.spatial import cKDTree  # start-up cost: only for very many points and pixels
 
-        return cKDTree(self.forbidden_points)
+        return cKDTree(self.boundary_points)
 
     def padded_distance(self, R: float) -> tuple[np.ndarray, int]:
         """Euclidean distance transform of the free pixels on a grid padded by ``pad`` pixels.
@@ -110,6 +146,11 @@ class Workpiece:
         outside = distance_transform_edt(~self.A, sampling=(dx, dy))
         inside = distance_transform_edt(self.A, sampling=(dx, dy))
         return np.where(self.A, -inside, outside)
+
+
+#: point-pixel pairs up to which ``clearance`` compares directly (above: a k-d tree), and per chunk
+_BRUTE_PAIRS = 1 << 24
+_CHUNK_PAIRS = 1 << 18
 
 
 def rasterize_shapes(

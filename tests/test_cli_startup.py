@@ -81,3 +81,36 @@ def test_bench_startup_writes_its_table(tmp_path):
         assert 0 < seconds < 600, (case, seconds)
     first, warm = float(rows["first run: plan (grid)"][2]), float(rows["warm: plan (grid)"][2])
     assert float(rows["first run: plan (grid)"][3]) == pytest.approx(first - warm, abs=2e-3)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_clearance_without_a_tree_is_exact(seed):
+    """``Workpiece.clearance`` (boundary pixels and the point's own pixel) against the least
+    distance to every forbidden pixel, on random matrices, points inside, outside and
+    beyond the extent, and through the k-d tree path too."""
+    import numpy as np
+
+    from framework import workpiece as wp
+
+    rng = np.random.default_rng(seed)
+    shape = tuple(int(v) for v in rng.integers(2, 60, size=2))
+    A = rng.random(shape) < rng.uniform(0.05, 0.9)
+    if seed % 3 == 0:  # blobs: many interior pixels
+        A[shape[0] // 4 : 3 * shape[0] // 4, shape[1] // 4 :] = True
+    x0, y0 = rng.uniform(-2, 2, size=2)
+    extent = (x0, x0 + rng.uniform(0.1, 3), y0, y0 + rng.uniform(0.1, 3))
+    w = wp.Workpiece(A, extent)
+    pts = np.column_stack([rng.uniform(extent[0] - 0.5, extent[1] + 0.5, 400),
+                           rng.uniform(extent[2] - 0.5, extent[3] + 0.5, 400)])
+    pts[:50] = np.column_stack(w.pixel_xy(rng.integers(0, shape[0], 50), rng.integers(0, shape[1], 50)))
+    F = w.forbidden_points
+    want = np.sqrt(((pts[:, None, :] - F[None]) ** 2).sum(-1)).min(axis=1) if len(F) else np.full(len(pts), np.inf)
+    assert np.allclose(w.clearance(pts), want, rtol=0, atol=1e-12)
+    assert len(w.boundary_points) <= len(F)
+    old = wp._BRUTE_PAIRS
+    try:
+        wp._BRUTE_PAIRS = 0  # the k-d tree over the boundary pixels
+        assert np.allclose(wp.Workpiece(A, extent).clearance(pts.reshape(20, 20, 2)), want.reshape(20, 20),
+                           rtol=0, atol=1e-12)
+    finally:
+        wp._BRUTE_PAIRS = old
