@@ -1,14 +1,23 @@
-"""Compiled kernels (numba) for the hot loops: B construction, wavefront, segment traversal.
+"""The grid-mode kernels: B construction (Fig. 7), clearance (eqs. 9-11), wavefront and
+segment traversal, in C (``framework/native/grid.c``) behind typed wrappers.
 
-All grids are passed flattened in C order with their shape; functions work for any m.
+All grids are passed flattened in C order with their shape; functions work for any m. Every
+wrapper converts its inputs to the dtype and C-contiguous layout the C function reads (a
+copy only when needed) and rejects a wrong shape with a ``ValueError``: no input reaches the
+C code in a layout it would misread. Arrays the kernels write in place (``bfs_padded``'s
+field) are not converted but must already be right.
 """
 
 from __future__ import annotations
 
+import ctypes
 import math
+from functools import cache
 
 import numpy as np
-from numba import njit, prange
+
+from framework import native
+from framework.native import F64, I32, I64, PTR, VOID
 
 SQRT3 = math.sqrt(3.0)
 # unit vectors u_i at 210°, 330°, 90° (same values as planar_3rpr.U)
@@ -16,91 +25,60 @@ _A = np.deg2rad(np.array([210.0, 330.0, 90.0]))
 UX = np.cos(_A)
 UY = np.sin(_A)
 
-
-@njit(cache=True, inline="always")
-def _blocked_exact(x, y, A, x0, x1, y0, y1, R):
-    """Eqs. 9-11: some forbidden pixel lies at distance < R from (x, y)."""
-    M = A.shape[0] - 1
-    N = A.shape[1] - 1
-    dx = (x1 - x0) / M
-    dy = (y1 - y0) / N
-    mlo = max(int(math.floor((x - R - x0) / dx)) - 1, 0)
-    mhi = min(int(math.ceil((x + R - x0) / dx)) + 1, M)
-    nlo = max(int(math.floor((y - R - y0) / dy)) - 1, 0)
-    nhi = min(int(math.ceil((y + R - y0) / dy)) + 1, N)
-    for m in range(mlo, mhi + 1):
-        px = x0 + m / M * (x1 - x0)
-        for n in range(nlo, nhi + 1):
-            if A[m, n]:
-                py = y0 + n / N * (y1 - y0)
-                if math.hypot(x - px, y - py) < R:
-                    return True
-    return False
-
-
-@njit(cache=True, inline="always")
-def _blocked(x, y, A, x0, x1, y0, y1, R, D, pad, slack):
-    """Clearance test, decided by the padded distance transform D where it is conclusive."""
-    if R <= 0.0:
-        return False
-    M = A.shape[0] - 1
-    N = A.shape[1] - 1
-    dx = (x1 - x0) / M
-    dy = (y1 - y0) / N
-    iu = int(math.floor((x - x0) / dx + 0.5)) + pad
-    iv = int(math.floor((y - y0) / dy + 0.5)) + pad
-    if iu < 0 or iv < 0 or iu >= D.shape[0] or iv >= D.shape[1]:
-        return False
-    d0 = D[iu, iv]
-    if d0 - slack > R:
-        return False
-    if d0 + slack < R:
-        return True
-    return _blocked_exact(x, y, A, x0, x1, y0, y1, R)
-
-
 #: relative tolerance of the certified decisions in ``build_3rpr``: about 900 units in the
 #: last place, far above the few ulps by which two IEEE evaluations of the same formulas
-#: (numba here, numpy's matmul / arccos in the reference) can differ
+#: (C here, numpy's matmul / arccos in the reference) can differ (also in grid.c)
 TOL = 1e-13
 
-
-@njit(cache=True, inline="always")
-def _scan_window(x, y, A, x0, x1, y0, y1, R, mR):
-    """Exact eq. 9-11 scan with a rounding band: 0 clear, 1 blocked, 2 too close to call.
-
-    Blocked needs a forbidden pixel at distance < R - mR; a pixel within R +- mR (and none
-    below) leaves the cell to the reference.
-    """
-    M = A.shape[0] - 1
-    N = A.shape[1] - 1
-    dx = (x1 - x0) / M
-    dy = (y1 - y0) / N
-    Rw = R + mR
-    mlo = max(int(math.floor((x - Rw - x0) / dx)) - 1, 0)
-    mhi = min(int(math.ceil((x + Rw - x0) / dx)) + 1, M)
-    nlo = max(int(math.floor((y - Rw - y0) / dy)) - 1, 0)
-    nhi = min(int(math.ceil((y + Rw - y0) / dy)) + 1, N)
-    lo2 = (R - mR) * (R - mR) if R > mR else -1.0
-    hi2 = Rw * Rw
-    res = 0
-    for m in range(mlo, mhi + 1):
-        ex = x - (x0 + m / M * (x1 - x0))
-        ex2 = ex * ex
-        if ex2 >= hi2:
-            continue
-        for n in range(nlo, nhi + 1):
-            if A[m, n]:
-                ey = y - (y0 + n / N * (y1 - y0))
-                d2 = ex2 + ey * ey
-                if d2 < lo2:
-                    return 1
-                if d2 < hi2:
-                    res = 2
-    return res
+_SIGS: dict[str, tuple] = {
+    "tp_build_3rpr": (I32, I64, *[F64] * 8, PTR, I64, I64, *[F64] * 5, PTR, I64, I64, I64,
+                      PTR, PTR, PTR, PTR, I32),
+    "tp_cells_with": (I64, PTR, I64, ctypes.c_uint8, I64, PTR),
+    "tp_blocked_points": (VOID, PTR, I64, PTR, I64, I64, *[F64] * 5, PTR, I64, I64, I64, PTR),
+    "tp_blocked_points_exact": (VOID, PTR, I64, PTR, I64, I64, *[F64] * 5, PTR),
+    "tp_pad_state": (I32, PTR, I64, I64, PTR, I64, PTR, I32),
+    "tp_bfs_padded": (I64, PTR, PTR, I64, I64, I64),
+    "tp_unpad_state": (VOID, PTR, PTR, I64, I64, PTR, I32),
+    "tp_points_free": (I32, PTR, PTR, PTR, I64, PTR, I64, F64, PTR),
+    "tp_segments_free": (I32, PTR, PTR, PTR, I64, PTR, PTR, I64, F64, PTR),
+}
 
 
-@njit(parallel=True, cache=True)
+@cache
+def _fn(name: str):
+    restype, *argtypes = _SIGS[name]
+    return native.fn(name, restype, *argtypes)
+
+
+def load() -> None:
+    """Load the library and bind every grid-mode function (the whole warm-up: no compiling)."""
+    for name in _SIGS:
+        _fn(name)
+
+
+def _arr(a, dtype, name: str, ndim: int | None = None) -> np.ndarray:
+    """``a`` as a C-contiguous array of ``dtype`` (copied only when needed)."""
+    out = np.ascontiguousarray(a, dtype=dtype)
+    if ndim is not None and out.ndim != ndim:
+        raise ValueError(f"{name}: expected a {ndim}-d array, got shape {out.shape}")
+    return out
+
+
+def _check(rc: int, what: str) -> None:
+    if rc == -1:
+        raise MemoryError(f"{what}: out of memory in the native kernel")
+    if rc < 0:
+        raise ValueError(f"{what}: inconsistent arguments (native kernel returned {rc})")
+
+
+def _workpiece(A, D) -> tuple[np.ndarray, np.ndarray]:
+    A = _arr(A, np.bool_, "A", 2)
+    D = _arr(D, np.float64, "D", 2)
+    if A.shape[0] < 2 or A.shape[1] < 2:
+        raise ValueError(f"A: needs at least 2 x 2 pixels, got {A.shape}")
+    return A, D
+
+
 def build_3rpr(L, lmin, lmax, theta, r, jmin, aspect, philo, phihi, A, x0, x1, y0, y1, R, D, pad):
     """Fused per-cell Fig. 7 for the symmetric 3-RPR (closed-form FK, aspect, margin, phi
     range, rod limits, clearance), every decision certified against rounding.
@@ -114,215 +92,67 @@ def build_3rpr(L, lmin, lmax, theta, r, jmin, aspect, philo, phihi, A, x0, x1, y
     Returns ``(state, counts)``: ``state`` uint8 (L+1)^3 with 0 forbidden, 1 allowed, 2 left
     to the reference; ``counts`` int64 [cells with 0, 1, 2+ aspect poses, cells left].
     """
+    L = int(L)
+    if L < 1:
+        raise ValueError(f"L: must be >= 1 (got {L})")
+    A, D = _workpiece(A, D)
     n = L + 1
     state = np.empty((n, n, n), dtype=np.uint8)
-    lg = np.empty(n)
-    for t in range(n):
-        lg[t] = lmin + t / L * (lmax - lmin)
-    sq = lg * lg
-    # q = (1/3) sum l_i^2 u_i by parts (the bounds below cover the changed rounding)
-    t0x = sq * (UX[0] / 3.0)
-    t0y = sq * (UY[0] / 3.0)
-    t1x = sq * (UX[1] / 3.0)
-    t1y = sq * (UY[1] / 3.0)
-    t2x = sq * (UX[2] / 3.0)
-    t2y = sq * (UY[2] / 3.0)
-    th2r2 = theta * theta + r * r
-    tr2 = 2.0 * theta * r
-    inv2tr = 1.0 / tr2
-    K = 12.0 * SQRT3 * theta * r
-    rod_tol = 1e-9 * (lmax - lmin) - 4e-16 * lmax
-    m2min = 1e-6 * th2r2
-    has_wp = R > 0.0
-    dxp = (x1 - x0) / (A.shape[0] - 1)
-    dyp = (y1 - y0) / (A.shape[1] - 1)
-    # |p - nearest pixel| <= half the pixel diagonal (a little more for rounding)
-    slack = 0.5 * math.hypot(dxp, dyp) * (1.0 + 1e-9) + 1e-12
-    nu = D.shape[0]
-    nv = D.shape[1]
-    # phi range per branch (+phi, -phi) as tests on c = cos phi: phi = acos c in [0, pi]
-    # lies in [lo, hi] iff c <= cos(lo) (when lo > 0) and c >= cos(hi) (when hi < pi)
-    blo = np.array([philo, -phihi])
-    bhi = np.array([phihi, -philo])
-    clo_on = np.zeros(2, dtype=np.bool_)
-    chi_on = np.zeros(2, dtype=np.bool_)
-    never = np.zeros(2, dtype=np.bool_)
-    clo = np.zeros(2)
-    chi = np.zeros(2)
-    for b in range(2):
-        if blo[b] > math.pi or bhi[b] < 0.0 or blo[b] > bhi[b]:
-            never[b] = True
-        if blo[b] > 0.0:
-            clo_on[b] = True
-            clo[b] = math.cos(blo[b])
-        if bhi[b] < math.pi:
-            chi_on[b] = True
-            chi[b] = math.cos(bhi[b])
-    n0 = 0
-    n1 = 0
-    n2 = 0
-    nflag = 0
-    for ij in prange(n * n):
-        i = ij // n
-        j = ij - i * n
-        s12 = sq[i] + sq[j]
-        qx12 = t0x[i] + t1x[j]
-        qy12 = t0y[i] + t1y[j]
-        for k in range(n):
-            s = s12 + sq[k]
-            qx = qx12 + t2x[k]
-            qy = qy12 + t2y[k]
-            S6 = s * (1.0 / 6.0)
-            Sq = S6 * S6
-            qq = qx * qx + qy * qy
-            disc = Sq - qq
-            e_disc = TOL * (Sq + qq)
-            if disc < -e_disc:
-                state[i, j, k] = 0
-                n0 += 1
-                continue
-            if disc <= e_disc:
-                state[i, j, k] = 2
-                nflag += 1
-                continue
-            root = math.sqrt(disc)
-            e_root = e_disc / root + TOL * root
-            e_m2 = TOL * S6 + e_root
-            e_q = TOL * s
-            qa = abs(qx) + abs(qy)
-            flag = False
-            nasp = 0
-            ok = True
-            for sg in range(2):
-                m2 = S6 + root if sg == 0 else S6 - root
-                c = (th2r2 - m2) * inv2tr
-                e_c = (TOL * (th2r2 + abs(m2)) + e_m2) * inv2tr + TOL
-                ac = abs(c)
-                if ac - 1.0 > e_c:
-                    continue  # no real phi
-                if 1.0 - ac <= 4.0 * e_c or m2 <= m2min:
-                    flag = True
-                    break
-                mc = e_c + TOL
-                sinphi = math.sqrt(1.0 - c * c)
-                inv_sin = 1.0 / sinphi
-                for ps in range(2):
-                    if never[ps]:
-                        continue
-                    if clo_on[ps]:
-                        if c >= clo[ps] + mc:
-                            continue
-                        if c > clo[ps] - mc:
-                            flag = True
-                            break
-                    if chi_on[ps]:
-                        if c <= chi[ps] - mc:
-                            continue
-                        if c < chi[ps] + mc:
-                            flag = True
-                            break
-                    sp = sinphi if ps == 0 else -sinphi
-                    m00 = r * c - theta
-                    m01 = -r * sp
-                    inv_m2 = 1.0 / m2
-                    x = (m00 * qx + m01 * qy) * inv_m2
-                    y = (-m01 * qx + m00 * qy) * inv_m2
-                    e_s = 2.0 * e_c * inv_sin + TOL
-                    axy = abs(x) + abs(y)
-                    e_xy = (
-                        qa * (r * (e_c + e_s) + TOL * (2.0 * r + theta))
-                        + 2.0 * (abs(m00) + r * sinphi) * e_q
-                        + 2.0 * TOL * (abs(m00) + r) * qa
-                    ) * inv_m2 + axy * (e_m2 * inv_m2 + TOL)
-                    pp = x * x + y * y
-                    G = theta * theta - tr2 * c + r * r - pp
-                    e_G = tr2 * (e_c + TOL) + 2.0 * axy * e_xy + 2.0 * e_xy * e_xy + 2.0 * TOL * (th2r2 + tr2 + pp)
-                    J = K * sp * G
-                    e_J = K * ((e_s + TOL) * abs(G) + sinphi * e_G) + TOL * abs(J)
-                    aJ = aspect * J
-                    if aJ < -e_J:
-                        continue  # the other aspect
-                    if aJ <= e_J:
-                        flag = True
-                        break
-                    nasp += 1
-                    if not ok:
-                        continue
-                    if aJ - jmin < -e_J:
-                        ok = False
-                        continue
-                    if aJ - jmin <= e_J:
-                        flag = True
-                        break
-                    # rod lengths by IK of this pose stay within the reference's tolerance
-                    e_pose = 2.0 * e_xy + r * (2.0 * e_c * inv_sin + TOL)
-                    if 2.0 * e_pose + 10.0 * TOL * (1.0 + theta + r) >= rod_tol:
-                        flag = True
-                        break
-                    if has_wp:
-                        mR = 2.0 * e_xy + TOL * (R + 1.0)
-                        iu = int(math.floor((x - x0) / dxp + 0.5)) + pad
-                        iv = int(math.floor((y - y0) / dyp + 0.5)) + pad
-                        if iu < 0 or iv < 0 or iu >= nu or iv >= nv:
-                            continue  # far outside the workpiece's extent
-                        d0 = D[iu, iv]
-                        if d0 - slack > R + mR:
-                            continue
-                        if d0 + slack < R - mR:
-                            ok = False
-                            continue
-                        res = _scan_window(x, y, A, x0, x1, y0, y1, R, mR)
-                        if res == 1:
-                            ok = False
-                        elif res == 2:
-                            flag = True
-                            break
-                if flag:
-                    break
-            if flag:
-                state[i, j, k] = 2
-                nflag += 1
-                continue
-            if nasp == 0:
-                n0 += 1
-            elif nasp == 1:
-                n1 += 1
-            else:
-                n2 += 1
-            state[i, j, k] = 1 if (nasp > 0 and ok) else 0
-    return state, np.array([n0, n1, n2, nflag], dtype=np.int64)
+    counts = np.zeros(4, dtype=np.int64)
+    rc = _fn("tp_build_3rpr")(
+        L, *(float(v) for v in (lmin, lmax, theta, r, jmin, aspect, philo, phihi)),
+        native.ptr(A), *A.shape, *(float(v) for v in (x0, x1, y0, y1, R)), native.ptr(D), *D.shape,
+        int(pad), native.ptr(UX), native.ptr(UY), native.ptr(state), native.ptr(counts),
+        native.threads(state.size),
+    )
+    _check(rc, "build_3rpr")
+    return state, counts
 
 
-@njit(cache=True)
 def cells_with(state, value, count):
     """Flat indices of the first ``count`` cells equal to ``value``."""
-    flat = state.ravel()
-    out = np.empty(count, dtype=np.int64)
-    t = 0
-    for f in range(flat.shape[0]):
-        if flat[f] == value:
-            if t < count:
-                out[t] = f
-            t += 1
-    return out[: min(t, count)]
+    flat = _arr(state, np.uint8, "state").reshape(-1)
+    out = np.empty(max(int(count), 0), dtype=np.int64)
+    t = _fn("tp_cells_with")(native.ptr(flat), flat.size, int(value), out.size, native.ptr(out))
+    return out[: min(int(t), out.size)]
 
 
-@njit(cache=True)
+def _points2(xy) -> np.ndarray:
+    xy = _arr(xy, np.float64, "xy", 2)
+    if xy.shape[1] != 2:
+        raise ValueError(f"xy: expected (K, 2) points, got shape {xy.shape}")
+    return xy
+
+
 def blocked_points(xy, A, x0, x1, y0, y1, R, D, pad):
-    """Clearance test for many points (K, 2): True where a forbidden pixel is closer than R."""
-    dxp = (x1 - x0) / (A.shape[0] - 1)
-    dyp = (y1 - y0) / (A.shape[1] - 1)
-    slack = 0.5 * math.hypot(dxp, dyp) * (1.0 + 1e-9) + 1e-12
-    out = np.zeros(xy.shape[0], dtype=np.bool_)
-    for t in range(xy.shape[0]):
-        out[t] = _blocked(xy[t, 0], xy[t, 1], A, x0, x1, y0, y1, R, D, pad, slack)
+    """Clearance test for many points (K, 2): True where a forbidden pixel is closer than R,
+    decided by the padded distance transform D where conclusive (bulk use)."""
+    xy = _points2(xy)
+    A, D = _workpiece(A, D)
+    out = np.zeros(len(xy), dtype=np.bool_)
+    _fn("tp_blocked_points")(native.ptr(xy), len(xy), native.ptr(A), *A.shape,
+                             float(x0), float(x1), float(y0), float(y1), float(R),
+                             native.ptr(D), *D.shape, int(pad), native.ptr(out))
+    return out
+
+
+def blocked_points_exact(xy, A, x0, x1, y0, y1, R):
+    """Eqs. 9-11 for a few points (K, 2) by scanning the eq. 9 window of each: no distance
+    transform is needed."""
+    xy = _points2(xy)
+    A = _arr(A, np.bool_, "A", 2)
+    if A.shape[0] < 2 or A.shape[1] < 2:
+        raise ValueError(f"A: needs at least 2 x 2 pixels, got {A.shape}")
+    out = np.zeros(len(xy), dtype=np.bool_)
+    _fn("tp_blocked_points_exact")(native.ptr(xy), len(xy), native.ptr(A), *A.shape,
+                                   float(x0), float(x1), float(y0), float(y1), float(R),
+                                   native.ptr(out))
     return out
 
 
 # --- wavefront -------------------------------------------------------------------------
 
 
-@njit(parallel=True, cache=True)
 def pad_state(free2, row_base, size):
     """The padded int32 field for ``bfs_padded``: -1 free, -2 forbidden (and the border).
 
@@ -330,172 +160,94 @@ def pad_state(free2, row_base, size):
     padded flat array, so no padded copy of the mask is ever made. Every padded row is
     written once: interior rows from the mask, the others as border.
     """
-    dist = np.empty(size, dtype=np.int32)
-    nlast = free2.shape[1]
+    free2 = _arr(free2, np.bool_, "free2", 2)
+    row_base = _arr(row_base, np.int64, "row_base", 1)
+    size, (rows, nlast) = int(size), free2.shape
     w = nlast + 2
-    nrows = size // w
-    inner = np.full(nrows, -1, dtype=np.int64)
-    for t in range(free2.shape[0]):
-        inner[(row_base[t] - 1) // w] = t
-    for pr in prange(nrows):
-        b = pr * w
-        t = inner[pr]
-        if t < 0:
-            for u in range(w):
-                dist[b + u] = -2
-        else:
-            dist[b] = -2
-            dist[b + w - 1] = -2
-            for u in range(nlast):
-                dist[b + 1 + u] = np.int32(free2[t, u]) - 2
+    if len(row_base) != rows or size % w:
+        raise ValueError(f"pad_state: {len(row_base)} row bases for {rows} rows, size {size} "
+                         f"not a multiple of the padded row {w}")
+    if rows and (row_base.min() < 1 or row_base.max() + nlast + 1 > size or np.any((row_base - 1) % w)):
+        raise ValueError("pad_state: a row base lies outside the padded field or off a row start")
+    dist = np.empty(size, dtype=np.int32)
+    rc = _fn("tp_pad_state")(native.ptr(free2), rows, nlast, native.ptr(row_base), size,
+                             native.ptr(dist), native.threads(size))
+    _check(rc, "pad_state")
     return dist
 
 
-@njit(cache=True)
 def bfs_padded(dist, offsets, source, nfree):
     """Queue BFS in place: ``dist`` holds -1 (free, unvisited), -2 (forbidden), and gets the
-    step count from ``source`` in every reachable cell. Each neighbour costs one load."""
-    if dist[source] != -1:
-        return 0
-    queue = np.empty(max(nfree, 1), dtype=np.int32)
-    queue[0] = source
-    dist[source] = 0
-    head = 0
-    tail = 1
-    no = offsets.shape[0]
-    while head < tail:
-        c = queue[head]
-        head += 1
-        dc = dist[c] + 1
-        for t in range(no):
-            nb = c + offsets[t]
-            if dist[nb] == -1:
-                dist[nb] = dc
-                queue[tail] = nb
-                tail += 1
-    return tail
+    step count from ``source`` in every reachable cell; returns the number of cells reached.
+    The field's border must be forbidden (``pad_state`` makes it so)."""
+    if not (isinstance(dist, np.ndarray) and dist.dtype == np.int32 and dist.ndim == 1
+            and dist.flags.c_contiguous and dist.flags.writeable):
+        raise ValueError("bfs_padded: dist must be a writeable C-contiguous 1-d int32 array")
+    offsets = _arr(offsets, np.int64, "offsets", 1)
+    source = int(source)
+    if not 0 <= source < dist.size:
+        raise ValueError(f"bfs_padded: source {source} outside the field of {dist.size} cells")
+    t = _fn("tp_bfs_padded")(native.ptr(dist), native.ptr(offsets), offsets.size, source, int(nfree))
+    _check(t, "bfs_padded")
+    return t
 
 
-@njit(parallel=True, cache=True)
 def unpad_state(dist, row_base, rows, nlast):
     """The inner cells of the padded field as (rows, nlast) int32, -1 where unreachable."""
+    dist = _arr(dist, np.int32, "dist", 1)
+    row_base = _arr(row_base, np.int64, "row_base", 1)
+    rows, nlast = int(rows), int(nlast)
+    if len(row_base) != rows or (rows and (row_base.min() < 0 or row_base.max() + nlast > dist.size)):
+        raise ValueError("unpad_state: row bases do not fit the padded field")
     out = np.empty((rows, nlast), dtype=np.int32)
-    for t in prange(rows):
-        b = row_base[t]
-        for u in range(nlast):
-            v = dist[b + u]
-            out[t, u] = v if v >= 0 else -1
+    _fn("tp_unpad_state")(native.ptr(dist), native.ptr(row_base), rows, nlast, native.ptr(out),
+                          native.threads(dist.size))
     return out
 
 
 # --- segment traversal -----------------------------------------------------------------
 
 
-@njit(cache=True, inline="always")
-def _cell_free(free, shape, strides, cell):
-    flat = 0
-    for d in range(cell.shape[0]):
-        c = cell[d]
-        if c < 0 or c >= shape[d]:
-            return False
-        flat += c * strides[d]
-    return free[flat] != 0
+def _grid_args(free, shape, strides):
+    free = _arr(free, np.uint8, "free").reshape(-1)
+    shape = _arr(shape, np.int64, "shape", 1)
+    strides = _arr(strides, np.int64, "strides", 1)
+    if len(shape) != len(strides) or np.any(shape < 1) or np.any(strides < 0):
+        raise ValueError(f"grid: shape {shape.tolist()} and strides {strides.tolist()} do not match")
+    if int(np.dot(shape - 1, strides)) >= free.size:
+        raise ValueError(f"grid: shape {shape.tolist()} with strides {strides.tolist()} exceeds "
+                         f"the {free.size} cells given")
+    return free, shape, strides
 
 
-@njit(cache=True)
-def _point_free(free, shape, strides, p, tol):
-    """Cells whose closed voxel holds p: all of them must be allowed (conservative on faces)."""
-    m = p.shape[0]
-    lo = np.empty(m, dtype=np.int64)
-    hi = np.empty(m, dtype=np.int64)
-    for d in range(m):
-        f = math.floor(p[d] + 0.5)
-        lo[d] = f
-        hi[d] = f
-        # on a face (half-integer), both neighbours touch the point
-        if abs(p[d] + 0.5 - f) < tol:
-            lo[d] = f - 1
-    cell = lo.copy()
-    while True:
-        if not _cell_free(free, shape, strides, cell):
-            return False
-        d = 0
-        while d < m:
-            if cell[d] < hi[d]:
-                cell[d] += 1
-                break
-            cell[d] = lo[d]
-            d += 1
-        if d == m:
-            return True
+def _pts(p, m: int, name: str) -> np.ndarray:
+    p = _arr(p, np.float64, name, 2)
+    if p.shape[1] != m:
+        raise ValueError(f"{name}: expected (K, {m}) points, got shape {p.shape}")
+    return p
 
 
-@njit(cache=True)
 def points_free(free, shape, strides, pts, tol):
-    out = np.empty(pts.shape[0], dtype=np.bool_)
-    for t in range(pts.shape[0]):
-        out[t] = _point_free(free, shape, strides, pts[t], tol)
+    """Per point (K, m), index units: every cell whose closed voxel holds it is allowed."""
+    free, shape, strides = _grid_args(free, shape, strides)
+    pts = _pts(pts, len(shape), "pts")
+    out = np.empty(len(pts), dtype=np.bool_)
+    rc = _fn("tp_points_free")(native.ptr(free), native.ptr(shape), native.ptr(strides), len(shape),
+                               native.ptr(pts), len(pts), float(tol), native.ptr(out))
+    _check(rc, "points_free")
     return out
 
 
-@njit(cache=True)
-def _segment_free(free, shape, strides, a, b, tol):
-    """docs/method.md#safety: every cell whose open voxel the segment a -> b passes through is allowed.
-
-    Crossing parameters of half-integers within ``tol`` are merged, so a diagonal step does
-    not turn into a detour through a neighbour cell.
-    """
-    m = a.shape[0]
-    if not _point_free(free, shape, strides, a, tol) or not _point_free(free, shape, strides, b, tol):
-        return False
-    # gather crossings
-    total = 0
-    for d in range(m):
-        total += int(abs(b[d] - a[d])) + 2
-    ts = np.empty(total + 2, dtype=np.float64)
-    nt = 0
-    ts[nt] = 0.0
-    nt += 1
-    for d in range(m):
-        delta = b[d] - a[d]
-        if abs(delta) < 1e-15:
-            continue
-        lo = min(a[d], b[d])
-        hi = max(a[d], b[d])
-        k = math.ceil(lo - 0.5)
-        while k + 0.5 <= hi:
-            t = (k + 0.5 - a[d]) / delta
-            if t > 0.0 and t < 1.0:
-                ts[nt] = t
-                nt += 1
-            k += 1
-    ts[nt] = 1.0
-    nt += 1
-    ts_s = np.sort(ts[:nt])
-    cell = np.empty(m, dtype=np.int64)
-    prev = ts_s[0]
-    length = 0.0
-    for d in range(m):
-        length = max(length, abs(b[d] - a[d]))
-    # crossings closer than tol in index units along the segment are one crossing
-    ttol = tol / max(length, 1e-300)
-    for s in range(1, nt):
-        t = ts_s[s]
-        if t - prev <= ttol:
-            continue
-        tm = 0.5 * (prev + t)
-        for d in range(m):
-            cell[d] = int(math.floor(a[d] + tm * (b[d] - a[d]) + 0.5))
-        if not _cell_free(free, shape, strides, cell):
-            return False
-        prev = t
-    return True
-
-
-@njit(cache=True)
 def segments_free(free, shape, strides, A, B, tol):
-    """Segment check for many segments A[t] -> B[t] (index units)."""
-    out = np.empty(A.shape[0], dtype=np.bool_)
-    for t in range(A.shape[0]):
-        out[t] = _segment_free(free, shape, strides, A[t], B[t], tol)
+    """Segment check for many segments A[t] -> B[t] (index units), docs/method.md#safety:
+    every cell whose open voxel the segment passes through is allowed; crossings of
+    half-integers closer than ``tol`` are merged."""
+    free, shape, strides = _grid_args(free, shape, strides)
+    A, B = _pts(A, len(shape), "A"), _pts(B, len(shape), "B")
+    if A.shape != B.shape:
+        raise ValueError(f"segments: {len(A)} starts but {len(B)} ends")
+    out = np.empty(len(A), dtype=np.bool_)
+    rc = _fn("tp_segments_free")(native.ptr(free), native.ptr(shape), native.ptr(strides), len(shape),
+                                 native.ptr(A), native.ptr(B), len(A), float(tol), native.ptr(out))
+    _check(rc, "segments_free")
     return out

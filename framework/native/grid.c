@@ -1,0 +1,523 @@
+/* Grid-mode kernels: the fused B builder of the symmetric 3-RPR (paper Fig. 7, eqs. 9-15),
+ * the clearance tests (eqs. 9-11), the wavefront BFS (docs/method.md#the-lower-bound) and the
+ * point / segment traversal against B (docs/method.md#safety).
+ *
+ * Every function is a line-by-line port of the numba kernels they replace, evaluated in the
+ * same order with IEEE double semantics (setup.py: -ffp-contract=off, -fno-fast-math), so the
+ * results are bit-identical. Arrays are C-contiguous; the Python wrappers are in
+ * framework/kernels.py. Exported names start with tp_, helpers are static.
+ */
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+typedef int64_t i64;
+
+/* relative tolerance of the certified decisions of tp_build_3rpr (framework/kernels.py TOL) */
+#define TOL 1e-13
+/* math.pi, the double nearest pi */
+#define TP_PI 3.141592653589793
+
+static inline i64 imax(i64 a, i64 b) { return a > b ? a : b; }
+static inline i64 imin(i64 a, i64 b) { return a < b ? a : b; }
+
+/* --- clearance (eqs. 9-11) ------------------------------------------------------------- */
+
+/* Eqs. 9-11: some forbidden pixel of A ((M+1) x (N+1)) lies at distance < R from (x, y). */
+static int blocked_exact(double x, double y, const uint8_t *A, i64 na0, i64 na1, double x0,
+                         double x1, double y0, double y1, double R) {
+    i64 M = na0 - 1, N = na1 - 1;
+    double dx = (x1 - x0) / (double)M;
+    double dy = (y1 - y0) / (double)N;
+    i64 mlo = imax((i64)floor((x - R - x0) / dx) - 1, 0);
+    i64 mhi = imin((i64)ceil((x + R - x0) / dx) + 1, M);
+    i64 nlo = imax((i64)floor((y - R - y0) / dy) - 1, 0);
+    i64 nhi = imin((i64)ceil((y + R - y0) / dy) + 1, N);
+    for (i64 m = mlo; m <= mhi; m++) {
+        double px = x0 + (double)m / (double)M * (x1 - x0);
+        const uint8_t *row = A + m * na1;
+        for (i64 n = nlo; n <= nhi; n++) {
+            if (row[n]) {
+                double py = y0 + (double)n / (double)N * (y1 - y0);
+                if (hypot(x - px, y - py) < R) return 1;
+            }
+        }
+    }
+    return 0;
+}
+
+/* The clearance test, decided by the padded distance transform D where it is conclusive. */
+static int blocked_d(double x, double y, const uint8_t *A, i64 na0, i64 na1, double x0, double x1,
+                     double y0, double y1, double R, const double *D, i64 nu, i64 nv, i64 pad,
+                     double slack) {
+    if (R <= 0.0) return 0;
+    double dx = (x1 - x0) / (double)(na0 - 1);
+    double dy = (y1 - y0) / (double)(na1 - 1);
+    i64 iu = (i64)floor((x - x0) / dx + 0.5) + pad;
+    i64 iv = (i64)floor((y - y0) / dy + 0.5) + pad;
+    if (iu < 0 || iv < 0 || iu >= nu || iv >= nv) return 0;
+    double d0 = D[iu * nv + iv];
+    if (d0 - slack > R) return 0;
+    if (d0 + slack < R) return 1;
+    return blocked_exact(x, y, A, na0, na1, x0, x1, y0, y1, R);
+}
+
+/* Exact eqs. 9-11 scan with a rounding band mR: 0 clear, 1 blocked (a pixel closer than
+ * R - mR), 2 too close to call (a pixel within R +- mR and none below). */
+static int scan_window(double x, double y, const uint8_t *A, i64 na0, i64 na1, double x0, double x1,
+                       double y0, double y1, double R, double mR) {
+    i64 M = na0 - 1, N = na1 - 1;
+    double dx = (x1 - x0) / (double)M;
+    double dy = (y1 - y0) / (double)N;
+    double Rw = R + mR;
+    i64 mlo = imax((i64)floor((x - Rw - x0) / dx) - 1, 0);
+    i64 mhi = imin((i64)ceil((x + Rw - x0) / dx) + 1, M);
+    i64 nlo = imax((i64)floor((y - Rw - y0) / dy) - 1, 0);
+    i64 nhi = imin((i64)ceil((y + Rw - y0) / dy) + 1, N);
+    double lo2 = R > mR ? (R - mR) * (R - mR) : -1.0;
+    double hi2 = Rw * Rw;
+    int res = 0;
+    for (i64 m = mlo; m <= mhi; m++) {
+        double ex = x - (x0 + (double)m / (double)M * (x1 - x0));
+        double ex2 = ex * ex;
+        if (ex2 >= hi2) continue;
+        const uint8_t *row = A + m * na1;
+        for (i64 n = nlo; n <= nhi; n++) {
+            if (row[n]) {
+                double ey = y - (y0 + (double)n / (double)N * (y1 - y0));
+                double d2 = ex2 + ey * ey;
+                if (d2 < lo2) return 1;
+                if (d2 < hi2) res = 2;
+            }
+        }
+    }
+    return res;
+}
+
+/* Clearance for K points xy (K, 2) through D (bulk use); out[t] = 1 where blocked. */
+void tp_blocked_points(const double *xy, i64 K, const uint8_t *A, i64 na0, i64 na1, double x0,
+                       double x1, double y0, double y1, double R, const double *D, i64 nu, i64 nv,
+                       i64 pad, uint8_t *out) {
+    double dxp = (x1 - x0) / (double)(na0 - 1);
+    double dyp = (y1 - y0) / (double)(na1 - 1);
+    double slack = 0.5 * hypot(dxp, dyp) * (1.0 + 1e-9) + 1e-12;
+    for (i64 t = 0; t < K; t++)
+        out[t] = (uint8_t)blocked_d(xy[2 * t], xy[2 * t + 1], A, na0, na1, x0, x1, y0, y1, R, D, nu,
+                                    nv, pad, slack);
+}
+
+/* Clearance for K points by the direct eq. 9 window scan (no distance transform needed). */
+void tp_blocked_points_exact(const double *xy, i64 K, const uint8_t *A, i64 na0, i64 na1, double x0,
+                             double x1, double y0, double y1, double R, uint8_t *out) {
+    for (i64 t = 0; t < K; t++)
+        out[t] = R > 0.0 ? (uint8_t)blocked_exact(xy[2 * t], xy[2 * t + 1], A, na0, na1, x0, x1, y0,
+                                                  y1, R)
+                         : 0;
+}
+
+/* --- the fused B builder (Fig. 7) ---------------------------------------------------------- */
+
+typedef struct {
+    double lmin, lmax, theta, r, jmin, aspect;
+    const uint8_t *A;
+    i64 na0, na1;
+    double x0, x1, y0, y1, R;
+    const double *D;
+    i64 nu, nv, pad;
+    /* derived */
+    double th2r2, tr2, inv2tr, K, rod_tol, m2min, dxp, dyp, slack;
+    int has_wp;
+    int clo_on[2], chi_on[2], never[2];
+    double clo[2], chi[2];
+} Build;
+
+/* One cell from its q = (1/3) sum l_i^2 u_i and s = sum l_i^2: 0 forbidden, 1 allowed, 2 left
+ * to the reference; *nasp_out gets the number of aspect poses (when the state is 0 or 1). */
+static int build_cell(const Build *b, double s, double qx, double qy, int *nasp_out) {
+    const double theta = b->theta, r = b->r, R = b->R;
+    double S6 = s * (1.0 / 6.0);
+    double Sq = S6 * S6;
+    double qq = qx * qx + qy * qy;
+    double disc = Sq - qq;
+    double e_disc = TOL * (Sq + qq);
+    *nasp_out = 0;
+    if (disc < -e_disc) return 0;
+    if (disc <= e_disc) return 2;
+    double root = sqrt(disc);
+    double e_root = e_disc / root + TOL * root;
+    double e_m2 = TOL * S6 + e_root;
+    double e_q = TOL * s;
+    double qa = fabs(qx) + fabs(qy);
+    int nasp = 0, ok = 1;
+    for (int sg = 0; sg < 2; sg++) {
+        double m2 = sg == 0 ? S6 + root : S6 - root;
+        double c = (b->th2r2 - m2) * b->inv2tr;
+        double e_c = (TOL * (b->th2r2 + fabs(m2)) + e_m2) * b->inv2tr + TOL;
+        double ac = fabs(c);
+        if (ac - 1.0 > e_c) continue; /* no real phi */
+        if (1.0 - ac <= 4.0 * e_c || m2 <= b->m2min) return 2;
+        double mc = e_c + TOL;
+        double sinphi = sqrt(1.0 - c * c);
+        double inv_sin = 1.0 / sinphi;
+        for (int ps = 0; ps < 2; ps++) {
+            if (b->never[ps]) continue;
+            if (b->clo_on[ps]) {
+                if (c >= b->clo[ps] + mc) continue;
+                if (c > b->clo[ps] - mc) return 2;
+            }
+            if (b->chi_on[ps]) {
+                if (c <= b->chi[ps] - mc) continue;
+                if (c < b->chi[ps] + mc) return 2;
+            }
+            double sp = ps == 0 ? sinphi : -sinphi;
+            double m00 = r * c - theta;
+            double m01 = -r * sp;
+            double inv_m2 = 1.0 / m2;
+            double x = (m00 * qx + m01 * qy) * inv_m2;
+            double y = (-m01 * qx + m00 * qy) * inv_m2;
+            double e_s = 2.0 * e_c * inv_sin + TOL;
+            double axy = fabs(x) + fabs(y);
+            double e_xy = (qa * (r * (e_c + e_s) + TOL * (2.0 * r + theta)) +
+                           2.0 * (fabs(m00) + r * sinphi) * e_q + 2.0 * TOL * (fabs(m00) + r) * qa) *
+                              inv_m2 +
+                          axy * (e_m2 * inv_m2 + TOL);
+            double pp = x * x + y * y;
+            double G = theta * theta - b->tr2 * c + r * r - pp;
+            double e_G = b->tr2 * (e_c + TOL) + 2.0 * axy * e_xy + 2.0 * e_xy * e_xy +
+                         2.0 * TOL * (b->th2r2 + b->tr2 + pp);
+            double J = b->K * sp * G;
+            double e_J = b->K * ((e_s + TOL) * fabs(G) + sinphi * e_G) + TOL * fabs(J);
+            double aJ = b->aspect * J;
+            if (aJ < -e_J) continue; /* the other aspect */
+            if (aJ <= e_J) return 2;
+            nasp++;
+            if (!ok) continue;
+            if (aJ - b->jmin < -e_J) {
+                ok = 0;
+                continue;
+            }
+            if (aJ - b->jmin <= e_J) return 2;
+            /* rod lengths by IK of this pose stay within the reference's tolerance */
+            double e_pose = 2.0 * e_xy + r * (2.0 * e_c * inv_sin + TOL);
+            if (2.0 * e_pose + 10.0 * TOL * (1.0 + theta + r) >= b->rod_tol) return 2;
+            if (b->has_wp) {
+                double mR = 2.0 * e_xy + TOL * (R + 1.0);
+                i64 iu = (i64)floor((x - b->x0) / b->dxp + 0.5) + b->pad;
+                i64 iv = (i64)floor((y - b->y0) / b->dyp + 0.5) + b->pad;
+                if (iu < 0 || iv < 0 || iu >= b->nu || iv >= b->nv) continue; /* far outside */
+                double d0 = b->D[iu * b->nv + iv];
+                if (d0 - b->slack > R + mR) continue;
+                if (d0 + b->slack < R - mR) {
+                    ok = 0;
+                    continue;
+                }
+                int res = scan_window(x, y, b->A, b->na0, b->na1, b->x0, b->x1, b->y0, b->y1, R, mR);
+                if (res == 1)
+                    ok = 0;
+                else if (res == 2)
+                    return 2;
+            }
+        }
+    }
+    *nasp_out = nasp;
+    return (nasp > 0 && ok) ? 1 : 0;
+}
+
+static void build_setup(Build *b, double philo, double phihi) {
+    b->th2r2 = b->theta * b->theta + b->r * b->r;
+    b->tr2 = 2.0 * b->theta * b->r;
+    b->inv2tr = 1.0 / b->tr2;
+    b->K = 12.0 * sqrt(3.0) * b->theta * b->r;
+    b->rod_tol = 1e-9 * (b->lmax - b->lmin) - 4e-16 * b->lmax;
+    b->m2min = 1e-6 * b->th2r2;
+    b->has_wp = b->R > 0.0;
+    b->dxp = (b->x1 - b->x0) / (double)(b->na0 - 1);
+    b->dyp = (b->y1 - b->y0) / (double)(b->na1 - 1);
+    /* |p - nearest pixel| <= half the pixel diagonal (a little more for rounding) */
+    b->slack = 0.5 * hypot(b->dxp, b->dyp) * (1.0 + 1e-9) + 1e-12;
+    /* phi range per branch (+phi, -phi) as tests on c = cos phi, phi = acos c in [0, pi] */
+    double blo[2] = {philo, -phihi}, bhi[2] = {phihi, -philo};
+    for (int k = 0; k < 2; k++) {
+        b->never[k] = blo[k] > TP_PI || bhi[k] < 0.0 || blo[k] > bhi[k];
+        b->clo_on[k] = blo[k] > 0.0;
+        b->clo[k] = b->clo_on[k] ? cos(blo[k]) : 0.0;
+        b->chi_on[k] = bhi[k] < TP_PI;
+        b->chi[k] = b->chi_on[k] ? cos(bhi[k]) : 0.0;
+    }
+}
+
+/* Fused per-cell Fig. 7 (framework.kernels.build_3rpr documents the certified decisions).
+ * state: uint8 (L+1)^3; counts: [cells with 0, 1, 2+ aspect poses, cells left]; ux, uy: the
+ * unit vectors u_i. Returns 0, or -1 when out of memory. */
+int tp_build_3rpr(i64 L, double lmin, double lmax, double theta, double r, double jmin,
+                  double aspect, double philo, double phihi, const uint8_t *A, i64 na0, i64 na1,
+                  double x0, double x1, double y0, double y1, double R, const double *D, i64 nu,
+                  i64 nv, i64 pad, const double *ux, const double *uy, uint8_t *state, i64 *counts,
+                  int nthreads) {
+    Build b = {lmin, lmax, theta, r, jmin, aspect, A, na0, na1, x0, x1, y0, y1, R, D, nu, nv, pad};
+    build_setup(&b, philo, phihi);
+    i64 n = L + 1;
+    double *tab = malloc(sizeof(double) * 7 * (size_t)n);
+    if (!tab) return -1;
+    double *sq = tab, *t0x = tab + n, *t0y = tab + 2 * n, *t1x = tab + 3 * n, *t1y = tab + 4 * n,
+           *t2x = tab + 5 * n, *t2y = tab + 6 * n;
+    double c0x = ux[0] / 3.0, c0y = uy[0] / 3.0, c1x = ux[1] / 3.0, c1y = uy[1] / 3.0,
+           c2x = ux[2] / 3.0, c2y = uy[2] / 3.0;
+    for (i64 t = 0; t < n; t++) {
+        double lg = lmin + (double)t / (double)L * (lmax - lmin);
+        sq[t] = lg * lg;
+        /* q = (1/3) sum l_i^2 u_i by parts */
+        t0x[t] = sq[t] * c0x, t0y[t] = sq[t] * c0y;
+        t1x[t] = sq[t] * c1x, t1y[t] = sq[t] * c1y;
+        t2x[t] = sq[t] * c2x, t2y[t] = sq[t] * c2y;
+    }
+    i64 n0 = 0, n1 = 0, n2 = 0, nflag = 0;
+#pragma omp parallel for num_threads(nthreads) if (nthreads > 1) schedule(dynamic, 8) \
+    reduction(+ : n0, n1, n2, nflag)
+    for (i64 ij = 0; ij < n * n; ij++) {
+        i64 i = ij / n, j = ij - i * n;
+        double s12 = sq[i] + sq[j];
+        double qx12 = t0x[i] + t1x[j];
+        double qy12 = t0y[i] + t1y[j];
+        uint8_t *out = state + ij * n;
+        for (i64 k = 0; k < n; k++) {
+            int nasp;
+            int st = build_cell(&b, s12 + sq[k], qx12 + t2x[k], qy12 + t2y[k], &nasp);
+            out[k] = (uint8_t)st;
+            if (st == 2)
+                nflag++;
+            else if (nasp == 0)
+                n0++;
+            else if (nasp == 1)
+                n1++;
+            else
+                n2++;
+        }
+    }
+    free(tab);
+    counts[0] = n0, counts[1] = n1, counts[2] = n2, counts[3] = nflag;
+    return 0;
+}
+
+/* Flat indices of the first `count` cells equal to `value` into out; returns how many match. */
+i64 tp_cells_with(const uint8_t *state, i64 size, uint8_t value, i64 count, i64 *out) {
+    i64 t = 0;
+    for (i64 f = 0; f < size; f++) {
+        if (state[f] == value) {
+            if (t < count) out[t] = f;
+            t++;
+        }
+    }
+    return t;
+}
+
+/* --- wavefront ------------------------------------------------------------------------------- */
+
+/* The padded int32 field for tp_bfs_padded: -1 free, -2 forbidden (and the border). Row t of
+ * free2 (rows x nlast) starts at row_base[t] of the padded flat array of `size` cells. Returns
+ * 0, or -1 when out of memory. */
+int tp_pad_state(const uint8_t *free2, i64 rows, i64 nlast, const i64 *row_base, i64 size,
+                 int32_t *dist, int nthreads) {
+    i64 w = nlast + 2;
+    i64 nrows = size / w;
+    i64 *inner = malloc(sizeof(i64) * (size_t)(nrows > 0 ? nrows : 1));
+    if (!inner) return -1;
+    for (i64 p = 0; p < nrows; p++) inner[p] = -1;
+    for (i64 t = 0; t < rows; t++) inner[(row_base[t] - 1) / w] = t;
+#pragma omp parallel for num_threads(nthreads) if (nthreads > 1) schedule(static)
+    for (i64 pr = 0; pr < nrows; pr++) {
+        i64 b = pr * w, t = inner[pr];
+        if (t < 0) {
+            for (i64 u = 0; u < w; u++) dist[b + u] = -2;
+        } else {
+            const uint8_t *src = free2 + t * nlast;
+            dist[b] = -2;
+            dist[b + w - 1] = -2;
+            for (i64 u = 0; u < nlast; u++) dist[b + 1 + u] = (int32_t)src[u] - 2;
+        }
+    }
+    free(inner);
+    return 0;
+}
+
+/* Queue BFS in place on the padded field from `source`; returns the cells reached, -1 when
+ * out of memory, -2 when more than nfree cells are free (a wrong nfree). */
+i64 tp_bfs_padded(int32_t *dist, const i64 *offsets, i64 no, i64 source, i64 nfree) {
+    if (dist[source] != -1) return 0;
+    i64 cap = nfree > 1 ? nfree : 1;
+    int32_t *queue = malloc(sizeof(int32_t) * (size_t)cap);
+    if (!queue) return -1;
+    queue[0] = (int32_t)source;
+    dist[source] = 0;
+    i64 head = 0, tail = 1;
+    while (head < tail) {
+        int32_t c = queue[head++];
+        int32_t dc = dist[c] + 1;
+        for (i64 t = 0; t < no; t++) {
+            i64 nb = c + offsets[t];
+            if (dist[nb] == -1) {
+                if (tail >= cap) {
+                    free(queue);
+                    return -2;
+                }
+                dist[nb] = dc;
+                queue[tail++] = (int32_t)nb;
+            }
+        }
+    }
+    free(queue);
+    return tail;
+}
+
+/* The inner cells of the padded field into out (rows x nlast), -1 where unreachable. */
+void tp_unpad_state(const int32_t *dist, const i64 *row_base, i64 rows, i64 nlast, int32_t *out,
+                    int nthreads) {
+#pragma omp parallel for num_threads(nthreads) if (nthreads > 1) schedule(static)
+    for (i64 t = 0; t < rows; t++) {
+        const int32_t *src = dist + row_base[t];
+        int32_t *dst = out + t * nlast;
+        for (i64 u = 0; u < nlast; u++) {
+            int32_t v = src[u];
+            dst[u] = v >= 0 ? v : -1;
+        }
+    }
+}
+
+/* --- segment traversal (docs/method.md#safety) ------------------------------------------------ */
+
+static inline int cell_free(const uint8_t *fr, const i64 *shape, const i64 *strides, const i64 *cell,
+                            i64 m) {
+    i64 flat = 0;
+    for (i64 d = 0; d < m; d++) {
+        i64 c = cell[d];
+        if (c < 0 || c >= shape[d]) return 0;
+        flat += c * strides[d];
+    }
+    return fr[flat] != 0;
+}
+
+/* Cells whose closed voxel holds p: all must be allowed (conservative on faces). scratch: 3m. */
+static int point_free(const uint8_t *fr, const i64 *shape, const i64 *strides, const double *p,
+                      i64 m, double tol, i64 *scratch) {
+    i64 *lo = scratch, *hi = scratch + m, *cell = scratch + 2 * m;
+    for (i64 d = 0; d < m; d++) {
+        i64 f = (i64)floor(p[d] + 0.5);
+        lo[d] = f;
+        hi[d] = f;
+        /* on a face (half-integer), both neighbours touch the point */
+        if (fabs(p[d] + 0.5 - (double)f) < tol) lo[d] = f - 1;
+    }
+    memcpy(cell, lo, sizeof(i64) * (size_t)m);
+    for (;;) {
+        if (!cell_free(fr, shape, strides, cell, m)) return 0;
+        i64 d = 0;
+        while (d < m) {
+            if (cell[d] < hi[d]) {
+                cell[d]++;
+                break;
+            }
+            cell[d] = lo[d];
+            d++;
+        }
+        if (d == m) return 1;
+    }
+}
+
+/* Points pts (K, m): out[t] = 1 when safe. Returns 0, or -1 when out of memory. */
+int tp_points_free(const uint8_t *fr, const i64 *shape, const i64 *strides, i64 m, const double *pts,
+                   i64 K, double tol, uint8_t *out) {
+    i64 *scratch = malloc(sizeof(i64) * 3 * (size_t)(m > 0 ? m : 1));
+    if (!scratch) return -1;
+    for (i64 t = 0; t < K; t++) out[t] = (uint8_t)point_free(fr, shape, strides, pts + t * m, m, tol, scratch);
+    free(scratch);
+    return 0;
+}
+
+static int cmp_double(const void *a, const void *b) {
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+static void sort_doubles(double *v, i64 n) {
+    if (n > 32) {
+        qsort(v, (size_t)n, sizeof(double), cmp_double);
+        return;
+    }
+    for (i64 i = 1; i < n; i++) { /* insertion sort: the lists are short */
+        double x = v[i];
+        i64 j = i - 1;
+        while (j >= 0 && v[j] > x) {
+            v[j + 1] = v[j];
+            j--;
+        }
+        v[j + 1] = x;
+    }
+}
+
+/* Every cell whose open voxel the segment a -> b passes through is allowed. Crossing parameters
+ * of half-integers within tol are merged. *ts / *cap: a reusable buffer. Returns 0, 1, or -1
+ * when out of memory. */
+static int segment_free(const uint8_t *fr, const i64 *shape, const i64 *strides, const double *a,
+                        const double *b, i64 m, double tol, i64 *scratch, double **ts, i64 *cap) {
+    if (!point_free(fr, shape, strides, a, m, tol, scratch) ||
+        !point_free(fr, shape, strides, b, m, tol, scratch))
+        return 0;
+    i64 total = 0;
+    for (i64 d = 0; d < m; d++) total += (i64)fabs(b[d] - a[d]) + 2;
+    if (total + 2 > *cap) {
+        double *nts = realloc(*ts, sizeof(double) * (size_t)(total + 2));
+        if (!nts) return -1;
+        *ts = nts;
+        *cap = total + 2;
+    }
+    double *t_ = *ts;
+    i64 nt = 0;
+    t_[nt++] = 0.0;
+    for (i64 d = 0; d < m; d++) {
+        double delta = b[d] - a[d];
+        if (fabs(delta) < 1e-15) continue;
+        double lo = fmin(a[d], b[d]), hi = fmax(a[d], b[d]);
+        for (i64 k = (i64)ceil(lo - 0.5); (double)k + 0.5 <= hi; k++) {
+            double t = ((double)k + 0.5 - a[d]) / delta;
+            if (t > 0.0 && t < 1.0) t_[nt++] = t;
+        }
+    }
+    t_[nt++] = 1.0;
+    sort_doubles(t_, nt);
+    i64 *cell = scratch;
+    double prev = t_[0], length = 0.0;
+    for (i64 d = 0; d < m; d++) length = fmax(length, fabs(b[d] - a[d]));
+    /* crossings closer than tol in index units along the segment are one crossing */
+    double ttol = tol / fmax(length, 1e-300);
+    for (i64 s = 1; s < nt; s++) {
+        double t = t_[s];
+        if (t - prev <= ttol) continue;
+        double tm = 0.5 * (prev + t);
+        for (i64 d = 0; d < m; d++) cell[d] = (i64)floor(a[d] + tm * (b[d] - a[d]) + 0.5);
+        if (!cell_free(fr, shape, strides, cell, m)) return 0;
+        prev = t;
+    }
+    return 1;
+}
+
+/* Segments A[t] -> B[t] (K, m): out[t] = 1 when safe. Returns 0, or -1 when out of memory. */
+int tp_segments_free(const uint8_t *fr, const i64 *shape, const i64 *strides, i64 m,
+                     const double *A, const double *B, i64 K, double tol, uint8_t *out) {
+    i64 *scratch = malloc(sizeof(i64) * 3 * (size_t)(m > 0 ? m : 1));
+    double *ts = NULL;
+    i64 cap = 0;
+    int rc = 0;
+    if (!scratch) return -1;
+    for (i64 t = 0; t < K; t++) {
+        int v = segment_free(fr, shape, strides, A + t * m, B + t * m, m, tol, scratch, &ts, &cap);
+        if (v < 0) {
+            rc = -1;
+            break;
+        }
+        out[t] = (uint8_t)v;
+    }
+    free(ts);
+    free(scratch);
+    return rc;
+}
