@@ -143,17 +143,10 @@ def build_free(
 
         A, ext, R, D, pad = _workpiece_args(workpiece, clearance)
         lo, hi = mech.phi_bounds_rad
-        import numba
-
-        before = numba.get_num_threads()
-        numba.set_num_threads(min(before, _threads_for(int(np.prod(grid.shape)))))
-        try:
-            state, counts = kernels.build_3rpr(
-                int(grid.L), float(grid.lmin), float(grid.lmax), float(mech.theta), float(mech.r),
-                float(mech.jmin), float(mech.aspect), float(lo), float(hi), A, *ext, R, D, pad,
-            )
-        finally:
-            numba.set_num_threads(before)
+        state, counts = kernels.build_3rpr(
+            int(grid.L), float(grid.lmin), float(grid.lmax), float(mech.theta), float(mech.r),
+            float(mech.jmin), float(mech.aspect), float(lo), float(hi), A, *ext, R, D, pad,
+        )
         pc = [int(c) for c in counts[:3]]
         LAST_BUILD.clear()
         LAST_BUILD.update(builder="build_3rpr", cells=int(state.size), reference_cells=int(counts[3]))
@@ -174,8 +167,8 @@ _EDT_CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def _workpiece_args(workpiece: Workpiece | None, clearance: float):
-    """The kernels' workpiece arguments, always of one type each (C-contiguous bool ``A``,
-    float64 ``D``, float extent and clearance, int pad): one compiled specialisation."""
+    """The kernels' workpiece arguments: C-contiguous bool ``A``, float64 padded distance
+    transform ``D`` (cached per workpiece and clearance), float extent and clearance, int pad."""
     if workpiece is None or clearance <= 0 or not workpiece.A.any():
         return np.zeros((2, 2), dtype=np.bool_), (0.0, 1.0, 0.0, 1.0), 0.0, np.zeros((1, 1)), 0
     per_wp = _EDT_CACHE.setdefault(workpiece, {})
@@ -187,21 +180,31 @@ def _workpiece_args(workpiece: Workpiece | None, clearance: float):
     return A, tuple(float(v) for v in workpiece.extent), float(clearance), D, pad
 
 
-def _threads_for(cells: int) -> int:
-    """Small grids run on one thread: waking the others costs more than it saves."""
-    import numba
-
-    return 1 if cells < (1 << 20) else numba.config.NUMBA_NUM_THREADS
+#: ``clearance_blocked`` scans each point's eq. 9 window directly while the points times the
+#: window's pixels stay below this (about 20 ms), instead of building the workpiece's padded
+#: distance transform (about 1 s at the default resolution, then cached)
+SCAN_BUDGET = 2e7
 
 
 def clearance_blocked(workpiece: Workpiece | None, clearance: float, xy: np.ndarray) -> np.ndarray:
-    """Eqs. 9-11 for many points: True where a forbidden pixel is closer than the clearance."""
+    """Eqs. 9-11 for many points: True where a forbidden pixel is closer than the clearance.
+
+    A few points (a scene's endpoints) scan the pixels of their eq. 9 window, exactly as
+    eqs. 9-11 say; bulk use goes through the padded distance transform, built once per
+    workpiece and clearance, and scans only where it is inconclusive. Both give the same
+    answer.
+    """
     from framework import kernels
 
     xy = np.ascontiguousarray(np.asarray(xy, dtype=float).reshape(-1, 2))
-    A, ext, R, D, pad = _workpiece_args(workpiece, clearance)
-    if R <= 0:
+    if workpiece is None or clearance <= 0 or not workpiece.A.any():
         return np.zeros(len(xy), dtype=bool)
+    dx, dy = workpiece.spacing
+    window = (2.0 * clearance / dx + 4.0) * (2.0 * clearance / dy + 4.0)
+    if len(xy) * window <= SCAN_BUDGET and float(clearance) not in _EDT_CACHE.get(workpiece, {}):
+        ext = tuple(float(v) for v in workpiece.extent)
+        return kernels.blocked_points_exact(xy, workpiece.A, *ext, float(clearance))
+    A, ext, R, D, pad = _workpiece_args(workpiece, clearance)
     return kernels.blocked_points(xy, A, *ext, R, D, pad)
 
 
@@ -311,9 +314,9 @@ _WARM: set[str] = set()
 def warm_up(mech: Mechanism) -> float:
     """Pay the once-per-process costs before a build is timed; returns their seconds.
 
-    They are numba's start-up with the loading of the cached kernel (compiled only when
-    ``framework/kernels.py`` changed) and importing ``scipy.ndimage``: about 0.5-1 s in a
-    fresh process, 0 afterwards. ``build_seconds`` is then the build alone.
+    They are loading the compiled kernels (framework/native, a few milliseconds; nothing is
+    compiled at run time) and importing ``scipy.ndimage`` (the distance transform of A).
+    ``build_seconds`` is then the build alone.
     """
     if not isinstance(mech, Planar3RPR) or mech.kind in _WARM:
         return 0.0
@@ -322,8 +325,7 @@ def warm_up(mech: Mechanism) -> float:
 
     from framework import kernels
 
-    kernels.build_3rpr(2, 0.3, 1.3, 1.0, 0.4, 0.5, 1.0, 0.0, 1.0, np.zeros((2, 2), dtype=np.bool_),
-                       0.0, 1.0, 0.0, 1.0, 0.0, np.zeros((1, 1)), 0)
+    kernels.load()
     _WARM.add(mech.kind)
     return time.perf_counter() - t0
 

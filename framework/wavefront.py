@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import itertools
 
-import numba
 import numpy as np
 
 from framework import kernels
@@ -42,13 +41,6 @@ def distance_field(free: np.ndarray, source: tuple[int, ...] | np.ndarray) -> np
     free2 = np.ascontiguousarray(free).reshape(-1, free.shape[-1])
     size = int(np.prod(pshape))
     flat_src = int(np.dot(np.array(src) + 1, pstrides))
-    before = numba.get_num_threads()
-    if size < (1 << 20):  # small grids: waking other threads costs more than it saves
-        numba.set_num_threads(1)
-    try:
-        state = kernels.pad_state(free2, base, size)
-        kernels.bfs_padded(state, offsets, flat_src, int(np.count_nonzero(free2)))
-        return kernels.unpad_state(state, base, free2.shape[0], free2.shape[1]).reshape(free.shape)
-    finally:
-        numba.set_num_threads(before)
-
+    state = kernels.pad_state(free2, base, size)
+    kernels.bfs_padded(state, offsets, flat_src, int(np.count_nonzero(free2)))
+    return kernels.unpad_state(state, base, free2.shape[0], free2.shape[1]).reshape(free.shape)
