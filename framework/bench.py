@@ -3,9 +3,9 @@
 One table: the constraint grid B at L = 64, 128, 256, 512 (best of ``repeats`` builds in a
 fresh process each, so the peak RSS is that build's own), the faithful Fig. 7 reference at
 L = 24 and the per-cell ratio, the wavefront bound at L = 128, 256, 512, and every
-registered seeder (N = 10) and refiner on the scene at L = 128. The first compiled call in a
-process (numba start-up and loading the cached kernels) is measured on its own row, never
-inside a build.
+registered seeder (N = 10) and refiner on the scene at L = 128. Loading the compiled kernels
+(framework/native, built at ``pip install``; nothing is compiled at run time) is measured on
+its own row in a fresh process, never inside a build.
 """
 
 from __future__ import annotations
@@ -58,7 +58,11 @@ def _child(scene: str, L: int, repeats: int, what: str) -> dict:
 
     out: dict = {"L": L, "what": what}
     t0 = time.perf_counter()
-    small = load_problem(scene, L=8, use_cache=False)  # numba start-up, kernel load, EDT
+    from framework import kernels
+
+    kernels.load()  # the native library, loaded and bound
+    out["load_s"] = time.perf_counter() - t0
+    small = load_problem(scene, L=8, use_cache=False)  # the EDT of A, a tiny build
     _ = small.dist  # and the wavefront kernels
     out["warmup_s"] = time.perf_counter() - t0
     out["rss_base_mib"] = _rss_mib()
@@ -177,7 +181,7 @@ def _fmt(v, spec: str = ".3f") -> str:
 def _build_rows(child, Ls, reps: int, by_L: dict) -> list[dict]:
     rows = []
     for L in Ls:
-        row = {"stage": "B build (fused numba kernel)", "L": L}
+        row = {"stage": "B build (fused C kernel)", "L": L}
         try:
             r = child(L, "build", reps if L < 512 else max(2, reps - 2))
             by_L[L] = r
@@ -241,11 +245,13 @@ def run_bench(scene: str = DEFAULT_SCENE, quick: bool = False, repeats: int | No
     rows: list[dict] = []
     info: dict = {"load_before": os.getloadavg() if hasattr(os, "getloadavg") else None}
     warm: list[float] = []
+    loads: list[float] = []
 
     def child(L, what, r=reps):
         log(f"  {what} L={L} ...")
         res = _run_child(scene, L, r, what)
         warm.append(res["warmup_s"])
+        loads.append(res["load_s"])
         return res
 
     by_L: dict[int, dict] = {}
@@ -257,11 +263,12 @@ def run_bench(scene: str = DEFAULT_SCENE, quick: bool = False, repeats: int | No
     rows += _bfs_rows(child, bfs_Ls, reps)
 
     if warm:
-        rows.insert(0, {"stage": "warm-up: first compiled call in a fresh process", "L": 8,
-                        "seconds": min(warm),
-                        "note": f"numba start-up + loading the cached kernels (+ a tiny build and BFS); "
-                                f"paid once per process, not in any row below; range {min(warm):.2f}-{max(warm):.2f} s "
-                                f"over {len(warm)} processes"})
+        rows.insert(0, {"stage": "warm-up: native library load in a fresh process", "L": 8,
+                        "seconds": min(loads),
+                        "note": f"loading framework/native's shared library and binding its functions; "
+                                f"range {min(loads) * 1e3:.1f}-{max(loads) * 1e3:.1f} ms over {len(loads)} processes; "
+                                f"with the first scene (EDT of A, a tiny build and BFS) "
+                                f"{min(warm):.2f}-{max(warm):.2f} s; paid once per process, not in any row below"})
 
     if methods:
         log("  seeders and refiners at L=128 ...")
@@ -316,12 +323,9 @@ def format_header(scene: str, quick: bool, info: dict) -> list[str]:
                                 timeout=10).stdout.strip()
     except Exception:  # noqa: BLE001
         commit = "?"
-    try:
-        import numba
+    from framework import native
 
-        threads = f"numba {numba.__version__}, {numba.config.NUMBA_NUM_THREADS} threads"
-    except Exception:  # noqa: BLE001
-        threads = "numba ?"
+    threads = f"native kernels (C, OpenMP), {native.threads(1 << 30)} threads for large grids"
     la, lb = info.get("load_before"), info.get("load_after")
     load = f"load average {la[0]:.2f} before, {lb[0]:.2f} after" if la and lb else ""
     return [

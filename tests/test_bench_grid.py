@@ -28,7 +28,7 @@ def scene():
     """The default scene's mechanism, workpiece and clearance, kernels warmed up."""
     wp = Workpiece(rasterize_shapes([{"rect": [-0.1, 0.1, -0.3, 0.3]}], EXT, (256, 256)), EXT)
     mech = Planar3RPR()
-    build_free(mech, JointGrid(3, mech.lmin, mech.lmax, 8), wp, 0.03)  # numba load, not timed
+    build_free(mech, JointGrid(3, mech.lmin, mech.lmax, 8), wp, 0.03)  # library load and EDT, not timed
     distance_field(np.ones((4, 4, 4), dtype=bool), (0, 0, 0))
     return mech, wp, 0.03
 

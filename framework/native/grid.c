@@ -22,6 +22,18 @@ typedef int64_t i64;
 static inline i64 imax(i64 a, i64 b) { return a > b ? a : b; }
 static inline i64 imin(i64 a, i64 b) { return a < b ? a : b; }
 
+/* ifloor(x) and iceil(x) without a libm call (baseline x86-64 has no roundsd): the
+ * same integers for every x, including the x86 "indefinite" INT64_MIN for NaN and
+ * out-of-range values that the numba kernels also produced. */
+static inline i64 ifloor(double x) {
+    i64 f = (i64)x;
+    return (f != INT64_MIN && (double)f > x) ? f - 1 : f;
+}
+static inline i64 iceil(double x) {
+    i64 c = (i64)x;
+    return (c != INT64_MIN && (double)c < x) ? c + 1 : c;
+}
+
 /* --- clearance (eqs. 9-11) ------------------------------------------------------------- */
 
 /* Eqs. 9-11: some forbidden pixel of A ((M+1) x (N+1)) lies at distance < R from (x, y). */
@@ -30,10 +42,10 @@ static int blocked_exact(double x, double y, const uint8_t *A, i64 na0, i64 na1,
     i64 M = na0 - 1, N = na1 - 1;
     double dx = (x1 - x0) / (double)M;
     double dy = (y1 - y0) / (double)N;
-    i64 mlo = imax((i64)floor((x - R - x0) / dx) - 1, 0);
-    i64 mhi = imin((i64)ceil((x + R - x0) / dx) + 1, M);
-    i64 nlo = imax((i64)floor((y - R - y0) / dy) - 1, 0);
-    i64 nhi = imin((i64)ceil((y + R - y0) / dy) + 1, N);
+    i64 mlo = imax(ifloor((x - R - x0) / dx) - 1, 0);
+    i64 mhi = imin(iceil((x + R - x0) / dx) + 1, M);
+    i64 nlo = imax(ifloor((y - R - y0) / dy) - 1, 0);
+    i64 nhi = imin(iceil((y + R - y0) / dy) + 1, N);
     for (i64 m = mlo; m <= mhi; m++) {
         double px = x0 + (double)m / (double)M * (x1 - x0);
         const uint8_t *row = A + m * na1;
@@ -54,8 +66,8 @@ static int blocked_d(double x, double y, const uint8_t *A, i64 na0, i64 na1, dou
     if (R <= 0.0) return 0;
     double dx = (x1 - x0) / (double)(na0 - 1);
     double dy = (y1 - y0) / (double)(na1 - 1);
-    i64 iu = (i64)floor((x - x0) / dx + 0.5) + pad;
-    i64 iv = (i64)floor((y - y0) / dy + 0.5) + pad;
+    i64 iu = ifloor((x - x0) / dx + 0.5) + pad;
+    i64 iv = ifloor((y - y0) / dy + 0.5) + pad;
     if (iu < 0 || iv < 0 || iu >= nu || iv >= nv) return 0;
     double d0 = D[iu * nv + iv];
     if (d0 - slack > R) return 0;
@@ -71,10 +83,10 @@ static int scan_window(double x, double y, const uint8_t *A, i64 na0, i64 na1, d
     double dx = (x1 - x0) / (double)M;
     double dy = (y1 - y0) / (double)N;
     double Rw = R + mR;
-    i64 mlo = imax((i64)floor((x - Rw - x0) / dx) - 1, 0);
-    i64 mhi = imin((i64)ceil((x + Rw - x0) / dx) + 1, M);
-    i64 nlo = imax((i64)floor((y - Rw - y0) / dy) - 1, 0);
-    i64 nhi = imin((i64)ceil((y + Rw - y0) / dy) + 1, N);
+    i64 mlo = imax(ifloor((x - Rw - x0) / dx) - 1, 0);
+    i64 mhi = imin(iceil((x + Rw - x0) / dx) + 1, M);
+    i64 nlo = imax(ifloor((y - Rw - y0) / dy) - 1, 0);
+    i64 nhi = imin(iceil((y + Rw - y0) / dy) + 1, N);
     double lo2 = R > mR ? (R - mR) * (R - mR) : -1.0;
     double hi2 = Rw * Rw;
     int res = 0;
@@ -132,16 +144,16 @@ typedef struct {
     double clo[2], chi[2];
 } Build;
 
-/* One cell from its q = (1/3) sum l_i^2 u_i and s = sum l_i^2: 0 forbidden, 1 allowed, 2 left
- * to the reference; *nasp_out gets the number of aspect poses (when the state is 0 or 1). */
-static int build_cell(const Build *b, double s, double qx, double qy, int *nasp_out) {
+/* One cell from its q = (1/3) sum l_i^2 u_i and s = sum l_i^2: the state (0 forbidden,
+ * 1 allowed, 2 left to the reference) + 4 * the number of aspect poses (0 when the state is 2).
+ * No pointer is written, so the compiler keeps b's fields in registers. */
+static inline int build_cell(const Build *b, double s, double qx, double qy) {
     const double theta = b->theta, r = b->r, R = b->R;
     double S6 = s * (1.0 / 6.0);
     double Sq = S6 * S6;
     double qq = qx * qx + qy * qy;
     double disc = Sq - qq;
     double e_disc = TOL * (Sq + qq);
-    *nasp_out = 0;
     if (disc < -e_disc) return 0;
     if (disc <= e_disc) return 2;
     double root = sqrt(disc);
@@ -203,8 +215,8 @@ static int build_cell(const Build *b, double s, double qx, double qy, int *nasp_
             if (2.0 * e_pose + 10.0 * TOL * (1.0 + theta + r) >= b->rod_tol) return 2;
             if (b->has_wp) {
                 double mR = 2.0 * e_xy + TOL * (R + 1.0);
-                i64 iu = (i64)floor((x - b->x0) / b->dxp + 0.5) + b->pad;
-                i64 iv = (i64)floor((y - b->y0) / b->dyp + 0.5) + b->pad;
+                i64 iu = ifloor((x - b->x0) / b->dxp + 0.5) + b->pad;
+                i64 iv = ifloor((y - b->y0) / b->dyp + 0.5) + b->pad;
                 if (iu < 0 || iv < 0 || iu >= b->nu || iv >= b->nv) continue; /* far outside */
                 double d0 = b->D[iu * b->nv + iv];
                 if (d0 - b->slack > R + mR) continue;
@@ -220,8 +232,7 @@ static int build_cell(const Build *b, double s, double qx, double qy, int *nasp_
             }
         }
     }
-    *nasp_out = nasp;
-    return (nasp > 0 && ok) ? 1 : 0;
+    return ((nasp > 0 && ok) ? 1 : 0) + 4 * (nasp < 2 ? nasp : 2);
 }
 
 static void build_setup(Build *b, double philo, double phihi) {
@@ -245,6 +256,38 @@ static void build_setup(Build *b, double philo, double phihi) {
         b->chi_on[k] = bhi[k] < TP_PI;
         b->chi[k] = b->chi_on[k] ? cos(bhi[k]) : 0.0;
     }
+}
+
+/* Wider instructions where the CPU has them (the same IEEE operations, one at a time: the
+ * results are identical); the loader picks the clone once. */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
+#define TP_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
+#else
+#define TP_CLONES
+#endif
+
+/* One row (i, j) of cells k = 0..n-1: the states into out, the tallies added to c. */
+TP_CLONES __attribute__((noinline)) static void build_row(const Build *b, i64 n, double s12,
+                                                          double qx12, double qy12,
+                                                          const double *sq, const double *t2x,
+                                                          const double *t2y, uint8_t *out,
+                                                          i64 *c) {
+    const Build lb = *b; /* a local copy: the uint8 stores below cannot alias it */
+    i64 c0 = 0, c1 = 0, c2 = 0, c3 = 0;
+    for (i64 k = 0; k < n; k++) {
+        int v = build_cell(&lb, s12 + sq[k], qx12 + t2x[k], qy12 + t2y[k]);
+        int st = v & 3, nasp = v >> 2;
+        out[k] = (uint8_t)st;
+        if (st == 2)
+            c3++;
+        else if (nasp == 0)
+            c0++;
+        else if (nasp == 1)
+            c1++;
+        else
+            c2++;
+    }
+    c[0] += c0, c[1] += c1, c[2] += c2, c[3] += c3;
 }
 
 /* Fused per-cell Fig. 7 (framework.kernels.build_3rpr documents the certified decisions).
@@ -276,24 +319,10 @@ int tp_build_3rpr(i64 L, double lmin, double lmax, double theta, double r, doubl
 #pragma omp parallel for num_threads(nthreads) if (nthreads > 1) schedule(dynamic, 8) \
     reduction(+ : n0, n1, n2, nflag)
     for (i64 ij = 0; ij < n * n; ij++) {
-        i64 i = ij / n, j = ij - i * n;
-        double s12 = sq[i] + sq[j];
-        double qx12 = t0x[i] + t1x[j];
-        double qy12 = t0y[i] + t1y[j];
-        uint8_t *out = state + ij * n;
-        for (i64 k = 0; k < n; k++) {
-            int nasp;
-            int st = build_cell(&b, s12 + sq[k], qx12 + t2x[k], qy12 + t2y[k], &nasp);
-            out[k] = (uint8_t)st;
-            if (st == 2)
-                nflag++;
-            else if (nasp == 0)
-                n0++;
-            else if (nasp == 1)
-                n1++;
-            else
-                n2++;
-        }
+        i64 i = ij / n, j = ij - i * n, c[4] = {0, 0, 0, 0};
+        build_row(&b, n, sq[i] + sq[j], t0x[i] + t1x[j], t0y[i] + t1y[j], sq, t2x, t2y,
+                  state + ij * n, c);
+        n0 += c[0], n1 += c[1], n2 += c[2], nflag += c[3];
     }
     free(tab);
     counts[0] = n0, counts[1] = n1, counts[2] = n2, counts[3] = nflag;
@@ -402,7 +431,7 @@ static int point_free(const uint8_t *fr, const i64 *shape, const i64 *strides, c
                       i64 m, double tol, i64 *scratch) {
     i64 *lo = scratch, *hi = scratch + m, *cell = scratch + 2 * m;
     for (i64 d = 0; d < m; d++) {
-        i64 f = (i64)floor(p[d] + 0.5);
+        i64 f = ifloor(p[d] + 0.5);
         lo[d] = f;
         hi[d] = f;
         /* on a face (half-integer), both neighbours touch the point */
@@ -478,7 +507,7 @@ static int segment_free(const uint8_t *fr, const i64 *shape, const i64 *strides,
         double delta = b[d] - a[d];
         if (fabs(delta) < 1e-15) continue;
         double lo = fmin(a[d], b[d]), hi = fmax(a[d], b[d]);
-        for (i64 k = (i64)ceil(lo - 0.5); (double)k + 0.5 <= hi; k++) {
+        for (i64 k = iceil(lo - 0.5); (double)k + 0.5 <= hi; k++) {
             double t = ((double)k + 0.5 - a[d]) / delta;
             if (t > 0.0 && t < 1.0) t_[nt++] = t;
         }
@@ -494,7 +523,7 @@ static int segment_free(const uint8_t *fr, const i64 *shape, const i64 *strides,
         double t = t_[s];
         if (t - prev <= ttol) continue;
         double tm = 0.5 * (prev + t);
-        for (i64 d = 0; d < m; d++) cell[d] = (i64)floor(a[d] + tm * (b[d] - a[d]) + 0.5);
+        for (i64 d = 0; d < m; d++) cell[d] = ifloor(a[d] + tm * (b[d] - a[d]) + 0.5);
         if (!cell_free(fr, shape, strides, cell, m)) return 0;
         prev = t;
     }
