@@ -11,15 +11,14 @@ field) are not converted but must already be right.
 from __future__ import annotations
 
 import ctypes
-import math
 from functools import cache
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from framework import native
 from framework.native import F64, I32, I64, PTR, VOID
 
-SQRT3 = math.sqrt(3.0)
 # unit vectors u_i at 210°, 330°, 90° (same values as planar_3rpr.U)
 _A = np.deg2rad(np.array([210.0, 330.0, 90.0]))
 UX = np.cos(_A)
@@ -45,7 +44,7 @@ _SIGS: dict[str, tuple] = {
 
 
 @cache
-def _fn(name: str):
+def _fn(name: str) -> ctypes._CFuncPtr:
     restype, *argtypes = _SIGS[name]
     return native.fn(name, restype, *argtypes)
 
@@ -56,7 +55,7 @@ def load() -> None:
         _fn(name)
 
 
-def _arr(a, dtype, name: str, ndim: int | None = None) -> np.ndarray:
+def _arr(a: ArrayLike, dtype: type, name: str, ndim: int | None = None) -> np.ndarray:
     """``a`` as a C-contiguous array of ``dtype`` (copied only when needed)."""
     out = np.ascontiguousarray(a, dtype=dtype)
     if ndim is not None and out.ndim != ndim:
@@ -71,7 +70,7 @@ def _check(rc: int, what: str) -> None:
         raise ValueError(f"{what}: inconsistent arguments (native kernel returned {rc})")
 
 
-def _workpiece(A, D) -> tuple[np.ndarray, np.ndarray]:
+def _workpiece(A: ArrayLike, D: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     A = _arr(A, np.bool_, "A", 2)
     D = _arr(D, np.float64, "D", 2)
     if A.shape[0] < 2 or A.shape[1] < 2:
@@ -79,7 +78,11 @@ def _workpiece(A, D) -> tuple[np.ndarray, np.ndarray]:
     return A, D
 
 
-def build_3rpr(L, lmin, lmax, theta, r, jmin, aspect, philo, phihi, A, x0, x1, y0, y1, R, D, pad):
+def build_3rpr(
+    L: int, lmin: float, lmax: float, theta: float, r: float, jmin: float, aspect: float,
+    philo: float, phihi: float, A: ArrayLike, x0: float, x1: float, y0: float, y1: float,
+    R: float, D: ArrayLike, pad: int,
+) -> tuple[np.ndarray, np.ndarray]:
     """Fused per-cell Fig. 7 for the symmetric 3-RPR (closed-form FK, aspect, margin, phi
     range, rod limits, clearance), every decision certified against rounding.
 
@@ -109,7 +112,7 @@ def build_3rpr(L, lmin, lmax, theta, r, jmin, aspect, philo, phihi, A, x0, x1, y
     return state, counts
 
 
-def cells_with(state, value, count):
+def cells_with(state: ArrayLike, value: int, count: int) -> np.ndarray:
     """Flat indices of the first ``count`` cells equal to ``value``."""
     flat = _arr(state, np.uint8, "state").reshape(-1)
     out = np.empty(max(int(count), 0), dtype=np.int64)
@@ -117,14 +120,17 @@ def cells_with(state, value, count):
     return out[: min(int(t), out.size)]
 
 
-def _points2(xy) -> np.ndarray:
+def _points2(xy: ArrayLike) -> np.ndarray:
     xy = _arr(xy, np.float64, "xy", 2)
     if xy.shape[1] != 2:
         raise ValueError(f"xy: expected (K, 2) points, got shape {xy.shape}")
     return xy
 
 
-def blocked_points(xy, A, x0, x1, y0, y1, R, D, pad):
+def blocked_points(
+    xy: ArrayLike, A: ArrayLike, x0: float, x1: float, y0: float, y1: float, R: float,
+    D: ArrayLike, pad: int,
+) -> np.ndarray:
     """Clearance test for many points (K, 2): True where a forbidden pixel is closer than R,
     decided by the padded distance transform D where conclusive (bulk use)."""
     xy = _points2(xy)
@@ -136,7 +142,9 @@ def blocked_points(xy, A, x0, x1, y0, y1, R, D, pad):
     return out
 
 
-def blocked_points_exact(xy, A, x0, x1, y0, y1, R):
+def blocked_points_exact(
+    xy: ArrayLike, A: ArrayLike, x0: float, x1: float, y0: float, y1: float, R: float
+) -> np.ndarray:
     """Eqs. 9-11 for a few points (K, 2) by scanning the eq. 9 window of each: no distance
     transform is needed."""
     xy = _points2(xy)
@@ -153,7 +161,7 @@ def blocked_points_exact(xy, A, x0, x1, y0, y1, R):
 # --- wavefront -------------------------------------------------------------------------
 
 
-def pad_state(free2, row_base, size):
+def pad_state(free2: ArrayLike, row_base: ArrayLike, size: int) -> np.ndarray:
     """The padded int32 field for ``bfs_padded``: -1 free, -2 forbidden (and the border).
 
     ``free2`` is the grid as (rows, last axis); row ``t`` starts at ``row_base[t]`` in the
@@ -176,7 +184,7 @@ def pad_state(free2, row_base, size):
     return dist
 
 
-def bfs_padded(dist, offsets, source, nfree):
+def bfs_padded(dist: np.ndarray, offsets: ArrayLike, source: int, nfree: int) -> int:
     """Queue BFS in place: ``dist`` holds -1 (free, unvisited), -2 (forbidden), and gets the
     step count from ``source`` in every reachable cell; returns the number of cells reached.
     The field's border must be forbidden (``pad_state`` makes it so)."""
@@ -192,7 +200,7 @@ def bfs_padded(dist, offsets, source, nfree):
     return t
 
 
-def unpad_state(dist, row_base, rows, nlast):
+def unpad_state(dist: ArrayLike, row_base: ArrayLike, rows: int, nlast: int) -> np.ndarray:
     """The inner cells of the padded field as (rows, nlast) int32, -1 where unreachable."""
     dist = _arr(dist, np.int32, "dist", 1)
     row_base = _arr(row_base, np.int64, "row_base", 1)
@@ -208,7 +216,9 @@ def unpad_state(dist, row_base, rows, nlast):
 # --- segment traversal -----------------------------------------------------------------
 
 
-def _grid_args(free, shape, strides):
+def _grid_args(
+    free: ArrayLike, shape: ArrayLike, strides: ArrayLike
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     free = _arr(free, np.uint8, "free").reshape(-1)
     shape = _arr(shape, np.int64, "shape", 1)
     strides = _arr(strides, np.int64, "strides", 1)
@@ -220,14 +230,16 @@ def _grid_args(free, shape, strides):
     return free, shape, strides
 
 
-def _pts(p, m: int, name: str) -> np.ndarray:
+def _pts(p: ArrayLike, m: int, name: str) -> np.ndarray:
     p = _arr(p, np.float64, name, 2)
     if p.shape[1] != m:
         raise ValueError(f"{name}: expected (K, {m}) points, got shape {p.shape}")
     return p
 
 
-def points_free(free, shape, strides, pts, tol):
+def points_free(
+    free: ArrayLike, shape: ArrayLike, strides: ArrayLike, pts: ArrayLike, tol: float
+) -> np.ndarray:
     """Per point (K, m), index units: every cell whose closed voxel holds it is allowed."""
     free, shape, strides = _grid_args(free, shape, strides)
     pts = _pts(pts, len(shape), "pts")
@@ -238,7 +250,9 @@ def points_free(free, shape, strides, pts, tol):
     return out
 
 
-def segments_free(free, shape, strides, A, B, tol):
+def segments_free(
+    free: ArrayLike, shape: ArrayLike, strides: ArrayLike, A: ArrayLike, B: ArrayLike, tol: float
+) -> np.ndarray:
     """Segment check for many segments A[t] -> B[t] (index units), docs/method.md#safety:
     every cell whose open voxel the segment passes through is allowed; crossings of
     half-integers closer than ``tol`` are merged."""
