@@ -134,6 +134,70 @@ def test_box_test_encloses_samples(scene):
     assert passed > 30
 
 
+def test_native_constants_are_numpys():
+    """The C kernels' cos and sin of the base angles are numpy's, bit for bit."""
+    from framework.certified.kernels import UX, UY, native_constants
+
+    ux, uy = native_constants()
+    assert ux.tobytes() == UX.tobytes() and uy.tobytes() == UY.tobytes()
+
+
+def _random_3rpr_case(rng, L: int):
+    from framework.grid import JointGrid, build_free
+    from framework.mechanisms import Planar3RPR
+
+    lo = rng.uniform(-120, 60)
+    mech = Planar3RPR(theta=rng.uniform(0.8, 1.2), r=rng.uniform(0.3, 0.5), jmin=rng.uniform(0.1, 0.6),
+                      aspect=int(rng.choice([-1, 1])), phi_range=(lo, lo + rng.uniform(40, 120)))
+    wp, cl = random_workpiece(rng), float(rng.uniform(0.01, 0.05))
+    grid = JointGrid(3, mech.lmin, mech.lmax, L)
+    free, _ = build_free(mech, grid, wp, cl)
+    return mech, grid, wp, cl, free
+
+
+def test_certify_grid_threads_tiles_and_voxel_ok_agree():
+    """On random scenes: the driver's B is the same on 1 and 2 threads, and with tile = 1 it
+    keeps exactly the grid-allowed cells whose voxel passes ``voxel_ok``."""
+    from framework.certified.kernels import certify_grid, voxel_ok
+
+    rng = np.random.default_rng(5)
+    for _ in range(2):
+        mech, grid, wp, cl, free = _random_3rpr_case(rng, 12)
+        kind, fp, cmin, cmax, on = mechanism_args(mech)
+        wargs = workpiece_args(wp, cl)
+        flat = free.reshape(-1).view(np.uint8)
+        args = (flat, 3, grid.L, grid.lmin, grid.lmax, kind, fp, cmin, cmax, on, *wargs)
+        one, t1 = certify_grid(*args, 8, 1, threads=1)
+        two, t2 = certify_grid(*args, 8, 1, threads=2)
+        assert np.array_equal(one, two) and t1 == t2 and one.sum() > 0
+        cells, tests = certify_grid(*args, 1, 1)
+        assert tests == int(free.sum())  # tile 1: one test per grid-allowed cell
+        want = np.zeros_like(cells)
+        for f in np.flatnonzero(free):
+            c = np.array(np.unravel_index(f, grid.shape), dtype=float)
+            at = grid.lmin + c / grid.L * (grid.lmax - grid.lmin)  # the driver's voxel, op by op
+            lo = np.maximum(at - 0.5 * grid.h, grid.lmin)
+            hi = np.minimum(at + 0.5 * grid.h, grid.lmax)
+            want[f] = voxel_ok(kind, lo, hi, 1, fp, cmin, cmax, on, *wargs)
+        assert np.array_equal(cells, want)
+        assert not np.any(one & ~flat)
+
+
+def test_kernels_reject_bad_arguments():
+    from framework.certified.kernels import certify_grid, path_pieces
+
+    prob = load_problem(DEFAULT, L=8)
+    kind, fp, cmin, cmax, on = mechanism_args(prob.mechanism)
+    wargs = workpiece_args(prob.workpiece, prob.clearance)
+    flat = prob.free.reshape(-1).view(np.uint8)
+    with pytest.raises(ValueError, match="power of two"):
+        certify_grid(flat, 3, 8, 0.3, 1.3, kind, fp, cmin, cmax, on, *wargs, 3, 1)
+    with pytest.raises(ValueError, match="cells"):
+        certify_grid(flat[:-1], 3, 8, 0.3, 1.3, kind, fp, cmin, cmax, on, *wargs, 4, 1)
+    with pytest.raises(ValueError, match="piece"):
+        path_pieces(kind, np.full((2, 3), 0.8), 0.3, 1.3, 0.0, 1, fp, cmin, cmax, on, *wargs)
+
+
 # --- certified B ---------------------------------------------------------------------------------
 
 

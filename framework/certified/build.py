@@ -126,22 +126,14 @@ def certified_free(
             free &= ~voxels_hit(joint_shapes, grid)
         return free, {"tests": int(free.size), "depth": 0}
     from framework.certified.kernels import certify_grid
+    from framework.native import threads
 
     kind, fp, cmin, cmax, on = mechanism_args(mech)
     A, ext, D, pad, R = workpiece_args(workpiece, clearance)
     depth = default_depth(grid.L) if depth is None else int(depth)
     flat = np.ascontiguousarray(grid_free, dtype=bool).reshape(-1).view(np.uint8)
-    import numba
-
-    from framework.grid import _threads_for
-
-    before = numba.get_num_threads()
-    numba.set_num_threads(min(before, _threads_for(int(flat.size))))
-    try:
-        out, tests = certify_grid(flat, grid.m, grid.L, grid.lmin, grid.lmax, kind, fp, cmin, cmax, on,
-                                  A, ext, D, pad, R, TILE, depth)
-    finally:
-        numba.set_num_threads(before)
+    out, tests = certify_grid(flat, grid.m, grid.L, grid.lmin, grid.lmax, kind, fp, cmin, cmax, on,
+                              A, ext, D, pad, R, TILE, depth, threads=threads(int(flat.size)))
     return out.view(bool).reshape(grid.shape), {"tests": int(tests), "depth": depth}
 
 
@@ -149,7 +141,8 @@ _WARM: list[float] = []
 
 
 def warm_up() -> float:
-    """Load (or compile) the kernels once per process, before a build is timed; its seconds."""
+    """Load the compiled kernels once per process and run each once, before a build is
+    timed; its seconds (about a millisecond: nothing is compiled at run time)."""
     if _WARM:
         return 0.0
     import time
