@@ -8,7 +8,7 @@ their closed regions meet in a set of positive measure in m dims (an overlap) or
 dims (a shared face); boxes that touch only along an edge or at a corner do not join.
 
 - ``grow_box``: greedy growth of a box, one layer per face in turn, until no face can move
-  without taking a blocked cell (a numba kernel over the flat array, any m);
+  without taking a blocked cell (a C kernel over the flat array, any m);
 - ``box_cover``: a cover of B by such boxes, seeds taken in decreasing chessboard distance
   to the nearest forbidden cell (big boxes first); ``disjoint=True`` grows each box over
   cells not yet covered (a partition of B, joined through faces), otherwise over every
@@ -21,130 +21,99 @@ dims (a shared face); boxes that touch only along an edge or at a corner do not 
 
 from __future__ import annotations
 
+import ctypes
 import itertools
 from dataclasses import dataclass
+from functools import cache
 
 import numpy as np
-from numba import njit
 from scipy import ndimage
 
+from framework import native
+from framework.native import I64, PTR, ptr
 from framework.safety import TOL, path_safety
 
 # --- kernels ---------------------------------------------------------------------------------
 
 
-@njit(cache=True)
-def _layer_clear(blocked, strides, lo, hi, d, k):
+# The C kernels live in framework/native/boxes.c; these wrappers take the flat arrays of
+# ``_flat`` (uint8 cells, int64 shape and strides in cells) and int64 corners.
+
+_kernel = cache(native.fn)  # the ctypes function with its signature, made once per process
+
+
+def _i64(a: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(a, dtype=np.int64)
+
+
+def _u8(a: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(a, dtype=np.uint8)
+
+
+def _dims(m: int) -> int:
+    """``m``, checked against the kernels' limit of 64 dimensions."""
+    if m > 64:
+        raise ValueError(f"box kernels: {m} dimensions, at most 64 supported")
+    return m
+
+
+def _layer_clear(blocked: np.ndarray, strides: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+                 d: int, k: int) -> bool:
     """Are all cells of the box ``lo..hi`` with coordinate ``d`` fixed at ``k`` unblocked?"""
-    m = lo.shape[0]
-    cur = lo.copy()
-    cur[d] = k
-    while True:
-        off = 0
-        for e in range(m):
-            off += cur[e] * strides[e]
-        if blocked[off]:
-            return False
-        e = m - 1
-        while e >= 0:
-            if e == d:
-                e -= 1
-                continue
-            cur[e] += 1
-            if cur[e] <= hi[e]:
-                break
-            cur[e] = lo[e]
-            e -= 1
-        if e < 0:
-            return True
+    blocked, strides, lo, hi = _u8(blocked), _i64(strides), _i64(lo), _i64(hi)
+    f = _kernel("tp_boxes_layer_clear", I64, PTR, PTR, I64, PTR, PTR, I64, I64)
+    return bool(f(ptr(blocked), ptr(strides), _dims(len(lo)), ptr(lo), ptr(hi), int(d), int(k)))
 
 
-@njit(cache=True)
-def _grow(blocked, shape, strides, lo, hi):
+def _grow(blocked: np.ndarray, shape: np.ndarray, strides: np.ndarray, lo: np.ndarray,
+          hi: np.ndarray) -> None:
     """Grow ``lo..hi`` (in place) one layer per face in turn while the new layer is clear."""
-    m = lo.shape[0]
-    grown = True
-    while grown:
-        grown = False
-        for d in range(m):
-            if hi[d] + 1 < shape[d] and _layer_clear(blocked, strides, lo, hi, d, hi[d] + 1):
-                hi[d] += 1
-                grown = True
-            if lo[d] - 1 >= 0 and _layer_clear(blocked, strides, lo, hi, d, lo[d] - 1):
-                lo[d] -= 1
-                grown = True
+    blocked, shape, strides = _u8(blocked), _i64(shape), _i64(strides)
+    lo64, hi64 = _i64(lo), _i64(hi)
+    f = _kernel("tp_boxes_grow", None, PTR, PTR, PTR, I64, PTR, PTR)
+    f(ptr(blocked), ptr(shape), ptr(strides), _dims(len(lo64)), ptr(lo64), ptr(hi64))
+    if lo64 is not lo:
+        lo[...] = lo64
+    if hi64 is not hi:
+        hi[...] = hi64
 
 
-@njit(cache=True)
-def _mark(arr, strides, lo, hi, value):
-    m = lo.shape[0]
-    cur = lo.copy()
-    while True:
-        off = 0
-        for e in range(m):
-            off += cur[e] * strides[e]
-        arr[off] = value
-        e = m - 1
-        while e >= 0:
-            cur[e] += 1
-            if cur[e] <= hi[e]:
-                break
-            cur[e] = lo[e]
-            e -= 1
-        if e < 0:
-            return
+def _mark(arr: np.ndarray, strides: np.ndarray, lo: np.ndarray, hi: np.ndarray, value: int) -> None:
+    """Set every cell of ``lo..hi`` of the flat uint8 array ``arr`` (in place) to ``value``."""
+    if arr.dtype != np.uint8 or not arr.flags.c_contiguous:
+        raise ValueError("_mark: arr must be a C-contiguous uint8 array (it is written in place)")
+    strides, lo, hi = _i64(strides), _i64(lo), _i64(hi)
+    f = _kernel("tp_boxes_mark", None, PTR, PTR, I64, PTR, PTR, ctypes.c_uint8)
+    f(ptr(arr), ptr(strides), _dims(len(lo)), ptr(lo), ptr(hi), int(value))
 
 
-@njit(cache=True)
-def _cover(forbidden, shape, strides, seeds, disjoint):
+def _cover(forbidden: np.ndarray, shape: np.ndarray, strides: np.ndarray, seeds: np.ndarray,
+           disjoint: bool) -> tuple[np.ndarray, np.ndarray]:
     """Boxes ``(lo, hi)`` covering every seed; ``disjoint`` grows over uncovered cells only."""
-    m = shape.shape[0]
+    forbidden, shape, strides, seeds = _u8(forbidden), _i64(shape), _i64(strides), _i64(seeds)
+    m = _dims(len(shape))
     covered = np.zeros(forbidden.shape[0], dtype=np.uint8)
     blocked = forbidden.copy()
-    los = np.empty((seeds.shape[0], m), dtype=np.int64)
-    his = np.empty((seeds.shape[0], m), dtype=np.int64)
-    n = 0
-    for s in range(seeds.shape[0]):
-        off = 0
-        for e in range(m):
-            off += seeds[s, e] * strides[e]
-        if covered[off] or forbidden[off]:
-            continue
-        lo = seeds[s].copy()
-        hi = seeds[s].copy()
-        _grow(blocked, shape, strides, lo, hi)
-        _mark(covered, strides, lo, hi, 1)
-        if disjoint:
-            _mark(blocked, strides, lo, hi, 1)
-        los[n] = lo
-        his[n] = hi
-        n += 1
+    los = np.empty((len(seeds), m), dtype=np.int64)
+    his = np.empty((len(seeds), m), dtype=np.int64)
+    f = _kernel("tp_boxes_cover", I64, PTR, PTR, PTR, PTR, PTR, I64, PTR, I64, I64, PTR, PTR)
+    n = f(ptr(forbidden), ptr(blocked), ptr(covered), ptr(shape), ptr(strides), m, ptr(seeds),
+          len(seeds), int(bool(disjoint)), ptr(los), ptr(his))
     return los[:n], his[:n]
 
 
-@njit(cache=True)
-def _joins(lo, hi):
-    """Pairs ``i < j`` whose closed regions meet in an overlap or a shared face."""
+def _joins(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Pairs ``i < j`` whose closed regions meet in an overlap or a shared face, ``(k, 2)``."""
+    lo, hi = _i64(lo), _i64(hi)
     n, m = lo.shape
-    out = []
-    for i in range(n):
-        for j in range(i + 1, n):
-            zero = 0
-            ok = True
-            for d in range(m):
-                ext = min(hi[i, d], hi[j, d]) - max(lo[i, d], lo[j, d]) + 1  # in cells
-                if ext < 0:
-                    ok = False
-                    break
-                if ext == 0:
-                    zero += 1
-            if ok and zero <= 1:
-                out.append((i, j))
-    res = np.empty((len(out), 2), dtype=np.int64)
-    for k in range(len(out)):
-        res[k, 0] = out[k][0]
-        res[k, 1] = out[k][1]
-    return res
+    f = _kernel("tp_boxes_joins", I64, PTR, PTR, I64, I64, PTR, I64)
+    cap = 8 * n + 16  # a cover's boxes have a few neighbours each; retried when short
+    while True:
+        out = np.empty((cap, 2), dtype=np.int64)
+        count = f(ptr(lo), ptr(hi), n, m, ptr(out), cap)
+        if count <= cap:
+            return out[:count].copy()
+        cap = count
 
 
 # --- boxes -----------------------------------------------------------------------------------

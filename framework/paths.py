@@ -15,13 +15,17 @@ from __future__ import annotations
 
 import math
 import weakref
+from functools import cache
 
 import numpy as np
-from numba import njit
 
+from framework import native
+from framework.native import I64, PTR, ptr
 from framework.problem import Problem, nearest_free_cell
 from framework.safety import TOL, path_safety, segments_safe
 from framework.wavefront import neighbour_steps
+
+_kernel = cache(native.fn)  # the ctypes function with its signature, made once per process
 
 
 def unit_line(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -78,51 +82,35 @@ def merge_collinear(path: np.ndarray) -> np.ndarray:
     return path[keep]
 
 
-@njit(cache=True)
-def _bfs_until(free_pad, offsets, source, target):
+def _bfs_until(free_pad: np.ndarray, offsets: np.ndarray, source: int, target: int) -> np.ndarray:
     """Breadth-first distance from ``source`` over a padded flat mask, stopped as soon as
     ``target`` is labelled: every layer below the target's is complete by then, which is
-    all a descent from the target needs. -1 marks unlabelled cells."""
-    dist = np.full(free_pad.shape[0], -1, dtype=np.int32)
-    dist[source] = 0
-    if source == target:
-        return dist
-    queue = np.empty(free_pad.shape[0], dtype=np.int64)
-    head, tail = 0, 1
-    queue[0] = source
-    while head < tail:
-        c = queue[head]
-        head += 1
-        dc = dist[c] + 1
-        for o in offsets:
-            nb = c + o
-            if free_pad[nb] and dist[nb] < 0:
-                dist[nb] = dc
-                if nb == target:
-                    return dist
-                queue[tail] = nb
-                tail += 1
+    all a descent from the target needs. -1 marks unlabelled cells (C: ``tp_paths_bfs_until``
+    in framework/native/paths.c)."""
+    free_pad = np.ascontiguousarray(free_pad, dtype=np.uint8)
+    offsets = np.ascontiguousarray(offsets, dtype=np.int64)
+    n = free_pad.shape[0]
+    dist = np.empty(n, dtype=np.int32)
+    queue = np.empty(n, dtype=np.int64)
+    f = _kernel("tp_paths_bfs_until", None, PTR, I64, PTR, I64, I64, I64, PTR, PTR)
+    f(ptr(free_pad), n, ptr(offsets), len(offsets), int(source), int(target), ptr(dist), ptr(queue))
     return dist
 
 
-@njit(cache=True)
-def _descend(dist, offsets, start, u):
+def _descend(dist: np.ndarray, offsets: np.ndarray, start: int, u: np.ndarray) -> np.ndarray:
     """Steepest descent of ``dist`` from ``start``; step k picks candidate ``floor(u[k] n)``
-    among the n neighbours one layer closer (uniform, driven by the caller's generator)."""
-    d = dist[start]
+    among the n neighbours one layer closer (uniform, driven by the caller's generator;
+    C: ``tp_paths_descend``)."""
+    dist = np.ascontiguousarray(dist, dtype=np.int32)
+    offsets = np.ascontiguousarray(offsets, dtype=np.int64)
+    d = int(dist[start])
+    u = np.ascontiguousarray(u, dtype=np.float64)
+    if d < 0 or len(u) < d:
+        raise ValueError(f"_descend: start at distance {d} with {len(u)} draws (need d >= 0 draws)")
     path = np.empty(d + 1, dtype=np.int64)
-    path[0] = start
-    cur = start
-    cand = np.empty(offsets.shape[0], dtype=np.int64)
-    for k in range(1, d + 1):
-        nc = 0
-        for o in offsets:
-            nb = cur + o
-            if dist[nb] == d - k:
-                cand[nc] = nb
-                nc += 1
-        cur = cand[min(int(u[k - 1] * nc), nc - 1)]
-        path[k] = cur
+    f = _kernel("tp_paths_descend", I64, PTR, PTR, I64, I64, PTR, PTR)
+    if f(ptr(dist), ptr(offsets), len(offsets), int(start), ptr(u), ptr(path)) != 0:
+        raise ValueError("_descend: a cell has no neighbour one layer closer (not a BFS field)")
     return path
 
 
@@ -179,7 +167,7 @@ _WARM: list[bool] = []
 
 def warm_up() -> None:
     """Load the compiled kernels of the path operations and of the safety tests once per
-    process, so that no seeder's or refiner's reported time holds numba's loading. The
+    process, so that no seeder's or refiner's reported time holds their loading. The
     kernels take flat arrays of fixed dtypes, so one small call covers every grid."""
     if _WARM:
         return
