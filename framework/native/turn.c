@@ -95,10 +95,11 @@ static int32_t *band_neighbours(const int32_t *band_id, const int64_t *cells, in
  * states) receives each state's predecessor (-1 none), ``out[0]`` the goal's cost (inf when
  * not reached), ``counts`` the pops and pushes. Returns the goal state, -1 when the goal is not
  * reached, -2 when memory runs out. */
-int64_t tp_turn_astar(const int32_t *band_id, const int64_t *cells, int64_t nb,
-                      const int64_t *offsets, int64_t nd, const double *hcost, const double *inc,
+int64_t tp_turn_astar(const int32_t *restrict band_id, const int64_t *restrict cells, int64_t nb,
+                      const int64_t *restrict offsets, int64_t nd, const double *restrict hcost,
+                      const double *restrict inc,
                       int64_t K, int64_t start, int64_t goal, double penalty, double upper,
-                      int32_t *parent, double *out, int64_t *counts) {
+                      int32_t *restrict parent, double *restrict out, int64_t *restrict counts) {
     int64_t ns = nb * nd * K, result = -1;
     int32_t *nbr = band_neighbours(band_id, cells, nb, offsets, nd);
     double *g0 = malloc((size_t)nb * sizeof(double)), *g = malloc((size_t)ns * sizeof(double));
@@ -169,9 +170,10 @@ done:
  * into cell c costing 1 + penalty[c], heuristic ``hcost`` (consistent). The cells from
  * ``start`` to ``goal`` go to ``path`` (distinct cells, so at most n); returns their count, 0
  * when the goal is not reached, -2 when memory runs out. */
-int64_t tp_turn_penalty_astar(const uint8_t *free_flat, int64_t n, const int64_t *offsets,
-                              int64_t nd, const double *penalty, const double *hcost,
-                              int64_t start, int64_t goal, int64_t *path) {
+int64_t tp_turn_penalty_astar(const uint8_t *restrict free_flat, int64_t n,
+                              const int64_t *restrict offsets, int64_t nd,
+                              const double *restrict penalty, const double *restrict hcost,
+                              int64_t start, int64_t goal, int64_t *restrict path) {
     double *g = malloc((size_t)n * sizeof(double));
     int64_t *parent = malloc((size_t)n * sizeof(int64_t));
     uint8_t *done = calloc((size_t)n, 1);
