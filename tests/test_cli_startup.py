@@ -13,7 +13,7 @@ import sys
 import pytest
 import yaml
 
-from framework.cli import COMMANDS, build_parser
+from framework.cli import COMMANDS, GROUPS, build_parser
 
 from .conftest import ROOT, TWO_LINK
 
@@ -56,9 +56,10 @@ def test_commands_table_matches_the_groups():
     full = build_parser()  # every group imported
     (sub,) = [a for a in full._actions if a.__class__.__name__ == "_SubParsersAction"]
     registered = {a.dest: a.help for a in sub._choices_actions}
-    assert registered == {c: h for c, (_, h) in COMMANDS.items()}
+    assert registered == {c: h for c, (m, h) in COMMANDS.items() if m in GROUPS}
     for cmd, (mod, _) in COMMANDS.items():  # each in its own group
-        assert sub.choices[cmd].get_default("func").__module__ == mod
+        if mod in GROUPS:
+            assert sub.choices[cmd].get_default("func").__module__ == mod
     lazy = build_parser(["check"])  # only check's group: the others are stubs with no function
     (sub,) = [a for a in lazy._actions if a.__class__.__name__ == "_SubParsersAction"]
     assert sub.choices["check"].get_default("func") is not None

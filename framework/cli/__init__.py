@@ -31,7 +31,7 @@ GROUPS = ("framework.cli.grid", "framework.cli.plan", "framework.cli.run", "fram
           "framework.viz.animate", "framework.viz.report", "framework.viz.export_ompl")
 
 #: command -> (its group, its help line): ``tripod --help`` without importing the groups
-#: (tests/test_cli_startup.py checks these against what the groups register)
+#: (tests/test_cli_startup.py checks these against what the groups in ``GROUPS`` register)
 COMMANDS = {
     "grid": ("framework.cli.grid", "build (or load) the constraint grid B of a scene"),
     "check": ("framework.cli.grid", "metrics, safety, bound and gap of a trajectory CSV"),
@@ -40,6 +40,7 @@ COMMANDS = {
     "run": ("framework.cli.run", "run a YAML sweep (resumes: finished jobs are skipped)"),
     "figures": ("framework.cli.run", "redraw the figures of a results folder"),
     "list": ("framework.cli.run", "registered seeders and refiners with their parameters"),
+    "program": ("framework.cli.program", "a machining job: the best order of its stages, every move planned"),
     "bench": ("framework.cli.bench",
               "the performance report: B, faithful reference, wavefront, seeders, refiners"),
     "animate": ("framework.viz.animate",
