@@ -265,5 +265,5 @@ def _check_range(path: Path, lengths: np.ndarray, grid, cols: list[str]) -> None
         r, c = out[0]
         raise TripodError(
             f"trajectory {path}: row {r + 1}, column {cols[c]} = {lengths[r, c]:.6g} is outside the "
-            f"scene's drive range [{grid.lmin:.6g}, {grid.lmax:.6g}] ({len(out)} value(s) outside)"
+            f"drive limits [{grid.lmin:.6g}, {grid.lmax:.6g}] ({len(out)} value(s) outside)"
         )

@@ -172,3 +172,13 @@ def test_export_ompl_unwritable_is_one_line(capsys, tmp_path):
         assert code == 2 and len(err.strip().splitlines()) == 1 and "cannot write" in err, err
         assert "Traceback" not in err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["file", "res"]
+
+
+def test_animate_warns_on_another_L(capsys, tmp_path):
+    scene = _scene(tmp_path, grid={"L": 12})
+    path = tmp_path / "a.csv"
+    assert _run(capsys, ["plan", scene, "--seeder", "wave", "--out", str(path)])[0] == 0
+    code, _, err = _run(capsys, ["animate", scene, str(path), "--L", "14", "--frames", "2",
+                                 "--out", str(tmp_path / "strip.png")])
+    assert code == 0 and "written at L=12" in err and "uses L=14" in err
+    assert (tmp_path / "strip.png").stat().st_size > 0

@@ -133,7 +133,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--L", type=int, default=None, help="grid resolution (overrides the scene's grid.L)")
     p.add_argument("--json", action="store_true",
-                   help="one JSON object: the keys of tripod check --json and 'seconds' (seeding, refining, wavefront)")
+                   help="one JSON object: the metrics of tripod check --json, 'seconds' (seeding, refining, "
+                        "wavefront) and 'refiners' (name, status, message, seconds of each)")
     p.add_argument("--out", required=True, help="trajectory CSV; the drive schedule goes beside it (*_schedule.csv)")
     p.add_argument("--rate", type=float, default=1000.0, help="schedule sample rate in Hz (default 1000)")
     p.set_defaults(func=cmd_plan)
