@@ -110,6 +110,9 @@ SEEDERS = Registry(
         "genetic": "seeders.genetic:GeneticSeeder",
         "swarm": "seeders.swarm:SwarmSeeder",
         "decomposition": "seeders.decomposition:DecompositionSeeder",
+        # planners under the drive limits (docs/duration_refiners.md)
+        "clear": "seeders.clear:ClearSeeder",
+        "turn_wavefront": "seeders.turn_wavefront:TurnWavefrontSeeder",
         # OMPL's optimal planners as peers; they return raw, off-grid paths
         "ompl_rrtstar": "seeders.ompl_peers:RRTstarSeeder",
         "ompl_bitstar": "seeders.ompl_peers:BITstarSeeder",
@@ -127,7 +130,6 @@ REFINERS = Registry(
         "discrete_local": "optimisers.discrete_local:DiscreteLocalRefiner",
         "casadi": "optimisers.casadi_relaxation:CasadiRefiner",
         # duration under the drive limits (docs/dynamics.md)
-        "turn_wavefront": "optimisers.turn_wavefront:TurnWavefrontRefiner",
         "blend": "optimisers.blend:BlendRefiner",
         "fir": "optimisers.fir:FirRefiner",
         # Drake's convex restriction over a box corridor (docs/gcs.md)

@@ -1,28 +1,29 @@
-"""``fir``: a clear grid path timed by moving-average filters of the drive velocities.
+"""``fir``: the input path timed by moving-average filters of the drive velocities.
 
-The refiner plans its own path (the input is only the duration to beat, as for
-``turn_wavefront``): an A* with a wall-margin cost (``clear_path``), farthest-visible chords
-(``straighten``), smoothed staircases (``relax``) and chords across the corners where a drive
-reverses too fast for the filter (``chamfer``). That polyline, cut into pieces of at most
-``piece_cells`` grid steps, is run raw at the cruise speed and each drive's velocity is passed
-through the same moving averages (``framework.fir``): the motion is within ``vmax``, ``amax``
-(and ``jmax``) by construction, rests at both ends and, on a path as long as the wavefront's
-bound, takes the certified lower bound itself (docs/dynamics.md, section 4b).
+The refiner times the path it is given (docs/duration_refiners.md, "`clear` + `fir`"). What
+depends on the drive limits is applied to the input's polyline: chords across the corners
+where a drive reverses too fast for the filter (``chamfer``), corners slid along a side where
+no chord fits (``_slides``), the raw run and the filter, and the repair of the chords that
+fail. That polyline, cut into pieces of at most ``piece_cells`` grid steps, is run raw at the
+cruise speed and each drive's velocity is passed through the same moving averages
+(``framework.fir``): the motion is within ``vmax``, ``amax`` (and ``jmax``) by construction,
+rests at both ends and, on a path as long as the wavefront's bound, takes the certified lower
+bound itself (docs/dynamics.md, section 4b). Paths made for it, away from the walls and
+without grid jitter, come from the seeder ``clear`` (seeders/clear.py).
 
 The filtered curve cuts corners by up to ``vmax^2 / (8 amax)`` per unit of turn. It is sampled
 densely in time (``samples_per_cell`` samples per grid step at the cruise speed); every chord
 between samples passes the exact segment test against B and every sample the
-forward-kinematics check (clearance ``>= R``, ``aspect * J >= jmin``; or the polyline's own
-smallest values where those are lower). Where a chord fails, the raw vertices near it are
-first moved by local deconvolution (``compensate`` rounds), then the raw speeds that shape it
-are multiplied by ``shrink`` (the curve follows the polyline more closely, by the square of
-the speed), at most ``rounds`` builds. The output is the samples with their exact motion
-attached (``framework.dynamics.Motion``): rows and schedules use that motion.
+forward-kinematics check (clearance ``>= R``, ``aspect * J >= jmin``; or the chamfered
+input's own smallest values where those are lower). Where a chord fails, the raw vertices
+near it are first moved by local deconvolution (``compensate`` rounds), then the raw speeds
+that shape it are multiplied by ``shrink`` (the curve follows the polyline more closely, by
+the square of the speed), at most ``rounds`` builds. The output is the samples with their
+exact motion attached (``framework.dynamics.Motion``): rows and schedules use that motion.
 """
 
 from __future__ import annotations
 
-import weakref
 from typing import Annotated
 
 import numpy as np
@@ -31,87 +32,12 @@ from pydantic import Field
 from framework.dynamics import Motion, duration_bound
 from framework.fir import FirPiece, cruise_speed, fir_motion
 from framework.params import Params, check_params
-from framework.paths import shortcut
 from framework.problem import Problem
 from framework.safety import segments_safe
 from framework.status import Status
 from framework.trajectory import Trajectory
-from framework.wavefront import padded_layout
 from optimisers.base import Refiner, RefineResult
 from optimisers.duration_common import precheck
-from optimisers.turn_kernels import penalty_astar
-
-_MARGIN: list = []  # (weak reference to a free array, its margin field): the last one
-
-
-def wall_margin(free: np.ndarray) -> np.ndarray:
-    """Per cell of the padded grid (one forbidden cell on every side): the chessboard distance
-    in cells to the nearest forbidden cell or the grid's edge (0 on forbidden cells). The
-    last field is kept while its B lives (a sweep job refines one problem many times)."""
-    from scipy.ndimage import distance_transform_cdt
-
-    if _MARGIN and _MARGIN[0][0]() is free:
-        return _MARGIN[0][1]
-    margin = distance_transform_cdt(np.pad(free, 1), metric="chessboard").astype(np.int32)
-    _MARGIN[:] = [(weakref.ref(free), margin)]
-    return margin
-
-
-def eroded(free: np.ndarray) -> np.ndarray:
-    """Allowed cells whose every neighbour is an allowed cell of the grid."""
-    return wall_margin(free)[(slice(1, -1),) * free.ndim] >= 2
-
-
-def clear_path(problem: Problem, weight: float, depth: int) -> np.ndarray:
-    """A grid path from C0 to CK that keeps off the walls: each unit step costs 1 plus
-    ``weight * max(0, depth - margin)^2`` of the cell it enters, ``margin`` being the chessboard
-    distance in cells to the nearest forbidden cell or the grid's edge (A*, heuristic: the
-    wavefront's step count). With ``weight = 0`` it is a shortest path; cells at least
-    ``depth`` from every wall cost nothing extra."""
-    free = problem.free
-    pad = np.pad(free, 1)
-    pen = weight * np.maximum(0.0, depth - wall_margin(free).astype(float)) ** 2
-    hc = np.pad(np.where(problem.dist >= 0, problem.dist, 0).astype(float), 1)
-    strides, offsets = padded_layout(free.shape)
-    start, goal = (int(np.dot(np.asarray(c) + 1, strides)) for c in (problem.start, problem.goal))
-    cells = penalty_astar(pad.ravel(), offsets, pen.ravel(), hc.ravel(), start, goal)
-    return np.stack(np.unravel_index(cells, pad.shape), axis=1) - 1
-
-
-def straighten(free: np.ndarray, path: np.ndarray) -> np.ndarray:
-    """Greedy farthest-visible chords (``framework.paths.shortcut``) that keep a cell off the
-    walls (segment-safe in the eroded B) where they can, and then chords safe in B over what
-    is left: a staircase through a passage too thin for the eroded B becomes one line. No
-    chord lengthens the path (triangle inequality)."""
-    keep = shortcut(eroded(free), path)
-    out = [keep[:1]]
-    for a, b in zip(keep[:-1], keep[1:], strict=True):
-        i, j = (int(np.flatnonzero((path == x).all(axis=1))[0]) for x in (a, b))
-        out.append(shortcut(free, path[i : j + 1])[1:] if j > i + 1 else b[None])
-    return np.vstack(out)
-
-
-def relax(free: np.ndarray, grid, V: np.ndarray, passes: int = 3) -> np.ndarray:
-    """Staircases smoothed: each vertex between two segments of at most 1.5 grid steps moves
-    to ``(V_{i-1} + 2 V_i + V_{i+1}) / 4`` where both new chords are segment-safe (a drive's
-    +1/0/-1 grid jitter becomes a gentle slope, which the filter need not slow down for)."""
-    V = np.asarray(V, dtype=float).copy()
-    for _ in range(passes):
-        seg = np.abs(np.diff(V, axis=0)).max(axis=1) / grid.h
-        inner = np.flatnonzero((seg[:-1] <= 1.5) & (seg[1:] <= 1.5)) + 1
-        moved = False
-        for par in (0, 1):  # alternate vertices, so neighbours of a moved vertex stay put
-            i = inner[inner % 2 == par]
-            if not len(i):
-                continue
-            new = (V[i - 1] + 2 * V[i] + V[i + 1]) / 4
-            ok = segments_safe(free, grid.index(V[i - 1]), grid.index(new)) & \
-                segments_safe(free, grid.index(new), grid.index(V[i + 1]))
-            V[i[ok]] = new[ok]
-            moved |= bool(ok.any())
-        if not moved:
-            break
-    return V
 
 
 def subdivide(points: np.ndarray, piece: float) -> np.ndarray:
@@ -232,6 +158,14 @@ def chamfer(free: np.ndarray, grid, V: np.ndarray, length: float, most: float = 
     return V
 
 
+def distinct(points: np.ndarray) -> np.ndarray:
+    """The polyline without repeated consecutive points (a zero-length segment has no
+    direction for ``chamfer``)."""
+    P = np.asarray(points, dtype=float)
+    keep = np.concatenate([[True], np.abs(np.diff(P, axis=0)).max(axis=1) > 0])
+    return P[keep]
+
+
 def curve_times(piece: FirPiece, dt: float) -> np.ndarray:
     """Times ``0 .. duration`` at most ``dt`` apart, every raw vertex time shifted by the
     filter's lag included (where the curve passes closest to the input's vertices)."""
@@ -241,8 +175,16 @@ def curve_times(piece: FirPiece, dt: float) -> np.ndarray:
 
 
 class FirRefiner(Refiner):
-    """The input path timed by moving-average filters of the drive velocities; within the
+    """The input path timed by moving-average filters of the drive velocities: within the
     drive limits by construction, every chord and sample checked, never slower than the input.
+
+    What depends on the drive limits is applied to the input's polyline (its repeated points
+    dropped): chords at corners where a drive reverses too fast for the filter, with corners
+    slid along a side where no chord fits (``chamfer``); the raw run at the cruise speed and
+    the filter (``framework.fir``); and the repair of failing chords, first by local
+    deconvolution (``compensate`` rounds), then by lower raw speeds (``shrink``), at most
+    ``rounds`` builds. The path itself is the input's: a staircase stays a staircase (the
+    seeder ``clear`` plans paths made for this refiner).
 
     Parameters
     ----------
@@ -250,10 +192,6 @@ class FirRefiner(Refiner):
     samples_per_cell: samples per grid step at the cruise speed along the output curve.
     shrink: factor on the raw speeds that shape an unsafe chord.
     rounds: most rebuilds before the input is returned unchanged.
-    wall_weights: one candidate path per weight ``w``, tried in order (the fastest is kept; one
-        that reaches the certified bound ends the search): a step into a cell costs
-        ``1 + w max(0, wall_depth - margin)^2``.
-    wall_depth: margin (cells) from which a cell costs nothing extra.
     slide_growth: most grid steps by which sliding a corner may lengthen the path.
     compensate: rounds of local deconvolution before speeds are lowered.
     """
@@ -265,37 +203,25 @@ class FirRefiner(Refiner):
         samples_per_cell: Annotated[float, Field(ge=1, le=64)] = 4.0
         shrink: Annotated[float, Field(gt=0, lt=1)] = 0.7
         rounds: Annotated[int, Field(ge=1, le=1000)] = 60
-        wall_weights: list[Annotated[float, Field(ge=0, allow_inf_nan=False)]] = Field([0.0, 0.05, 0.25], min_length=1)
-        wall_depth: Annotated[int, Field(ge=0, le=64)] = 3
         slide_growth: Annotated[float, Field(ge=0, le=64, allow_inf_nan=False)] = 1.0
         compensate: Annotated[int, Field(ge=0, le=100)] = 3
 
     def __init__(self, piece_cells: float = 1.0, samples_per_cell: float = 4.0, shrink: float = 0.7,
-                 rounds: int = 60, wall_weights: tuple[float, ...] = (0.0, 0.05, 0.25), wall_depth: int = 3,
-                 slide_growth: float = 1.0, compensate: int = 3) -> None:
+                 rounds: int = 60, slide_growth: float = 1.0, compensate: int = 3) -> None:
         p = self.Params(**check_params(self.Params, {"piece_cells": piece_cells, "samples_per_cell": samples_per_cell,
-                                                     "shrink": shrink, "rounds": rounds, "wall_weights": list(wall_weights),
-                                                     "wall_depth": wall_depth, "slide_growth": slide_growth,
+                                                     "shrink": shrink, "rounds": rounds, "slide_growth": slide_growth,
                                                      "compensate": compensate}, "fir"))
         self.piece_cells, self.per_cell, self.shrink, self.rounds = p.piece_cells, p.samples_per_cell, p.shrink, p.rounds
-        self.wall_weights, self.wall_depth, self.slide_growth = tuple(p.wall_weights), p.wall_depth, p.slide_growth
-        self.compensate = p.compensate
+        self.slide_growth, self.compensate = p.slide_growth, p.compensate
 
     def refine(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
         start = precheck(problem, trajectory)
         if isinstance(start, RefineResult):
             return start
         t_in, info, limits = start
-        bound = duration_bound(problem.lower_bound, limits)
-        cands = []
-        for w in self.wall_weights:  # in order; one that reaches the certified bound ends the search
-            cands.append(self._candidate(problem, limits, w, t_in))
-            if cands[-1]["duration"] <= bound * (1 + 1e-9):
-                break
-        info["candidates"] = {c["wall_weight"]: c["duration"] for c in cands}
-        best = min(cands, key=lambda c: c["duration"])
+        best = self._timed(problem, limits, distinct(trajectory.lengths), t_in)
         piece = best.pop("piece")
-        info.update(best)
+        info.update(best, duration_bound=duration_bound(problem.lower_bound, limits))
         if piece is None:
             why = best.get("why", f"the filtered curve still leaves B or the FK margins after {self.rounds} builds")
             return RefineResult(trajectory, Status.not_improved if "no faster" in why else Status.gave_up,
@@ -308,21 +234,18 @@ class FirRefiner(Refiner):
         return RefineResult(out, Status.ok, f"{T:.6g} s (input {t_in:.6g} s), {best['rounds']} build(s), "
                             f"{best['slowed']:.1%} of the raw segments slowed", info=info, iterations=best["rounds"])
 
-    def _candidate(self, problem: Problem, limits, weight: float, t_max: float) -> dict:
-        """The filtered motion along the path of one wall weight: the path straightened,
-        relaxed and chamfered, then built and slowed where a chord fails, at most ``rounds``
-        times. ``piece`` is None when it never passes."""
+    def _timed(self, problem: Problem, limits, path: np.ndarray, t_max: float) -> dict:
+        """The filtered motion along ``path`` (lengths): chamfered, then built and slowed
+        where a chord fails, at most ``rounds`` times. ``piece`` is None when it never passes."""
         h = problem.grid.h
-        base = problem.grid.lengths(straighten(problem.free, clear_path(problem, weight, self.wall_depth)))
-        base = relax(problem.free, problem.grid, base)
-        v_c = cruise_speed(float(np.abs(np.diff(base, axis=0)).max(axis=1).sum()), limits)
-        base = chamfer(problem.free, problem.grid, base, v_c * v_c / limits.amax * (1 + 1e-9), self.slide_growth * h)
+        v_c = cruise_speed(float(np.abs(np.diff(path, axis=0)).max(axis=1).sum()), limits)
+        base = chamfer(problem.free, problem.grid, path, v_c * v_c / limits.amax * (1 + 1e-9), self.slide_growth * h)
         floor = self._floor(problem, Trajectory(base))  # the filtered curve tends to it when slowed
         P = subdivide(base, self.piece_cells * h)
         cheb = np.abs(np.diff(P, axis=0)).max(axis=1)
         sigma = np.full(len(cheb), v_c)
-        out: dict = {"wall_weight": weight, "raw_segments": len(cheb), "piece": None, "duration": np.inf,
-                     "floor": floor}
+        out: dict = {"raw_segments": len(cheb), "chamfered_points": len(base), "piece": None,
+                     "duration": np.inf, "floor": floor}
         P0, comp = P.copy(), 0
         for rnd in range(1, self.rounds + 1):
             piece = fir_motion(P, sigma, limits)
@@ -342,14 +265,18 @@ class FirRefiner(Refiner):
                 P = self._compensate(piece, P, P0, t, bad)
                 cheb = np.abs(np.diff(P, axis=0)).max(axis=1)
                 continue
-            # raw segments active in [t_i - span, t_{i+1}] shape the chord i
-            lo = np.searchsorted(piece.times, t[:-1][bad] - piece.span, side="right") - 1
-            hi = np.searchsorted(piece.times, t[1:][bad], side="left")
-            slow = np.zeros(len(sigma) + 1, dtype=int)
-            np.add.at(slow, np.clip(lo, 0, len(sigma)), 1)
-            np.add.at(slow, np.clip(hi, 0, len(sigma)), -1)
-            sigma = np.where(np.cumsum(slow)[:-1] > 0, sigma * self.shrink, sigma)
+            sigma = self._slowed(piece, sigma, t, bad)
         return out
+
+    def _slowed(self, piece: FirPiece, sigma: np.ndarray, t: np.ndarray, bad: np.ndarray) -> np.ndarray:
+        """The raw speeds times ``shrink`` on the segments active in ``[t_i - span, t_{i+1}]``
+        of a failing chord ``i`` (the segments that shape it)."""
+        lo = np.searchsorted(piece.times, t[:-1][bad] - piece.span, side="right") - 1
+        hi = np.searchsorted(piece.times, t[1:][bad], side="left")
+        slow = np.zeros(len(sigma) + 1, dtype=int)
+        np.add.at(slow, np.clip(lo, 0, len(sigma)), 1)
+        np.add.at(slow, np.clip(hi, 0, len(sigma)), -1)
+        return np.where(np.cumsum(slow)[:-1] > 0, sigma * self.shrink, sigma)
 
     @staticmethod
     def _compensate(piece: FirPiece, P: np.ndarray, P0: np.ndarray, t: np.ndarray, bad: np.ndarray) -> np.ndarray:

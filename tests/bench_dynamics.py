@@ -1,9 +1,10 @@
 """Benchmark of the duration refiners: ``python tests/bench_dynamics.py [--L 128] [--seeds 0 1 2]``.
 
-For each scene, ``amax`` and seed: a wave path (one random descent), then the pipelines
-``turn_wavefront``, ``turn_wavefront,blend``, ``discrete_local,blend``,
-``discrete_local,turn_wavefront,blend`` and ``fir`` (turn_wavefront and fir use their input
-only as the duration to beat). Reported per row: ``gap_dynamic = duration / duration_bound - 1`` (the blended
+For each scene, ``amax`` and seed: a seed path, then refiners. A pipeline is a seeder
+(``wave``: one random descent; ``turn_wavefront``: the fastest grid path when the drives
+rest at corners; ``clear``: the wall-avoiding paths, one per wall weight, the fastest
+result kept) and its refiners: ``turn``, ``turn+blend``, ``dl+blend`` (after wave) and
+``clear+fir``, ``wave+fir``. Reported per row: ``gap_dynamic = duration / duration_bound - 1`` (the blended
 ``duration_dynamic`` of the result rows, ``framework.dynamics.dynamics_metrics``), planning seconds (seeding + refiners;
 B and the wavefront are built before the clock starts), whether the output is segment-safe
 and its smallest clearance and ``aspect * J`` along dense samples. Then the best pipeline per
@@ -25,27 +26,32 @@ sys.path.insert(0, str(ROOT))
 
 from framework.dynamics import dynamics_metrics  # noqa: E402
 from framework.problem import load_problem  # noqa: E402
-from framework.registry import REFINERS  # noqa: E402
-from seeders.wave import descend  # noqa: E402
+from framework.registry import REFINERS, SEEDERS  # noqa: E402
 
 SCENES = {"default": "default.yaml", "narrow": "narrow.yaml", "two_rod": "two_rod.yaml"}
+#: name -> (seeder, trajectories asked, refiners); the fastest result of a seeder's paths is kept
 PIPELINES = {
-    "turn": ["turn_wavefront"],
-    "turn+blend": ["turn_wavefront", "blend"],
-    "dl+blend": ["discrete_local", "blend"],
-    "dl+turn+blend": ["discrete_local", "turn_wavefront", "blend"],
-    "fir": ["fir"],
+    "turn": ("turn_wavefront", 1, []),
+    "turn+blend": ("turn_wavefront", 1, ["blend"]),
+    "dl+blend": ("wave", 1, ["discrete_local", "blend"]),
+    "clear+fir": ("clear", 3, ["fir"]),
+    "wave+fir": ("wave", 1, ["fir"]),
 }
 
 
-def run(problem, pipeline: list[str], seed: int) -> dict:
+def run(problem, pipeline: tuple[str, int, list[str]], seed: int) -> dict:
     t0 = time.perf_counter()
-    traj = problem.trajectory(descend(problem, np.random.default_rng(seed)))
-    statuses = []
-    for name in pipeline:
-        res = REFINERS.make(name)(problem, traj)
-        statuses.append(str(res.status))
-        traj = res.trajectory
+    seeder, n, refiners = pipeline
+    best, statuses = None, []
+    for traj in SEEDERS.make(seeder)(problem, n, np.random.default_rng(seed)).trajectories:
+        for name in refiners:
+            res = REFINERS.make(name)(problem, traj)
+            statuses.append(str(res.status))
+            traj = res.trajectory
+        t = dynamics_metrics(problem, traj)["duration_dynamic"]
+        if best is None or t < best[0]:
+            best = (t, traj)
+    traj = best[1]
     seconds = time.perf_counter() - t0
     ev = problem.evaluate(traj)
     dm = dynamics_metrics(problem, traj)

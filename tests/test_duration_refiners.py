@@ -1,4 +1,4 @@
-"""The refiners whose objective is the duration under the drive limits: turn_wavefront, blend."""
+"""The duration under the drive limits: the seeder turn_wavefront and the refiner blend."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ from framework.dynamics import duration_bound, polyline_duration, rest_to_rest_t
 from framework.dynamics import problem_limits as drive_limits
 from framework.errors import TripodError
 from framework.problem import Problem, build_problem, load_problem
-from framework.registry import REFINERS
+from framework.registry import REFINERS, SEEDERS
 from framework.safety import path_safety
 from framework.scene import parse_scene
 from framework.status import Status
@@ -27,7 +27,7 @@ from optimisers.blend import (
     corner_vertices,
     delta_caps,
 )
-from optimisers.turn_wavefront import TurnWavefrontRefiner, corner_penalty, run_increments
+from seeders.turn_wavefront import TurnWavefrontSeeder, corner_penalty, run_increments
 from seeders.wave import descend
 from tests.conftest import SCENES
 
@@ -82,12 +82,18 @@ def _reference_duration(problem: Problem) -> float:
 # --- turn_wavefront ------------------------------------------------------------------------
 
 
+def _turn(problem: Problem, seed: int = 0, **params):
+    """The seeder's one trajectory and its result."""
+    res = TurnWavefrontSeeder(**params)(problem, 1, np.random.default_rng(seed))
+    assert len(res.trajectories) == 1, res.reason
+    return res.trajectories[0], res
+
+
 @pytest.mark.parametrize("drives", [{"amax": 0.5}, {"amax": 3.0}, {"amax": 1.0, "jmax": 2.0}])
 def test_turn_wavefront_equals_reference(drives):
     p = _block(**drives)
-    res = TurnWavefrontRefiner()(p, _wave(p))
-    assert res.status == Status.ok and res.info["certified"]
-    out = res.trajectory
+    out, res = _turn(p)
+    assert res.info["certified"] and res.deterministic
     assert out.on_grid and tuple(out.idx[0]) == p.start and tuple(out.idx[-1]) == p.goal
     ref = _reference_duration(p)
     T = polyline_duration(out.lengths, drive_limits(p))
@@ -96,40 +102,38 @@ def test_turn_wavefront_equals_reference(drives):
 
 
 @pytest.mark.parametrize("amax", [0.1, 0.5])
-def test_turn_wavefront_tripod_safe_faster_reproducible(amax):
+def test_turn_wavefront_tripod_safe_no_slower_than_wave_reproducible(amax):
     p = _tripod(24, amax=amax)
-    traj = _wave(p)
-    res = TurnWavefrontRefiner()(p, traj)
-    pt, seg = path_safety(p.free, res.trajectory.idx)
+    out, _ = _turn(p)
+    pt, seg = path_safety(p.free, out.idx)
     assert pt.all() and seg.all()
     lim = drive_limits(p)
-    t_in, t_out = polyline_duration(traj.lengths, lim), polyline_duration(res.trajectory.lengths, lim)
-    assert t_out <= t_in
+    t_out = polyline_duration(out.lengths, lim)
     assert t_out >= duration_bound(p.lower_bound, lim) - 1e-9
-    again = TurnWavefrontRefiner()(p, traj)
-    assert np.array_equal(again.trajectory.idx, res.trajectory.idx)
-    # its own output cannot be improved: the input comes back unchanged
-    second = TurnWavefrontRefiner()(p, res.trajectory)
-    assert second.trajectory is res.trajectory and second.status.startswith("not_improved")
+    for seed in range(4):  # every wave path is a grid path of unit steps: never faster
+        assert t_out <= polyline_duration(_wave(p, seed).lengths, lim) + 1e-12
+    again, _ = _turn(p, seed=5)  # the seed is not used
+    assert np.array_equal(again.idx, out.idx)
 
 
 def test_turn_wavefront_small_budget_still_exact_within_band():
     p = _tripod(24, amax=0.1)
-    traj = _wave(p)
-    full = TurnWavefrontRefiner()(p, traj)
+    full, _ = _turn(p)
     nd_k = 26 * (len(run_increments(drive_limits(p), p.grid.h)) - 1)
-    small = TurnWavefrontRefiner(max_states=nd_k * int((p.dist >= 0).sum() // 20))(p, traj)
+    small, res = _turn(p, max_states=nd_k * int((p.dist >= 0).sum() // 20))
     lim = drive_limits(p)
-    assert polyline_duration(small.trajectory.lengths, lim) >= polyline_duration(full.trajectory.lengths, lim) - 1e-9
-    assert polyline_duration(small.trajectory.lengths, lim) <= polyline_duration(traj.lengths, lim)
+    t_small = polyline_duration(small.lengths, lim)
+    assert t_small >= polyline_duration(full.lengths, lim) - 1e-9
+    assert t_small <= polyline_duration(_wave(p).lengths, lim)  # the shortest paths' band holds wave's
+    tiny = TurnWavefrontSeeder(max_states=1)(p, 1, np.random.default_rng(0))
+    assert tiny.trajectories == [] and "max_states=1" in tiny.reason
 
 
 def test_turn_wavefront_paper_model_is_chebyshev_optimal():
-    p = _tripod(24)  # no amax: corners cost nothing, every wave path is already optimal
-    traj = _wave(p)
-    res = TurnWavefrontRefiner()(p, traj)
-    assert res.trajectory is traj and res.status == Status.not_improved
+    p = _tripod(24)  # no amax: corners cost nothing, every shortest grid path is optimal
+    out, res = _turn(p)
     assert res.info["duration_search"] == pytest.approx(p.lower_bound / p.vmax)
+    assert p.evaluate(out)["gap"] == pytest.approx(0.0, abs=1e-12)
 
 
 def test_run_increments_and_corner_penalty():
@@ -144,11 +148,11 @@ def test_run_increments_and_corner_penalty():
     assert corner_penalty(inc) == pytest.approx(pen) and pen == pytest.approx(0.05 / 0.1)
 
 
-def test_turn_wavefront_unsafe_input_unchanged():
+def test_turn_wavefront_one_optimum_with_a_reason():
     p = _block(amax=0.5)
-    bad = p.trajectory(np.array([p.start, p.goal]))  # the straight line crosses the block
-    res = TurnWavefrontRefiner()(p, bad)
-    assert res.status == Status.input_unsafe and res.trajectory is bad and "not segment-safe" in res.message
+    res = SEEDERS.make("turn_wavefront")(p, 3, np.random.default_rng(0))
+    assert len(res.trajectories) == 1 and "one optimum" in res.reason
+    assert SEEDERS.make("turn_wavefront")(p, 0, np.random.default_rng(0)).trajectories == []
 
 
 # --- blend ---------------------------------------------------------------------------------
@@ -161,7 +165,7 @@ def _continuous(p: Problem, traj: Trajectory) -> dict:
 @pytest.mark.parametrize("amax", [0.1, 0.5])
 def test_blend_safe_and_faster(amax):
     p = _tripod(32, amax=amax)
-    src = TurnWavefrontRefiner()(p, _wave(p)).trajectory
+    src = _turn(p)[0]
     res = BlendRefiner()(p, src)
     out = res.trajectory
     assert res.status == Status.ok and not out.on_grid and res.info["blended"] >= 1
@@ -217,11 +221,14 @@ def test_blend_unsafe_input_unchanged():
     assert res.status == Status.input_unsafe and res.trajectory is bad
 
 
+@pytest.mark.parametrize("params", [{"max_states": 0}, {"max_states": "many"}, {"max_states": 2**31},
+                                    {"budget": 3}])
+def test_turn_wavefront_bad_params(params):
+    with pytest.raises(TripodError):
+        SEEDERS.make("turn_wavefront", **params)
+
+
 @pytest.mark.parametrize("name, params", [
-    ("turn_wavefront", {"max_states": 0}),
-    ("turn_wavefront", {"max_states": "many"}),
-    ("turn_wavefront", {"max_states": 2**31}),
-    ("turn_wavefront", {"budget": 3}),
     ("blend", {"delta_max": -0.01}),
     ("blend", {"delta_max": float("nan")}),
     ("blend", {"delta_min": 0}),

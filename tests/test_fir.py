@@ -1,5 +1,6 @@
 """The FIR-filtered motion (framework/fir.py) and the ``fir`` refiner (optimisers/fir.py):
-closed forms against the trapezoid and double-S, exact limits, safety, reproducibility."""
+closed forms against the trapezoid and double-S, exact limits, safety, reproducibility
+(the refiner on the seeder ``clear``'s paths: tests/test_clear.py)."""
 
 from __future__ import annotations
 
@@ -146,7 +147,7 @@ def test_refiner_without_acceleration_limit_and_bad_params():
     traj = p.trajectory(descend(p, np.random.default_rng(0)))
     res = REFINERS.make("fir")(p, traj)
     assert res.status == "not_improved" and res.trajectory is traj
-    for bad in ({"shrink": 1.5}, {"rounds": 0}, {"wall_weights": []}, {"piece_cells": "x"}):
+    for bad in ({"shrink": 1.5}, {"rounds": 0}, {"wall_weights": [0.0]}, {"piece_cells": "x"}):
         with pytest.raises(TripodError):
             REFINERS.make("fir", **bad)
 
@@ -154,7 +155,7 @@ def test_refiner_without_acceleration_limit_and_bad_params():
 def test_eroded_is_the_cube_erosion():
     from scipy.ndimage import binary_erosion
 
-    from optimisers.fir import eroded
+    from seeders.clear import eroded
 
     rng = np.random.default_rng(0)
     for shape in ((12, 13, 11), (9, 17)):

@@ -16,8 +16,7 @@ from framework.problem import load_problem
 
 from .conftest import DEFAULT
 
-PIPELINES = [[], ["discrete_local"], ["turn_wavefront"], ["blend"], ["discrete_local", "blend"],
-             ["turn_wavefront", "blend"], ["fir"], ["discrete_local", "fir"]]
+PIPELINES = [[], ["discrete_local"], ["blend"], ["discrete_local", "blend"], ["fir"], ["discrete_local", "fir"]]
 if importlib.util.find_spec("pydrake") is not None:
     PIPELINES.append([("gcs_corridor", {"rounds": 1, "max_lps": 80, "time_search": "descent"})])
 
@@ -28,7 +27,7 @@ def problem(request):
     return load_problem(DEFAULT, L=20, overrides={"drives": request.param})
 
 
-@pytest.mark.parametrize("seeder", ["wave", "genetic:generations=5"])
+@pytest.mark.parametrize("seeder", ["wave", "genetic:generations=5", "turn_wavefront", "clear"])
 def test_every_pipeline_schedule_within_limits(problem, seeder):
     res = plan(problem, seeder, PIPELINES, n=1, rng=4)
     limits = problem.objective.limits

@@ -32,12 +32,9 @@ from framework.params import Params, check_params
 from framework.paths import merge_collinear
 from framework.problem import Problem
 from framework.safety import path_safety
-from framework.status import Status
-from framework.trajectory import Trajectory
 from framework.wavefront import distance_field, neighbour_steps, padded_layout
-from optimisers.base import Refiner, RefineResult
-from optimisers.duration_common import duration, input_problem
 from optimisers.turn_kernels import turn_astar
+from seeders.base import Seeder, SeederSpecs, SeedResult
 
 
 def run_increments(limits, h: float, kmax: int = 1 << 16) -> np.ndarray:
@@ -133,17 +130,22 @@ def _unpadded(band: _Band, problem: Problem) -> np.ndarray:
     return np.ravel_multi_index(tuple(coords.T), problem.free.shape)
 
 
-class TurnWavefrontRefiner(Refiner):
-    """The fastest grid path under rest-at-corners drives, never slower than the input.
+class TurnWavefrontSeeder(Seeder):
+    """The fastest grid path of unit steps under rest-at-corners drives (one trajectory).
+
+    A planner, not a refiner: no input path changes its result (docs/duration_refiners.md,
+    "`turn_wavefront` is a seeder"). Deterministic; the seed is not used. More than one
+    trajectory asked for gives the one optimum with a reason.
 
     Parameters
     ----------
     max_states: memory guard: at most this many (cell, direction, run length) states
         (12 bytes each, plus the heap). The band is widened until it holds every path at
-        least as fast as the input (or the first result), or until it would exceed this.
+        least as fast as the best one found, or until it would exceed this.
     """
 
     name = "turn_wavefront"
+    specs = SeederSpecs(on_grid=True, deterministic=True, anytime=False)
 
     class Params(Params):
         max_states: Annotated[int, Field(gt=0, lt=2**31)] = 16_000_000
@@ -151,25 +153,38 @@ class TurnWavefrontRefiner(Refiner):
     def __init__(self, max_states: int = 16_000_000) -> None:
         self.max_states = check_params(self.Params, {"max_states": max_states}, "turn_wavefront")["max_states"]
 
-    def refine(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
-        why = input_problem(problem, trajectory)
-        if why:
-            return RefineResult(trajectory, Status.input_unsafe, f"input returned unchanged: {why}")
+    def seed(self, problem: Problem, n: int, rng: np.random.Generator) -> SeedResult:
+        if n < 1:
+            return SeedResult([])
         limits = problem_limits(problem)
+        best, info = self.search(problem, limits)
+        if best is None:
+            return SeedResult([], attempts=info["searches"], info=info, reason=(
+                f"turn_wavefront: even the band of shortest paths exceeds max_states={self.max_states}"))
+        idx = merge_collinear(best["path"])
+        pt_ok, seg_ok = path_safety(problem.free, idx)
+        if not (pt_ok.all() and seg_ok.all()):  # cannot happen: unit steps between allowed cells
+            raise TripodError("turn_wavefront: result not segment-safe")
+        out = problem.trajectory(idx)
+        info.update(duration_search=best["cost"], duration_output=polyline_duration(out.lengths, limits),
+                    runs=len(idx) - 1)
+        reason = f"turn_wavefront: one optimum, {n} trajectories asked" if n > 1 else ""
+        return SeedResult([out], attempts=info["searches"], info=info, reason=reason)
+
+    def search(self, problem: Problem, limits) -> tuple[dict | None, dict]:
+        """The bands' searches: the shortest paths' band first (its optimum is a tight bound
+        that prunes the wider bands), then the band of every path at least as fast as the
+        best so far, until it holds them all (``certified``) or would exceed ``max_states``."""
         h, D = problem.grid.h, problem.bound_steps
-        t_in = duration(problem, trajectory)
-        info: dict = {"duration_input": t_in, "searches": 0}
+        info: dict = {"searches": 0}
         d_s = distance_field(problem.free, problem.start)
         total = np.where((d_s >= 0) & (problem.dist >= 0), d_s + problem.dist, -1)
         nd_k = len(neighbour_steps(problem.m)) * (len(run_increments(limits, h)) - 1)
         counts = np.cumsum(np.bincount(total[total >= 0]))  # cells with total <= n
         fits = int(np.searchsorted(counts, self.max_states // nd_k, side="right")) - 1
         if fits < D:
-            return RefineResult(trajectory, Status.gave_up, "even the band of shortest paths exceeds "
-                                f"max_states={self.max_states}; input returned unchanged", info=info)
-        # the band of shortest paths first: its result is a tight bound that prunes the wider
-        # bands (started from the input's duration, the first search could hold every state)
-        best, n, upper = None, D, t_in
+            return None, info
+        best, n, upper = None, D, np.inf
         while True:
             res = turn_search(problem, limits, total, n, upper)
             info["searches"] += 1
@@ -181,21 +196,4 @@ class TurnWavefrontRefiner(Refiner):
                 break
             n = min(n_need, fits)
         info["certified"] = best is not None and n_need <= info["band_steps"]
-        return self._result(problem, trajectory, best, limits, info)
-
-    def _result(self, problem: Problem, trajectory: Trajectory, best: dict | None, limits, info: dict) -> RefineResult:
-        if best is None:
-            return RefineResult(trajectory, Status.not_improved, "no grid path of unit steps in the band "
-                                "is faster than the input", info=info)
-        idx = merge_collinear(best["path"])
-        out = problem.trajectory(idx)
-        pt_ok, seg_ok = path_safety(problem.free, idx)
-        t_out = polyline_duration(out.lengths, limits)
-        info.update(duration_search=best["cost"], duration_output=t_out, runs=len(idx) - 1)
-        if not (pt_ok.all() and seg_ok.all()):  # cannot happen: unit steps between allowed cells
-            return RefineResult(trajectory, Status.gave_up, "result not segment-safe; input returned unchanged", info=info)
-        if t_out >= info["duration_input"] * (1 - 1e-12):
-            return RefineResult(trajectory, Status.not_improved, "the input is at least as fast", info=info)
-        how = "the optimum over all grid paths" if info["certified"] else "the optimum within the band"
-        return RefineResult(out, Status.ok, f"{len(idx) - 1} straight runs, {t_out:.6g} s ({how})",
-                            info=info, iterations=info["searches"])
+        return best, info
