@@ -154,7 +154,7 @@ def test_fir_never_slower_than_its_input_and_safe(seed):
     outs = []
     for seeder in ("wave", "clear"):
         rows = _rows(p, seeder, n=2, rng=seed)
-        raw, fir = rows[:2], rows[2:]
+        raw, fir = rows[0::2], rows[1::2]  # per trajectory: none, fir
         res = plan(p, seeder, ["fir"], n=2, rng=seed, continuous=False)
         for r0, r1, traj in zip(raw, fir, res.trajectories, strict=True):
             assert r1["segment_safe"] and r1["endpoints_match"]
@@ -163,8 +163,8 @@ def test_fir_never_slower_than_its_input_and_safe(seed):
             if traj.motion is not None:
                 ratio = schedule_limits_ratio(schedule_for(p, traj, 200.0), lim)
                 assert ratio["v"] <= 1 + 1e-9 and ratio["a"] <= 1 + 1e-9
-            outs.append(r1["duration_dynamic"])
-    assert len(set(np.round(outs, 9))) > 1  # different inputs, different timings
+            outs.append(traj.lengths.tobytes())
+    assert len(set(outs)) > 1  # different inputs, different motions (even where both reach the bound)
 
 
 @pytest.fixture(scope="module")
