@@ -11,7 +11,7 @@ import pytest
 from framework.drives import DriveLimits
 from framework.wavefront import distance_field, padded_layout
 from optimisers.turn_kernels import penalty_astar, turn_astar
-from optimisers.turn_wavefront import corner_penalty, run_increments
+from seeders.turn_wavefront import corner_penalty, run_increments
 
 
 def _random_free(rng: np.random.Generator, m: int, L: int) -> np.ndarray:
