@@ -109,7 +109,8 @@ class ClearSeeder(Seeder):
     """Wall-avoiding paths: one per wall weight, in the order given (the first ``n``).
 
     The paths are off the grid (``relax`` moves vertices between cells) and segment-safe;
-    the seed is not used, so the result is the same for every seed.
+    the seed is not used, so the result is the same for every seed. Two weights can give the
+    same path (on open scenes all do): there is still one trajectory per weight.
 
     Parameters
     ----------
