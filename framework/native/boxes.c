@@ -4,46 +4,72 @@
 #include <stdint.h>
 #include <string.h>
 
+/* The box lo..hi (with coordinate ``d`` pinned at ``k`` unless d < 0) as runs along its last
+ * free dimension: ``cur`` (scratch of m) walks the other coordinates, last fastest. */
+typedef struct {
+    const int64_t *strides, *lo, *hi;
+    int64_t m, d, k, in, len, step;
+    int64_t *cur;
+} runs_t;
+
+static runs_t runs_of(const int64_t *strides, int64_t m, const int64_t *lo, const int64_t *hi,
+                      int64_t d, int64_t k, int64_t *cur) {
+    runs_t r = {strides, lo, hi, m, d, k, m - 1, 1, 0, cur};
+    if (r.in == d) r.in--;
+    memcpy(cur, lo, (size_t)m * sizeof(int64_t));
+    if (d >= 0) cur[d] = k;
+    if (r.in >= 0) {
+        r.len = hi[r.in] - lo[r.in] + 1;
+        r.step = strides[r.in];
+    }
+    return r;
+}
+
+/* Offset of the current run's first cell. */
+static int64_t run_start(const runs_t *r) {
+    int64_t off = 0;
+    for (int64_t e = 0; e < r->m; e++) off += r->cur[e] * r->strides[e];
+    return off;
+}
+
+/* Move to the next run; 0 when there is none. */
+static int next_run(runs_t *r) {
+    for (int64_t e = r->m - 1; e >= 0; e--) {
+        if (e == r->d || e == r->in) continue;
+        if (++r->cur[e] <= r->hi[e]) return 1;
+        r->cur[e] = r->lo[e];
+    }
+    return 0;
+}
+
 /* Are all cells of the box lo..hi with coordinate d fixed at k unblocked? ``cur`` is scratch
- * of m coordinates. The last coordinate varies fastest (as in the numba reference). */
+ * of m coordinates. */
 static int layer_clear(const uint8_t *blocked, const int64_t *strides, int64_t m,
                        const int64_t *lo, const int64_t *hi, int64_t d, int64_t k, int64_t *cur) {
-    memcpy(cur, lo, (size_t)m * sizeof(int64_t));
-    cur[d] = k;
-    for (;;) {
-        int64_t off = 0;
-        for (int64_t e = 0; e < m; e++) off += cur[e] * strides[e];
-        if (blocked[off]) return 0;
-        int64_t e = m - 1;
-        while (e >= 0) {
-            if (e == d) {
-                e--;
-                continue;
-            }
-            if (++cur[e] <= hi[e]) break;
-            cur[e] = lo[e];
-            e--;
-        }
-        if (e < 0) return 1;
-    }
+    runs_t r = runs_of(strides, m, lo, hi, d, k, cur);
+    do {
+        const uint8_t *p = blocked + run_start(&r);
+        uint8_t any = 0;
+        if (r.step == 1)
+            for (int64_t i = 0; i < r.len; i++) any |= p[i];
+        else
+            for (int64_t i = 0; i < r.len; i++) any |= p[i * r.step];
+        if (any) return 0;
+    } while (next_run(&r));
+    return 1;
 }
 
 /* Set every cell of lo..hi to ``value``. */
 static void mark(uint8_t *arr, const int64_t *strides, int64_t m, const int64_t *lo,
                  const int64_t *hi, uint8_t value, int64_t *cur) {
-    memcpy(cur, lo, (size_t)m * sizeof(int64_t));
-    for (;;) {
-        int64_t off = 0;
-        for (int64_t e = 0; e < m; e++) off += cur[e] * strides[e];
-        arr[off] = value;
-        int64_t e = m - 1;
-        while (e >= 0) {
-            if (++cur[e] <= hi[e]) break;
-            cur[e] = lo[e];
-            e--;
-        }
-        if (e < 0) return;
-    }
+    runs_t r = runs_of(strides, m, lo, hi, -1, 0, cur);
+    do {
+        uint8_t *p = arr + run_start(&r);
+        if (r.step == 1)
+            memset(p, value, (size_t)r.len);
+        else
+            for (int64_t i = 0; i < r.len; i++) p[i * r.step] = value;
+    } while (next_run(&r));
 }
 
 /* Grow lo..hi in place, one layer per face in turn (high face, then low face, dimension by
