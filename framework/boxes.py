@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import ctypes
 import itertools
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cache
 
@@ -39,7 +40,20 @@ from framework.safety import TOL, path_safety
 # The C kernels live in framework/native/boxes.c; these wrappers take the flat arrays of
 # ``_flat`` (uint8 cells, int64 shape and strides in cells) and int64 corners.
 
-_kernel = cache(native.fn)  # the ctypes function with its signature, made once per process
+#: the C functions: result type, then argument types
+_SIGNATURES = {
+    "tp_boxes_layer_clear": (I64, PTR, PTR, I64, PTR, PTR, I64, I64),
+    "tp_boxes_grow": (None, PTR, PTR, PTR, I64, PTR, PTR),
+    "tp_boxes_mark": (None, PTR, PTR, I64, PTR, PTR, ctypes.c_uint8),
+    "tp_boxes_cover": (I64, PTR, PTR, PTR, PTR, PTR, I64, PTR, I64, I64, PTR, PTR),
+    "tp_boxes_joins": (I64, PTR, PTR, I64, I64, PTR, I64),
+}
+
+
+@cache
+def _kernel(name: str) -> Callable:
+    """The ctypes function ``name`` with its signature, made once per process."""
+    return native.fn(name, *_SIGNATURES[name])
 
 
 def _i64(a: np.ndarray) -> np.ndarray:
@@ -61,7 +75,7 @@ def _layer_clear(blocked: np.ndarray, strides: np.ndarray, lo: np.ndarray, hi: n
                  d: int, k: int) -> bool:
     """Are all cells of the box ``lo..hi`` with coordinate ``d`` fixed at ``k`` unblocked?"""
     blocked, strides, lo, hi = _u8(blocked), _i64(strides), _i64(lo), _i64(hi)
-    f = _kernel("tp_boxes_layer_clear", I64, PTR, PTR, I64, PTR, PTR, I64, I64)
+    f = _kernel("tp_boxes_layer_clear")
     return bool(f(ptr(blocked), ptr(strides), _dims(len(lo)), ptr(lo), ptr(hi), int(d), int(k)))
 
 
@@ -70,7 +84,7 @@ def _grow(blocked: np.ndarray, shape: np.ndarray, strides: np.ndarray, lo: np.nd
     """Grow ``lo..hi`` (in place) one layer per face in turn while the new layer is clear."""
     blocked, shape, strides = _u8(blocked), _i64(shape), _i64(strides)
     lo64, hi64 = _i64(lo), _i64(hi)
-    f = _kernel("tp_boxes_grow", None, PTR, PTR, PTR, I64, PTR, PTR)
+    f = _kernel("tp_boxes_grow")
     f(ptr(blocked), ptr(shape), ptr(strides), _dims(len(lo64)), ptr(lo64), ptr(hi64))
     if lo64 is not lo:
         lo[...] = lo64
@@ -83,7 +97,7 @@ def _mark(arr: np.ndarray, strides: np.ndarray, lo: np.ndarray, hi: np.ndarray, 
     if arr.dtype != np.uint8 or not arr.flags.c_contiguous:
         raise ValueError("_mark: arr must be a C-contiguous uint8 array (it is written in place)")
     strides, lo, hi = _i64(strides), _i64(lo), _i64(hi)
-    f = _kernel("tp_boxes_mark", None, PTR, PTR, I64, PTR, PTR, ctypes.c_uint8)
+    f = _kernel("tp_boxes_mark")
     f(ptr(arr), ptr(strides), _dims(len(lo)), ptr(lo), ptr(hi), int(value))
 
 
@@ -96,7 +110,7 @@ def _cover(forbidden: np.ndarray, shape: np.ndarray, strides: np.ndarray, seeds:
     blocked = forbidden.copy()
     los = np.empty((len(seeds), m), dtype=np.int64)
     his = np.empty((len(seeds), m), dtype=np.int64)
-    f = _kernel("tp_boxes_cover", I64, PTR, PTR, PTR, PTR, PTR, I64, PTR, I64, I64, PTR, PTR)
+    f = _kernel("tp_boxes_cover")
     n = f(ptr(forbidden), ptr(blocked), ptr(covered), ptr(shape), ptr(strides), m, ptr(seeds),
           len(seeds), int(bool(disjoint)), ptr(los), ptr(his))
     return los[:n], his[:n]
@@ -106,7 +120,7 @@ def _joins(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     """Pairs ``i < j`` whose closed regions meet in an overlap or a shared face, ``(k, 2)``."""
     lo, hi = _i64(lo), _i64(hi)
     n, m = lo.shape
-    f = _kernel("tp_boxes_joins", I64, PTR, PTR, I64, I64, PTR, I64)
+    f = _kernel("tp_boxes_joins")
     cap = 8 * n + 16  # a cover's boxes have a few neighbours each; retried when short
     while True:
         out = np.empty((cap, 2), dtype=np.int64)

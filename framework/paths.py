@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 import weakref
+from collections.abc import Callable
 from functools import cache
 
 import numpy as np
@@ -25,7 +26,17 @@ from framework.problem import Problem, nearest_free_cell
 from framework.safety import TOL, path_safety, segments_safe
 from framework.wavefront import neighbour_steps
 
-_kernel = cache(native.fn)  # the ctypes function with its signature, made once per process
+#: the C functions: result type, then argument types
+_SIGNATURES = {
+    "tp_paths_bfs_until": (None, PTR, I64, PTR, I64, I64, I64, PTR, PTR),
+    "tp_paths_descend": (I64, PTR, PTR, I64, I64, PTR, PTR),
+}
+
+
+@cache
+def _kernel(name: str) -> Callable:
+    """The ctypes function ``name`` with its signature, made once per process."""
+    return native.fn(name, *_SIGNATURES[name])
 
 
 def unit_line(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -92,7 +103,7 @@ def _bfs_until(free_pad: np.ndarray, offsets: np.ndarray, source: int, target: i
     n = free_pad.shape[0]
     dist = np.empty(n, dtype=np.int32)
     queue = np.empty(n, dtype=np.int64)
-    f = _kernel("tp_paths_bfs_until", None, PTR, I64, PTR, I64, I64, I64, PTR, PTR)
+    f = _kernel("tp_paths_bfs_until")
     f(ptr(free_pad), n, ptr(offsets), len(offsets), int(source), int(target), ptr(dist), ptr(queue))
     return dist
 
@@ -108,7 +119,7 @@ def _descend(dist: np.ndarray, offsets: np.ndarray, start: int, u: np.ndarray) -
     if d < 0 or len(u) < d:
         raise ValueError(f"_descend: start at distance {d} with {len(u)} draws (need d >= 0 draws)")
     path = np.empty(d + 1, dtype=np.int64)
-    f = _kernel("tp_paths_descend", I64, PTR, PTR, I64, I64, PTR, PTR)
+    f = _kernel("tp_paths_descend")
     if f(ptr(dist), ptr(offsets), len(offsets), int(start), ptr(u), ptr(path)) != 0:
         raise ValueError("_descend: a cell has no neighbour one layer closer (not a BFS field)")
     return path

@@ -12,6 +12,7 @@ steps left), so the first time a goal state is popped its cost is the optimum.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from functools import cache
 
 import numpy as np
@@ -19,7 +20,18 @@ import numpy as np
 from framework import native
 from framework.native import F64, I64, PTR, ptr
 
-_kernel = cache(native.fn)  # the ctypes function with its signature, made once per process
+#: the C functions: result type, then argument types
+_SIGNATURES = {
+    "tp_turn_astar": (I64, PTR, PTR, I64, PTR, I64, PTR, PTR, I64, I64, I64, F64, F64,
+                      PTR, PTR, PTR),
+    "tp_turn_penalty_astar": (I64, PTR, I64, PTR, I64, PTR, PTR, I64, I64, PTR),
+}
+
+
+@cache
+def _kernel(name: str) -> Callable:
+    """The ctypes function ``name`` with its signature, made once per process."""
+    return native.fn(name, *_SIGNATURES[name])
 
 
 def turn_astar(band_id: np.ndarray, cells: np.ndarray, offsets: np.ndarray, hcost: np.ndarray,
@@ -52,8 +64,7 @@ def turn_astar(band_id: np.ndarray, cells: np.ndarray, offsets: np.ndarray, hcos
     parent = np.empty(nb * nd * K, dtype=np.int32)
     cost = np.empty(1)
     counts = np.zeros(2, dtype=np.int64)
-    f = _kernel("tp_turn_astar", I64, PTR, PTR, I64, PTR, I64, PTR, PTR, I64, I64, I64, F64, F64,
-                PTR, PTR, PTR)
+    f = _kernel("tp_turn_astar")
     s = f(ptr(band_id), ptr(cells), nb, ptr(offsets), nd, ptr(hcost), ptr(inc), K, int(start),
           int(goal), float(penalty), float(upper), ptr(parent), ptr(cost), ptr(counts))
     if s == -2:
@@ -76,7 +87,7 @@ def penalty_astar(free_flat: np.ndarray, offsets: np.ndarray, penalty: np.ndarra
         raise ValueError(f"penalty_astar: {n} cells, {len(penalty)} penalties, "
                          f"{len(hcost)} heuristics")
     path = np.empty(n, dtype=np.int64)  # a path visits distinct cells; pages untouched stay free
-    f = _kernel("tp_turn_penalty_astar", I64, PTR, I64, PTR, I64, PTR, PTR, I64, I64, PTR)
+    f = _kernel("tp_turn_penalty_astar")
     k = f(ptr(free_flat), n, ptr(offsets), len(offsets), ptr(penalty), ptr(hcost), int(start),
           int(goal), ptr(path))
     if k == -2:

@@ -66,7 +66,10 @@ def ptr(a: np.ndarray) -> int:
     """Address of a C-contiguous array's data (the caller keeps the array alive)."""
     if not a.flags.c_contiguous:
         raise ValueError("native kernels need C-contiguous arrays")
-    return a.ctypes.data
+    try:  # through the buffer protocol: several times cheaper than a.ctypes.data
+        return ctypes.addressof(ctypes.c_char.from_buffer(a))
+    except (TypeError, ValueError):  # read-only or empty
+        return a.ctypes.data
 
 
 def threads(cells: int) -> int:
