@@ -129,8 +129,11 @@ def format_table(names: list[str], columns: list[np.ndarray]) -> str:
     head = ",".join(names) + "\n"
     if n == 0:
         return head
-    objs = [c.astype(np.int64 if f == "%d" else float).astype(object) for c, f in zip(cols, fmts, strict=True)]
-    flat = np.column_stack(objs).ravel().tolist()
+    if "%d" in fmts:
+        objs = [c.astype(np.int64 if f == "%d" else float).astype(object) for c, f in zip(cols, fmts, strict=True)]
+        flat = np.column_stack(objs).ravel().tolist()
+    else:  # floats only (a schedule): no object arrays
+        flat = np.column_stack([c.astype(float) for c in cols]).ravel().tolist()
     body = (",".join(fmts) + "\n") * n % tuple(flat)
     if any(f != "%d" and np.isnan(c.astype(float)).any() for c, f in zip(cols, fmts, strict=True)):
         body = _blank_nan(cols, fmts)
