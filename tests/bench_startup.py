@@ -7,7 +7,8 @@ plan SCENE --seeder wave --L N`` and ``tripod check`` (median of ``--repeat`` ru
 warm-up run); the fresh-cache first run of that plan (``NUMBA_CACHE_DIR`` and ``TRIPOD_CACHE``
 set to new empty folders), in grid mode and with ``safety: certified`` (a temporary copy of
 the scene). ``seconds_warmup`` is what a first run costs above the warm run of the same
-command (compiling, building B). The commands run as ``sys.executable -m framework.cli`` with
+command (compiling, building B); ``cpu_seconds`` is the process's user + system time, which on
+a shared machine stands for the wall time on an idle one. The commands run as ``sys.executable -m framework.cli`` with
 this checkout first on ``PYTHONPATH`` (a pyenv shim in front of ``tripod`` adds its own start-up).
 """
 
@@ -16,6 +17,7 @@ from __future__ import annotations
 import argparse
 import os
 import platform
+import resource
 import statistics
 import subprocess
 import sys
@@ -40,18 +42,22 @@ def _env(numba_cache: str | None = None, tripod_cache: str | None = None) -> dic
     return env
 
 
-def timed(argv: list[str], env: dict) -> float:
-    """Wall seconds of one whole process; a failing command stops the benchmark."""
+def timed(argv: list[str], env: dict) -> tuple[float, float]:
+    """Wall and CPU (user + system) seconds of one whole process; on a shared machine the CPU
+    seconds are what the wall time would be on an idle one. A failing command stops it."""
+    c0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     r = subprocess.run(argv, env=env, capture_output=True, text=True)
     dt = time.perf_counter() - t0
+    c1 = resource.getrusage(resource.RUSAGE_CHILDREN)
     if r.returncode not in (0, 1):  # check exits 1 on a failed key: still a timed run
         raise SystemExit(f"bench_startup: {' '.join(argv)} exited {r.returncode}: {r.stderr.strip()[-300:]}")
-    return dt
+    return dt, (c1.ru_utime - c0.ru_utime) + (c1.ru_stime - c0.ru_stime)
 
 
-def median_of(argv: list[str], env: dict, repeat: int) -> float:
-    return statistics.median(timed(argv, env) for _ in range(repeat))
+def median_of(argv: list[str], env: dict, repeat: int) -> tuple[float, float]:
+    runs = [timed(argv, env) for _ in range(repeat)]
+    return statistics.median(w for w, _ in runs), statistics.median(c for _, c in runs)
 
 
 def certified_copy(scene: Path, folder: Path) -> Path:
@@ -81,18 +87,20 @@ def mode_rows(scene: Path, L: int, repeat: int, tmp: Path, label: str) -> tuple[
     timed(check, env)  # its own warm-up (the certified verdict's kernels)
     warm_check = median_of(check, env, repeat)
     rows = [{"case": f"first run: plan ({label})", "command": f"tripod plan SCENE --seeder wave --L {L}",
-             "runs": 1, "seconds": first, "seconds_warmup": first - warm_plan, "goal": ""}]
+             "runs": 1, "seconds": first[0], "cpu_seconds": first[1],
+             "seconds_warmup": first[0] - warm_plan[0], "goal": ""}]
     return rows, {"plan": warm_plan, "check": warm_check}
 
 
 def run(scene: Path, L: int, repeat: int, modes: list[str]) -> list[dict]:
     cli = [sys.executable, "-m", "framework.cli"]
-    rows = [{"case": "bare interpreter", "command": "python -c pass", "runs": repeat,
-             "seconds": median_of([sys.executable, "-c", "pass"], _env(), repeat), "seconds_warmup": None, "goal": ""}]
+    bare = median_of([sys.executable, "-c", "pass"], _env(), repeat)
+    rows = [{"case": "bare interpreter", "command": "python -c pass", "runs": repeat, "seconds": bare[0],
+             "cpu_seconds": bare[1], "seconds_warmup": None, "goal": ""}]
     timed([*cli, "--help"], _env())
-    rows.append({"case": "warm: help", "command": "tripod --help", "runs": repeat,
-                 "seconds": median_of([*cli, "--help"], _env(), repeat), "seconds_warmup": None,
-                 "goal": f"<= {GOALS['help']}"})
+    helped = median_of([*cli, "--help"], _env(), repeat)
+    rows.append({"case": "warm: help", "command": "tripod --help", "runs": repeat, "seconds": helped[0],
+                 "cpu_seconds": helped[1], "seconds_warmup": None, "goal": f"<= {GOALS['help']}"})
     with tempfile.TemporaryDirectory() as d:
         tmp = Path(d)
         for mode in modes:
@@ -102,7 +110,7 @@ def run(scene: Path, L: int, repeat: int, modes: list[str]) -> list[dict]:
             for cmd in ("plan", "check"):
                 what = f"tripod {cmd} SCENE" + (" --seeder wave" if cmd == "plan" else " TRAJ.csv") + f" --L {L}"
                 rows.append({"case": f"warm: {cmd} ({mode})", "command": what, "runs": repeat,
-                             "seconds": warm[cmd], "seconds_warmup": None,
+                             "seconds": warm[cmd][0], "cpu_seconds": warm[cmd][1], "seconds_warmup": None,
                              "goal": f"<= {GOALS[cmd]}" if mode == "grid" else ""})
     return rows
 
@@ -122,12 +130,13 @@ def table(rows: list[dict], scene: Path, L: int) -> list[str]:
         f"{datetime.now(UTC).strftime('%Y-%m-%d %H:%M UTC')}; machine: {os.cpu_count()} cores, "
         f"python {platform.python_version()} ({platform.machine()}, {platform.system()}), {load}; "
         f"scene {scene.name}, L={L}; whole processes (`{Path(sys.executable).name} -m framework.cli`), "
-        "warm rows are the median of `runs`.",
+        "warm rows are the median of `runs`; `cpu_seconds` is the process's user + system time "
+        "(what the wall time is on an idle machine).",
         "",
-        "| case | command | runs | seconds | seconds_warmup | goal |",
-        "|---|---|---:|---:|---:|---|",
+        "| case | command | runs | seconds | cpu_seconds | seconds_warmup | goal |",
+        "|---|---|---:|---:|---:|---:|---|",
     ]
-    cols = ("case", "command", "runs", "seconds", "seconds_warmup", "goal")
+    cols = ("case", "command", "runs", "seconds", "cpu_seconds", "seconds_warmup", "goal")
     out += ["| " + " | ".join(_fmt(r[c]) for c in cols) + " |" for r in rows]
     return out
 

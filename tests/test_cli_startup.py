@@ -78,10 +78,10 @@ def test_bench_startup_writes_its_table(tmp_path):
     assert set(rows) == {"bare interpreter", "warm: help", "first run: plan (grid)", "warm: plan (grid)",
                          "warm: check (grid)"}
     for case, cells in rows.items():
-        seconds = float(cells[2])
-        assert 0 < seconds < 600, (case, seconds)
+        seconds, cpu = float(cells[2]), float(cells[3])
+        assert 0 < seconds < 600 and 0 < cpu < 600, (case, seconds, cpu)
     first, warm = float(rows["first run: plan (grid)"][2]), float(rows["warm: plan (grid)"][2])
-    assert float(rows["first run: plan (grid)"][3]) == pytest.approx(first - warm, abs=2e-3)
+    assert float(rows["first run: plan (grid)"][4]) == pytest.approx(first - warm, abs=2e-3)
 
 
 @pytest.mark.parametrize("seed", range(6))
