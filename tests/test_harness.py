@@ -302,7 +302,7 @@ def test_plan_writes_a_trajectory_that_check_accepts(tmp_path, capsys):
     # plan reports the seconds of each part on its own, then exactly the keys of check
     assert set(planned["seconds"]) == {"seeding", "refining", "wavefront"}
     assert all(v >= 0 for v in planned["seconds"].values())
-    assert set(planned) - {"seconds"} == set(checked)
+    assert set(planned) - {"seconds", "refiners"} == set(checked)
     assert checked["segment_safe"] and checked["endpoints_match"]
     assert checked["chebyshev_length"] == pytest.approx(planned["chebyshev_length"])
     # refine the planned trajectory again (a fixed point: nothing gets worse)

@@ -101,13 +101,19 @@ def cmd_check(args) -> int:
     if not prob.reachable:
         raise TripodError(prob.unreachable_reason())
     ev = check_report(prob, traj)
+    line = record_verdict(prob, ev)
+    emit(ev, args.json, format_report(ev) + [line])
+    return 1 if ev["failed"] else 0
+
+
+def record_verdict(prob, ev: dict) -> str:
+    """``verdict`` into ``ev`` (``failed``, ``warnings``), the warnings on stderr; the
+    verdict's line (``passed`` or ``failed: KEY, ...``)."""
     failed, warnings = verdict(prob, ev)
     ev["failed"], ev["warnings"] = failed, warnings
     for w in warnings:
         print(f"tripod: warning: {w}", file=sys.stderr)
-    verdict_line = f"failed: {', '.join(failed)}" if failed else "passed"
-    emit(ev, args.json, format_report(ev) + [verdict_line])
-    return 1 if failed else 0
+    return f"failed: {', '.join(failed)}" if failed else "passed"
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:

@@ -108,17 +108,18 @@ def cmd_refine(args) -> int:
 def _report(prob, traj, res, args, header: str) -> int:
     """Write the trajectory, from the requested start to the requested goal (exact
     endpoints), and its schedule; print what ``check`` prints, and the seconds."""
-    from framework.cli.grid import check_report
+    from framework.cli.grid import check_report, record_verdict
     from framework.endpoints import attach_endpoints
 
     traj = attach_endpoints(prob, traj)
     path, sched = _write(prob, traj, args.out, args.rate)
     ev = check_report(prob, traj)
+    verdict_line = record_verdict(prob, ev)
     ev["seconds"] = dict(res.seconds)
     s = res.seconds
     stages = res.stages[0] if res.stages else []
     ev["refiners"] = [{k: st[k] for k in ("name", "status", "message", "seconds")} for st in stages]
-    lines = [header, *_stage_lines(stages)] + format_report(ev)
+    lines = [header, *_stage_lines(stages)] + format_report(ev) + [verdict_line]
     lines += [f"seconds: seeding {s['seeding']:.3f}, refining {s['refining']:.3f}, wavefront {s['wavefront']:.3f}",
               f"wrote {path} and {sched}"]
     emit(ev, args.json, lines)
@@ -133,7 +134,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--L", type=int, default=None, help="grid resolution (overrides the scene's grid.L)")
     p.add_argument("--json", action="store_true",
-                   help="one JSON object: the metrics of tripod check --json, 'seconds' (seeding, refining, "
+                   help="one JSON object: the keys of tripod check --json, 'seconds' (seeding, refining, "
                         "wavefront) and 'refiners' (name, status, message, seconds of each)")
     p.add_argument("--out", required=True, help="trajectory CSV; the drive schedule goes beside it (*_schedule.csv)")
     p.add_argument("--rate", type=float, default=1000.0, help="schedule sample rate in Hz (default 1000)")
