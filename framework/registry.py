@@ -130,6 +130,7 @@ REFINERS = Registry(
         "turn_wavefront": "optimisers.turn_wavefront:TurnWavefrontRefiner",
         "blend": "optimisers.blend:BlendRefiner",
         "fir": "optimisers.fir:FirRefiner",
+        "casadi_time": "optimisers.casadi_time:CasadiTimeRefiner",
         # Drake's convex restriction over a box corridor (docs/gcs.md)
         "gcs_corridor": "optimisers.gcs_corridor:GcsCorridorRefiner",
     },

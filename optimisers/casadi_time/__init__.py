@@ -1,0 +1,215 @@
+"""``casadi_time``: a minimum-time optimal control problem on CasADi/IPOPT, warm-started from
+the input's motion (docs/duration_refiners.md, "casadi_time").
+
+Per drive a double integrator (constant acceleration per interval), or a triple one (constant
+jerk) when the scene sets ``jmax``; ``intervals`` equal intervals, one free final time;
+``|v| <= vmax``, ``|a| <= amax``, ``|j| <= jmax``; rest at both ends at the input's own end
+lengths (the exact requested lengths when the input carries them). Safety ``boxes`` holds
+every interval inside one box of a corridor of allowed cells along the input (linear
+constraints, ``ocp``); ``clearance`` uses the smooth signed distance of B of
+``optimisers.casadi_relaxation``.
+
+After IPOPT the motion is rebuilt from its controls with exact ends and scaled in time until
+the limits hold exactly (``motion``); it is sampled (every knot and ``samples`` points per
+interval) and must pass the exact segment test, the FK margins (``R`` and ``jmin``, or the
+input's own smallest values where those are lower) and, on certified B, the certified
+verdict (framework/certified/verdict.py). It must also be faster than the input and not
+below the certified duration bound; otherwise the input comes back with the reason. The
+output carries its exact ``Motion``: rows and schedules use it.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Literal
+
+import numpy as np
+from pydantic import Field
+
+from framework.boxes import corridor
+from framework.dynamics import Motion, duration_bound, duration_for, motion_of, problem_limits
+from framework.params import Params, check_params
+from framework.problem import Problem
+from framework.status import Status
+from framework.trajectory import Trajectory
+from optimisers.base import Refiner, RefineResult
+from optimisers.casadi_time import motion as mo
+from optimisers.casadi_time.sequence import box_sequence, regions
+from optimisers.casadi_time.ocp import Scaled, solve
+
+#: index units by which an interval keeps off the faces of its box
+BOX_MARGIN = 1e-3
+
+
+class CasadiTimeRefiner(Refiner):
+    """Minimum-time OCP (multiple shooting, free final time) inside a corridor of boxes or
+    under the smooth clearance of B; never slower than the input, never unsafe.
+
+    Parameters
+    ----------
+    intervals: equal intervals of constant acceleration (jerk with ``jmax``).
+    safety: ``boxes`` (each interval inside one corridor box, linear) or ``clearance``
+        (the smooth signed distance of B at the knots and interval midpoints).
+    max_iter, tol: IPOPT's iteration limit and convergence tolerance.
+    samples: samples per interval of the output trajectory (the exact test runs on them).
+    verbose: show IPOPT's output.
+    """
+
+    name = "casadi_time"
+    requires = ("casadi",)
+
+    class Params(Params):
+        intervals: Annotated[int, Field(ge=10, le=5000)] = 300
+        safety: Literal["boxes", "clearance"] = "boxes"
+        max_iter: Annotated[int, Field(ge=1, le=100000)] = 300
+        tol: Annotated[float, Field(gt=0, lt=1, allow_inf_nan=False)] = 1e-8
+        samples: Annotated[int, Field(ge=1, le=64)] = 4
+        verbose: bool = False
+
+    def __init__(self, intervals: int = 300, safety: Literal["boxes", "clearance"] = "boxes",
+                 max_iter: int = 300, tol: float = 1e-8, samples: int = 4, verbose: bool = False) -> None:
+        p = self.Params(**check_params(self.Params, {"intervals": intervals, "safety": safety,
+                                                     "max_iter": max_iter, "tol": tol, "samples": samples,
+                                                     "verbose": verbose}, "casadi_time"))
+        self.intervals, self.safety, self.max_iter, self.tol = p.intervals, p.safety, p.max_iter, p.tol
+        self.samples, self.verbose = p.samples, p.verbose
+
+    def ipopt_options(self) -> dict:
+        """IPOPT's options (docs/duration_refiners.md says which ones matter)."""
+        return {"max_iter": self.max_iter, "tol": self.tol, "constr_viol_tol": 1e-9,
+                "acceptable_tol": 1e-6, "linear_solver": "mumps", "mu_strategy": "adaptive",
+                "bound_relax_factor": 0.0, "print_level": 5 if self.verbose else 0, "sb": "yes"}
+
+    def refine(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
+        why = _input_problem(problem, trajectory)
+        if why:
+            return RefineResult(trajectory, Status.input_unsafe, f"input returned unchanged: {why}")
+        limits = problem_limits(problem)
+        t_in = duration_for(problem, trajectory)
+        bound = duration_bound(problem.lower_bound, limits)
+        info: dict = {"duration_input": t_in, "duration_bound": bound, "safety": self.safety}
+
+        def unchanged(status: Status, message: str) -> RefineResult:
+            return RefineResult(trajectory, status, f"{message}; input returned unchanged", info=info,
+                                iterations=max(0, info.get("solver_iterations", 0)))
+
+        if limits.amax is None:
+            return unchanged(Status.not_improved, "without an acceleration limit corners cost nothing")
+        if not t_in > 0:
+            return unchanged(Status.not_improved, "the input does not move")
+        order = 3 if limits.jmax is not None else 2
+        grid = problem.grid
+        sc = Scaled(self.intervals, grid.m, order, grid.h, grid.lmin, limits, t_in)
+        warm = _warm_start(problem, trajectory, sc)
+        safety = self._safety(problem, trajectory, sc, warm, info)
+        if isinstance(safety, str):
+            return unchanged(Status.gave_up, safety)
+        L = np.asarray(trajectory.lengths, dtype=float)
+        ends = grid.index(L[[0, -1]])
+        sol = solve(sc, ends[0], ends[1], warm, safety, self.ipopt_options())
+        info.update(sol.info)
+        failed = Status.gave_up if sol.info["solver_success"] else Status.solver_failed
+        if sol.U is None:
+            return unchanged(Status.solver_failed, f"IPOPT returned no solution ({sol.info['solver_status']})")
+        U = mo.exact_ends(L[0], L[-1], sol.U, sol.T / sc.N, order)
+        info["end_correction"] = float(np.abs(U - sol.U).max() / sc.umax)
+        piece = mo.within_limits(mo.PolyPiece(L[0], U, sol.T / sc.N, order), limits)
+        T = piece.duration
+        info.update(duration_solver=sol.T, duration=T, time_scale=T / sol.T)
+        if not T < t_in:
+            return unchanged(Status.not_improved if sol.info["solver_success"] else failed,
+                             f"the OCP's motion ({T:.6g} s, IPOPT: {sol.info['solver_status']}) is not "
+                             f"faster than the input ({t_in:.6g} s)")
+        if T < bound * (1 - 1e-9):
+            return unchanged(Status.gave_up, f"the OCP's motion ({T:.6g} s) is below the certified "
+                             f"duration bound ({bound:.6g} s): its ends are not those the bound covers")
+        pts = piece.at(piece.knots(self.samples))[0]
+        pts[0], pts[-1] = L[0], L[-1]
+        bad = _unsafe(problem, trajectory, pts, info)
+        if bad:
+            return unchanged(failed, f"the OCP's motion ({T:.6g} s, IPOPT: {sol.info['solver_status']}) {bad}")
+        out = Trajectory(pts, motion=Motion((piece,), limits))
+        return RefineResult(out, Status.ok, f"{T:.6g} s (input {t_in:.6g} s, bound {bound:.6g} s), IPOPT "
+                            f"{sol.info['solver_status']} in {sol.info['solver_iterations']} iterations",
+                            info=info, iterations=sol.info["solver_iterations"])
+
+    def _safety(self, problem: Problem, trajectory: Trajectory, sc: Scaled, warm: dict, info: dict):
+        """The NLP's safety data (``ocp.solve``), or why there is none."""
+        if self.safety == "clearance":
+            from optimisers.casadi_relaxation import CasadiRefiner
+
+            need = 0.5 * math.sqrt(sc.m)
+            upper = np.array(problem.free.shape, dtype=float) - 1
+            info["clearance_required_cells"] = need
+            return {"clearance": (CasadiRefiner._grid_field(problem), need, upper)}
+        boxes, why = corridor(problem.free, trajectory.index_coords(problem.grid))
+        if boxes is None:
+            return f"no corridor along the input: {why}"
+        seq, misses = box_sequence(boxes, _warm_points(warm, sc), BOX_MARGIN)
+        if seq is None:
+            return "no sequence of overlapping corridor boxes joins the ends"
+        info.update(boxes=len(boxes), boxes_used=int(len(np.unique(seq))), warm_outside=misses)
+        lo, hi = regions(boxes, BOX_MARGIN)
+        return {"boxes": (lo[seq], hi[seq])}
+
+
+def _input_problem(problem: Problem, trajectory: Trajectory) -> str:
+    """Why the input cannot be refined ('' when it can): it must join C0 and CK (the snapped
+    cells or the requested lengths) and be segment-safe."""
+    idx = trajectory.index_coords(problem.grid)
+    if len(idx) < 2 or not problem.joins_endpoints(idx):
+        return "input does not join C0 and CK"
+    pt_ok, seg_ok = problem.space.path_safety(idx)
+    if not (pt_ok.all() and seg_ok.all()):
+        return (f"input is not segment-safe ({int((~pt_ok).sum())} unsafe points, "
+                f"{int((~seg_ok).sum())} unsafe segments)")
+    return ""
+
+
+def _warm_start(problem: Problem, trajectory: Trajectory, sc: Scaled) -> dict:
+    """The input's executable motion sampled at the ``N + 1`` knots, in the NLP's units."""
+    pieces = motion_of(problem, trajectory)
+    t = np.linspace(0.0, sc.T0, sc.N + 1)
+    pos, vel, acc = mo.sample_motion(pieces, t)
+    vel[[0, -1]] = 0.0
+    dt = sc.T0 / sc.N
+    warm = {"X": problem.grid.index(pos), "V": vel / sc.limits.vmax}
+    if sc.order == 2:
+        warm["U"] = np.clip(np.diff(vel, axis=0) / dt / sc.limits.amax, -1, 1)
+    else:
+        acc[[0, -1]] = 0.0
+        warm["A"] = np.clip(acc / sc.limits.amax, -1, 1)
+        warm["U"] = np.clip(np.diff(acc, axis=0) / dt / sc.limits.jmax, -1, 1)
+    warm["X"][[0, -1]] = problem.grid.index(np.asarray(trajectory.lengths, float)[[0, -1]])
+    return warm
+
+
+def _warm_points(warm: dict, sc: Scaled) -> list[np.ndarray]:
+    """Every interval's Bezier control points of the warm start (index units), knots included."""
+    X, V = warm["X"], warm["V"] * sc.limits.vmax * (sc.T0 / sc.N) / sc.h
+    if sc.order == 2:
+        return [X[:-1], X[:-1] + V[:-1] / 2, X[1:]]
+    return [X[:-1], X[:-1] + V[:-1] / 3, X[1:] - V[1:] / 3, X[1:]]
+
+
+def _unsafe(problem: Problem, trajectory: Trajectory, pts: np.ndarray, info: dict) -> str:
+    """Why the sampled motion ``pts`` is not safe ('' when it is): the exact segment test, the
+    FK margins (``R``, ``jmin``, or the input's own smallest values), the certified verdict."""
+    pt_ok, seg_ok = problem.space.path_safety(problem.grid.index(pts))
+    if not (pt_ok.all() and seg_ok.all()):
+        return f"is not segment-safe ({int((~pt_ok).sum())} points, {int((~seg_ok).sum())} chords)"
+    if problem.mechanism.has_fk:
+        cc = problem.continuous_check(trajectory)
+        floor = min(problem.clearance, cc["min_clearance"]), min(problem.mechanism.jmin, cc["min_jacobian"])
+        clr, jac = problem.space.sample_margins(pts)
+        info.update(min_clearance=float(clr.min()), min_jacobian=float(jac.min()))
+        if clr.min() < floor[0] or jac.min() < floor[1]:
+            return (f"breaks the FK margins (clearance {clr.min():.6g} < {floor[0]:.6g} or aspect*J "
+                    f"{jac.min():.6g} < {floor[1]:.6g})")
+    gr = problem.space.grid_result
+    if gr is not None and gr.safety == "certified":
+        from framework.certified.verdict import certified_path_verdict
+
+        if not certified_path_verdict(problem, pts)["certified_safe"]:
+            return "is not certified on the certified B"
+    return ""

@@ -1,0 +1,178 @@
+"""The minimum-time NLP of ``casadi_time`` (docs/duration_refiners.md, "casadi_time").
+
+Multiple shooting over ``N`` equal intervals ``dt = T / N`` with one free final time ``T``.
+Per drive the state at the knots is ``(x, v)`` (double integrator, a constant acceleration
+``u`` per interval) or ``(x, v, a)`` (triple integrator under ``jmax``, a constant jerk).
+Everything is scaled to order one: positions in grid index units, speeds by ``vmax``,
+accelerations by ``amax``, jerks by ``jmax``, ``T`` by the input's duration. The limits are
+simple bounds at the knots (exact for the double integrator, whose speed is linear between
+knots; the triple integrator's speed is checked and scaled afterwards, ``motion``).
+
+Safety ``boxes``: interval ``k`` stays inside one box ``b(k)`` of a corridor of allowed cells
+along the input (framework/boxes.py): the Bezier control points of its polynomial (convex
+hull property: the whole curve is inside) are bounded by the box. The knot between two
+intervals lies in the intersection of their boxes (simple bounds), the inner control points
+are linear constraints. Safety ``clearance``: the knots and the interval midpoints keep the
+smooth signed distance of B (``optimisers.casadi_relaxation``'s ``sd_B >= sqrt(m) / 2``).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from framework.boxes import Boxes
+from framework.drives import DriveLimits
+
+
+@dataclass
+class Scaled:
+    """The problem data in scaled units: ``h`` (grid step), ``lmin``, the limits, ``T0``."""
+
+    N: int
+    m: int
+    order: int
+    h: float
+    lmin: float
+    limits: DriveLimits
+    T0: float
+
+    @property
+    def umax(self) -> float:
+        return self.limits.amax if self.order == 2 else self.limits.jmax
+
+
+def _unpack(w, sc: Scaled):
+    """Views of the decision vector: ``X, V, (A), U`` as ``m x (N + 1)`` / ``m x N`` matrices and ``T``."""
+    import casadi as ca
+
+    N, m = sc.N, sc.m
+    n1 = m * (N + 1)
+    parts, o = [], 0
+    for size, cols in [(n1, N + 1)] * sc.order + [(m * N, N)]:
+        parts.append(ca.reshape(w[o : o + size], m, cols))
+        o += size
+    return parts, w[o]
+
+
+def _dynamics(parts, T, sc: Scaled):
+    """Equality residuals (scaled) of the exact integration of each interval."""
+    import casadi as ca
+
+    lim, dt = sc.limits, T * sc.T0 / sc.N
+    if sc.order == 2:
+        X, V, U = parts
+        cx = dt * lim.vmax / sc.h
+        rx = X[:, 1:] - X[:, :-1] - cx * V[:, :-1] - (dt * dt * lim.amax / (2 * sc.h)) * U
+        rv = V[:, 1:] - V[:, :-1] - (dt * lim.amax / lim.vmax) * U
+        return ca.vertcat(ca.vec(rx), ca.vec(rv))
+    X, V, A, U = parts
+    j = lim.jmax
+    rx = (X[:, 1:] - X[:, :-1] - (dt * lim.vmax / sc.h) * V[:, :-1]
+          - (dt * dt * lim.amax / (2 * sc.h)) * A[:, :-1] - (dt**3 * j / (6 * sc.h)) * U)
+    rv = V[:, 1:] - V[:, :-1] - (dt * lim.amax / lim.vmax) * A[:, :-1] - (dt * dt * j / (2 * lim.vmax)) * U
+    ra = A[:, 1:] - A[:, :-1] - (dt * j / lim.amax) * U
+    return ca.vertcat(ca.vec(rx), ca.vec(rv), ca.vec(ra))
+
+
+def control_points(parts, T, sc: Scaled) -> list:
+    """The inner Bezier control points of every interval (index units, ``m x N`` each):
+    ``x_k + v_k dt / 2`` (quadratic) or ``x_k + v_k dt / 3`` and ``x_{k+1} - v_{k+1} dt / 3``
+    (cubic); with the knots they span a convex hull that holds the interval's curve."""
+    X, V = parts[0], parts[1]
+    c = T * sc.T0 / sc.N * sc.limits.vmax / sc.h
+    if sc.order == 2:
+        return [X[:, :-1] + (c / 2) * V[:, :-1]]
+    return [X[:, :-1] + (c / 3) * V[:, :-1], X[:, 1:] - (c / 3) * V[:, 1:]]
+
+
+def midpoints(parts, T, sc: Scaled):
+    """Positions at the middle of every interval (index units, ``m x N``)."""
+    X, V, U = parts[0], parts[1], parts[-1]
+    lim, dt = sc.limits, T * sc.T0 / sc.N
+    half = dt / 2
+    out = X[:, :-1] + (half * lim.vmax / sc.h) * V[:, :-1]
+    if sc.order == 2:
+        return out + (half * half * lim.amax / (2 * sc.h)) * U
+    A = parts[2]
+    return out + (half * half * lim.amax / (2 * sc.h)) * A[:, :-1] + (half**3 * lim.jmax / (6 * sc.h)) * U
+
+
+def box_bounds(boxes: Boxes, seq: np.ndarray, margin: float) -> tuple[np.ndarray, np.ndarray]:
+    """Per interval, its box's closed region shrunk by ``margin`` (index units), ``(N, m)``."""
+    return boxes.lo[seq] - 0.5 + margin, boxes.hi[seq] + 0.5 - margin
+
+
+@dataclass
+class Solution:
+    U: np.ndarray | None  # (N, m) controls in physical units
+    T: float
+    info: dict
+
+
+def solve(sc: Scaled, start_idx: np.ndarray, goal_idx: np.ndarray, warm: dict, safety: dict,
+          ipopt: dict) -> Solution:
+    """Build and solve the NLP. ``warm``: ``X, V, (A), U`` scaled arrays ``(N + 1 | N, m)``;
+    ``safety``: ``{"boxes": (lo, hi)}`` per-interval regions, or ``{"clearance": (sdf, need,
+    upper)}``; ``ipopt``: IPOPT options."""
+    import casadi as ca
+
+    N, m, order = sc.N, sc.m, sc.order
+    nv = m * (N + 1) * order + m * N + 1
+    sym = ca.SX if "boxes" in safety else ca.MX  # B's bspline field is MX only
+    w = sym.sym("w", nv)
+    parts, T = _unpack(w, sc)
+    lbx, ubx = [], []
+    # positions: knots in the boxes of both adjacent intervals, ends fixed
+    if "boxes" in safety:
+        lo, hi = safety["boxes"]
+        klo = np.vstack([lo[:1], np.maximum(lo[:-1], lo[1:]), lo[-1:]])
+        khi = np.vstack([hi[:1], np.minimum(hi[:-1], hi[1:]), hi[-1:]])
+    else:
+        upper = safety["clearance"][2]
+        klo, khi = np.zeros((N + 1, m)), np.tile(upper, (N + 1, 1))
+    klo[0] = khi[0] = start_idx
+    klo[-1] = khi[-1] = goal_idx
+    lbx.append(klo.ravel()), ubx.append(khi.ravel())
+    for _ in range(order - 1):  # scaled speed (and acceleration): |.| <= 1, rest at the ends
+        b = np.ones((N + 1, m))
+        b[0] = b[-1] = 0.0
+        lbx.append(-b.ravel()), ubx.append(b.ravel())
+    lbx.append(-np.ones(m * N)), ubx.append(np.ones(m * N))
+    lbx.append([1e-3]), ubx.append([1.0])  # T / T0: never slower than the input
+    g = [_dynamics(parts, T, sc)]
+    lbg, ubg = [np.zeros(g[0].shape[0])], [np.zeros(g[0].shape[0])]
+    if "boxes" in safety:
+        for P in control_points(parts, T, sc):
+            g.append(ca.vec(P))
+            lbg.append(lo.ravel()), ubg.append(hi.ravel())
+    else:
+        sdf, need, _ = safety["clearance"]
+        pts = ca.horzcat(parts[0][:, 1:-1], midpoints(parts, T, sc))
+        g.append(sdf.map(pts.shape[1])(pts).T)
+        lbg.append(np.full(pts.shape[1], need)), ubg.append(np.full(pts.shape[1], np.inf))
+    keys = ("X", "V", "U") if order == 2 else ("X", "V", "A", "U")
+    x0 = np.concatenate([np.asarray(warm[k], dtype=float).ravel() for k in keys] + [[1.0]])
+    nlp = {"x": w, "f": T, "g": ca.vertcat(*g)}
+    opts = {"ipopt": ipopt, "print_time": False}
+    if sym is ca.MX:
+        opts["expand"] = False
+    t0 = time.perf_counter()
+    solver = ca.nlpsol("casadi_time", "ipopt", nlp, opts)
+    build = time.perf_counter() - t0
+    res = solver(x0=x0, lbx=np.concatenate(lbx), ubx=np.concatenate(ubx),
+                 lbg=np.concatenate(lbg), ubg=np.concatenate(ubg))
+    stats = solver.stats()
+    info = {"build_seconds": build, "solve_seconds": time.perf_counter() - t0 - build,
+            "solver_status": stats.get("return_status", "unknown"),
+            "solver_success": bool(stats.get("success", False)),
+            "solver_iterations": int(stats.get("iter_count", -1))}
+    wv = np.asarray(res["x"]).ravel()
+    Un = wv[m * (N + 1) * order : -1].reshape(N, m)  # vec of an m x N matrix: interval-major
+    Tn = float(wv[-1])
+    if not math.isfinite(Tn):
+        return Solution(None, math.nan, info)
+    return Solution(Un * sc.umax, Tn * sc.T0, info)

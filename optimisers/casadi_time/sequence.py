@@ -1,0 +1,60 @@
+"""Which corridor box holds each interval of ``casadi_time`` (docs/duration_refiners.md).
+
+The corridor is a chain of maximal boxes of allowed cells grown around the input path
+(``framework.boxes.corridor``; consecutive boxes overlap in volume). With equal intervals the
+box sequence fixes how much of the time is spent in each box, so it is chosen from the warm
+start: a monotone sequence ``b(0) <= ... <= b(N-1)`` in which consecutive boxes overlap (the
+knot between two intervals must lie in both), the first box holds the start, the last the
+goal, and as few intervals as possible have warm-start control points outside their box
+(dynamic programming over intervals x boxes).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from framework.boxes import Boxes
+
+
+def regions(boxes: Boxes, margin: float) -> tuple[np.ndarray, np.ndarray]:
+    """The boxes' closed regions in index units shrunk by ``margin``, ``(nb, m)`` each."""
+    return boxes.lo - 0.5 + margin, boxes.hi + 0.5 - margin
+
+
+def _inside(P: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """``(n, nb)``: point ``P[i]`` lies in region ``j``."""
+    return np.all((P[:, None] >= lo[None]) & (P[:, None] <= hi[None]), axis=2)
+
+
+def box_sequence(boxes: Boxes, points: list[np.ndarray], margin: float) -> tuple[np.ndarray | None, int]:
+    """``(b, misses)``: a box per interval and how many intervals' warm-start points lie
+    outside their box, or ``(None, -1)`` when no monotone sequence of overlapping boxes joins
+    a box holding the start to one holding the goal. ``points``: ``(N, m)`` arrays, the
+    control points of every interval (knots included; index units)."""
+    lo, hi = regions(boxes, margin)
+    nb, N = len(lo), len(points[0])
+    miss = np.zeros((N, nb))
+    for P in points:
+        miss += ~_inside(P, lo, hi)
+    miss = (miss > 0).astype(float)
+    olo, ohi = np.maximum(lo[:, None], lo[None]), np.minimum(hi[:, None], hi[None])
+    order = np.arange(nb)
+    joins = np.all(ohi > olo, axis=2) & (order[:, None] <= order[None])  # joins[b', b]: b' -> b
+    big = np.inf
+    first = _inside(points[0][:1], boxes.lo - 0.5, boxes.hi + 0.5)[0]
+    cost = np.where(first, miss[0], big)
+    back = np.zeros((N, nb), dtype=np.int64)
+    for k in range(1, N):
+        cand = np.where(joins, cost[:, None], big)
+        back[k] = np.argmin(cand, axis=0)
+        cost = cand[back[k], order] + miss[k]
+    last = _inside(points[-1][-1:], boxes.lo - 0.5, boxes.hi + 0.5)[0]
+    cost = np.where(last, cost, big)
+    b = int(np.argmin(cost))
+    if not np.isfinite(cost[b]):
+        return None, -1
+    seq = np.zeros(N, dtype=np.int64)
+    seq[-1] = b
+    for k in range(N - 1, 0, -1):
+        seq[k - 1] = back[k, seq[k]]
+    return seq, int(cost[b])
