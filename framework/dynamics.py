@@ -114,9 +114,12 @@ class RunPiece:
         else:
             self.duration = float(rest_to_rest_time(self.s, limits))
 
-    def at(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Positions, speeds, accelerations ``(n, m)`` at times ``t`` since the run's start."""
+    def at(self, t: np.ndarray, jerk: bool = False):
+        """Positions, speeds, accelerations ``(n, m)`` at times ``t`` since the run's start
+        (and jerks when ``jerk``: ruckig's per-phase constant jerk; zero without ``jmax``)."""
         t = np.clip(np.asarray(t, dtype=float), 0.0, self.duration)
+        if jerk:
+            return (*self.at(t), self._jerk(t))
         if self._ruckig is not None:
             out = np.array([np.concatenate(self._ruckig.at_time(float(x))) for x in t])
             m = len(self.p0)
@@ -128,6 +131,19 @@ class RunPiece:
             p, sp, ac = trapezoid_at(t, self.s, lim)
         u = self.delta / self.s
         return self.p0 + p[:, None] * u, sp[:, None] * u, ac[:, None] * u
+
+
+    def _jerk(self, t: np.ndarray) -> np.ndarray:
+        """Jerks ``(n, m)`` at times ``t``: each drive's jerk of the profile phase holding
+        ``t`` (the later phase at a phase boundary)."""
+        out = np.zeros((len(t), len(self.p0)))
+        if self._ruckig is None:
+            return out
+        for j, prof in enumerate(self._ruckig.profiles[0]):
+            ends = prof.brake.duration + np.cumsum(prof.t)
+            k = np.clip(np.searchsorted(ends, t, side="right"), 0, len(prof.j) - 1)
+            out[:, j] = np.asarray(prof.j)[k]
+        return out
 
 
 def _ruckig_run(p0: np.ndarray, p1: np.ndarray, limits: DriveLimits):
@@ -147,35 +163,50 @@ def _ruckig_run(p0: np.ndarray, p1: np.ndarray, limits: DriveLimits):
     return traj
 
 
-def schedule_frame(t, pos, vel, acc) -> pd.DataFrame:
-    """The schedule table: columns ``t, l1..lm, v1..vm, a1..am``."""
+def schedule_frame(t, pos, vel, acc, jrk=None) -> pd.DataFrame:
+    """The schedule table: columns ``t, l1..lm, v1..vm, a1..am`` (and ``j1..jm`` with jerks)."""
     m = pos.shape[1]
     cols = {"t": t}
-    for name, arr in (("l", pos), ("v", vel), ("a", acc)):
+    arrays = (("l", pos), ("v", vel), ("a", acc)) + ((("j", jrk),) if jrk is not None else ())
+    for name, arr in arrays:
         cols.update({f"{name}{j + 1}": arr[:, j] for j in range(m)})
     return pd.DataFrame(cols)
 
 
-def _sample(pieces: list, first: np.ndarray, last: np.ndarray, rate: float, rest: bool):
-    """``(t, pos, vel, acc, piece)``: the pieces one after the other on one clock at ``rate``."""
+def _piece_jerk(piece, t: np.ndarray) -> np.ndarray:
+    """A piece's jerks at ``t``: its own (``at(t, jerk=True)``), else finite differences of
+    its accelerations (a piece without a jerk model, e.g. a TOPP-RA spline)."""
+    try:
+        return piece.at(t, jerk=True)[3]
+    except TypeError:
+        acc = piece.at(t)[2]
+        return np.gradient(acc, t, axis=0) if len(t) > 1 else np.zeros_like(acc)
+
+
+def _sample(pieces: list, first: np.ndarray, last: np.ndarray, rate: float, rest: bool, jerk: bool = False):
+    """``(t, pos, vel, acc, piece, jrk)``: the pieces one after the other on one clock at
+    ``rate`` (``jrk`` None unless ``jerk``)."""
     first, last = np.asarray(first, float), np.asarray(last, float)
     m = len(first)
     if not pieces:
         z = np.zeros((1, m))
-        return np.zeros(1), first[None], z, z, np.zeros(1, dtype=int)
+        return np.zeros(1), first[None], z, z, np.zeros(1, dtype=int), (z if jerk else None)
     t0 = np.concatenate([[0.0], np.cumsum([p.duration for p in pieces])])
     t = sample_times(float(t0[-1]), rate)
     k = np.clip(np.searchsorted(t0, t, side="right") - 1, 0, len(pieces) - 1)
     pos, vel, acc = np.empty((len(t), m)), np.zeros((len(t), m)), np.zeros((len(t), m))
+    jrk = np.zeros((len(t), m)) if jerk else None
     for r, piece in enumerate(pieces):
         sel = np.flatnonzero(k == r)
         if len(sel):
-            pos[sel], vel[sel], acc[sel] = piece.at(t[sel] - t0[r])
+            pos[sel], vel[sel], acc[sel] = piece.at(t[sel] - t0[r])[:3]
+            if jerk:
+                jrk[sel] = _piece_jerk(piece, t[sel] - t0[r])
     pos[0], pos[-1] = first, last
     vel[-1] = 0.0  # the motion has ended at t = T (the paper's model stops there instantly)
     if rest:
         vel[0] = 0.0
-    return t, pos, vel, acc, k
+    return t, pos, vel, acc, k, jrk
 
 
 def assemble(pieces: list, first: np.ndarray, last: np.ndarray, rate: float, rest: bool,
@@ -184,10 +215,12 @@ def assemble(pieces: list, first: np.ndarray, last: np.ndarray, rate: float, res
     are exactly ``first`` and ``last`` (at rest when ``rest``), the last at ``t = T``.
 
     With ``limits``, a smooth piece with a written sample over a limit is slowed down by the
-    excess and everything sampled again (TOPP-RA's own check is on a finite sampling)."""
+    excess and everything sampled again (TOPP-RA's own check is on a finite sampling). Under
+    a jerk limit (``limits.jmax``) the table gains the jerk columns ``j1..jm``."""
     rate = check_rate(rate)
+    jerk = limits is not None and limits.jmax is not None
     for _ in range(tries):
-        t, pos, vel, acc, k = _sample(pieces, first, last, rate, rest)
+        t, pos, vel, acc, k, jrk = _sample(pieces, first, last, rate, rest, jerk)
         if limits is None:
             break
         over = np.abs(vel).max(axis=1) / limits.vmax
@@ -200,7 +233,7 @@ def assemble(pieces: list, first: np.ndarray, last: np.ndarray, rate: float, res
                 bumped = True
         if not bumped:
             break
-    return schedule_frame(t, pos, vel, acc)
+    return schedule_frame(t, pos, vel, acc, jrk)
 
 
 def polyline_schedule(lengths: np.ndarray, limits: DriveLimits, rate: float = 1000.0) -> pd.DataFrame:
@@ -209,7 +242,7 @@ def polyline_schedule(lengths: np.ndarray, limits: DriveLimits, rate: float = 10
     exact end points, the last at ``t = T`` (``polyline_duration``)."""
     L = np.asarray(lengths, dtype=float)
     pieces = [RunPiece(L[i0], L[i1], limits) for i0, i1 in straight_runs(L)]
-    return assemble(pieces, L[0], L[-1], rate, rest=limits.amax is not None)
+    return assemble(pieces, L[0], L[-1], rate, rest=limits.amax is not None, limits=limits)
 
 
 def smooth_duration(samples: np.ndarray, limits: DriveLimits, n_grid: int = 1000) -> float:
@@ -353,11 +386,15 @@ def dynamics_metrics(problem, traj) -> dict:
 
 
 def schedule_limits_ratio(df: pd.DataFrame, limits: DriveLimits) -> dict:
-    """Largest ``|v_j| / vmax`` and ``|a_j| / amax`` of a schedule (1.0 = at the limit)."""
+    """Largest ``|v_j| / vmax``, ``|a_j| / amax`` and (with ``jmax`` and jerk columns)
+    ``|j_j| / jmax`` of a schedule (1.0 = at the limit)."""
     v = df.filter(regex=r"^v\d+$").to_numpy()
     a = df.filter(regex=r"^a\d+$").to_numpy()
     out = {"v": float(np.abs(v).max() / limits.vmax) if v.size else 0.0}
     out["a"] = float(np.abs(a).max() / limits.amax) if limits.amax is not None and a.size else 0.0
+    j = df.filter(regex=r"^j\d+$").to_numpy()
+    if limits.jmax is not None and j.size:
+        out["j"] = float(np.abs(j).max() / limits.jmax)
     return out
 
 

@@ -21,6 +21,7 @@ output carries its exact ``Motion``: rows and schedules use it.
 from __future__ import annotations
 
 import math
+import weakref
 from typing import Annotated, Literal
 
 import numpy as np
@@ -34,8 +35,10 @@ from framework.status import Status
 from framework.trajectory import Trajectory
 from optimisers.base import Refiner, RefineResult
 from optimisers.casadi_time import motion as mo
-from optimisers.casadi_time.sequence import box_sequence, regions
 from optimisers.casadi_time.ocp import Scaled, solve
+from optimisers.casadi_time.sequence import box_sequence, regions
+
+_FIELD: list = []  # (weak reference to a B, its smooth signed distance): the last one
 
 #: index units by which an interval keeps off the faces of its box
 BOX_MARGIN = 1e-3
@@ -52,6 +55,8 @@ class CasadiTimeRefiner(Refiner):
         (the smooth signed distance of B at the knots and interval midpoints).
     max_iter, tol: IPOPT's iteration limit and convergence tolerance.
     samples: samples per interval of the output trajectory (the exact test runs on them).
+    rounds: most solves; each next one starts from the last motion, with the box of every
+        interval chosen again from it, and the rounds stop when one gains under 1e-6.
     verbose: show IPOPT's output.
     """
 
@@ -64,15 +69,17 @@ class CasadiTimeRefiner(Refiner):
         max_iter: Annotated[int, Field(ge=1, le=100000)] = 300
         tol: Annotated[float, Field(gt=0, lt=1, allow_inf_nan=False)] = 1e-8
         samples: Annotated[int, Field(ge=1, le=64)] = 4
+        rounds: Annotated[int, Field(ge=1, le=20)] = 3
         verbose: bool = False
 
     def __init__(self, intervals: int = 300, safety: Literal["boxes", "clearance"] = "boxes",
-                 max_iter: int = 300, tol: float = 1e-8, samples: int = 4, verbose: bool = False) -> None:
+                 max_iter: int = 300, tol: float = 1e-8, samples: int = 4, rounds: int = 3,
+                 verbose: bool = False) -> None:
         p = self.Params(**check_params(self.Params, {"intervals": intervals, "safety": safety,
                                                      "max_iter": max_iter, "tol": tol, "samples": samples,
-                                                     "verbose": verbose}, "casadi_time"))
+                                                     "rounds": rounds, "verbose": verbose}, "casadi_time"))
         self.intervals, self.safety, self.max_iter, self.tol = p.intervals, p.safety, p.max_iter, p.tol
-        self.samples, self.verbose = p.samples, p.verbose
+        self.samples, self.rounds, self.verbose = p.samples, p.rounds, p.verbose
 
     def ipopt_options(self) -> dict:
         """IPOPT's options (docs/duration_refiners.md says which ones matter)."""
@@ -101,37 +108,59 @@ class CasadiTimeRefiner(Refiner):
         grid = problem.grid
         sc = Scaled(self.intervals, grid.m, order, grid.h, grid.lmin, limits, t_in)
         warm = _warm_start(problem, trajectory, sc)
+        best, why, status = None, "", Status.gave_up
+        info["rounds"] = []
+        for _ in range(self.rounds):
+            piece, why, status, rinfo = self._round(problem, trajectory, sc, warm)
+            info["rounds"].append(rinfo)
+            if piece is None:
+                break
+            if best is not None and not piece.duration < best.duration * (1 - 1e-6):
+                break
+            best, warm = piece, _piece_warm(problem, piece, sc)
+        info.update(info["rounds"][-1] if best is None else info["rounds"][len(info["rounds"]) - 1])
+        if best is None:
+            return unchanged(status, why)
+        T = best.duration
+        info["duration"] = T
+        pts = _samples(best, self.samples, trajectory)
+        out = Trajectory(pts, motion=Motion((best,), limits))
+        return RefineResult(out, Status.ok, f"{T:.6g} s (input {t_in:.6g} s, bound {bound:.6g} s), "
+                            f"{len(info['rounds'])} round(s) of IPOPT",
+                            info=info, iterations=sum(r.get("solver_iterations", 0) for r in info["rounds"]))
+
+    def _round(self, problem: Problem, trajectory: Trajectory, sc: Scaled, warm: dict):
+        """One solve from ``warm``: ``(piece, '', ok, info)`` for a safe motion faster than
+        the input and not below the bound, else ``(None, why, status, info)``."""
+        info: dict = {}
+        t_in, limits = sc.T0, sc.limits
+        bound = duration_bound(problem.lower_bound, limits)
         safety = self._safety(problem, trajectory, sc, warm, info)
         if isinstance(safety, str):
-            return unchanged(Status.gave_up, safety)
+            return None, safety, Status.gave_up, info
         L = np.asarray(trajectory.lengths, dtype=float)
-        ends = grid.index(L[[0, -1]])
+        ends = problem.grid.index(L[[0, -1]])
         sol = solve(sc, ends[0], ends[1], warm, safety, self.ipopt_options())
         info.update(sol.info)
         failed = Status.gave_up if sol.info["solver_success"] else Status.solver_failed
         if sol.U is None:
-            return unchanged(Status.solver_failed, f"IPOPT returned no solution ({sol.info['solver_status']})")
-        U = mo.exact_ends(L[0], L[-1], sol.U, sol.T / sc.N, order)
+            return None, f"IPOPT returned no solution ({sol.info['solver_status']})", Status.solver_failed, info
+        U = mo.exact_ends(L[0], L[-1], sol.U, sol.T / sc.N, sc.order)
         info["end_correction"] = float(np.abs(U - sol.U).max() / sc.umax)
-        piece = mo.within_limits(mo.PolyPiece(L[0], U, sol.T / sc.N, order), limits)
+        piece = mo.within_limits(mo.PolyPiece(L[0], U, sol.T / sc.N, sc.order), limits)
         T = piece.duration
         info.update(duration_solver=sol.T, duration=T, time_scale=T / sol.T)
         if not T < t_in:
-            return unchanged(Status.not_improved if sol.info["solver_success"] else failed,
-                             f"the OCP's motion ({T:.6g} s, IPOPT: {sol.info['solver_status']}) is not "
-                             f"faster than the input ({t_in:.6g} s)")
+            return None, (f"the OCP's motion ({T:.6g} s, IPOPT: {sol.info['solver_status']}) is not "
+                          f"faster than the input ({t_in:.6g} s)"), (
+                Status.not_improved if sol.info["solver_success"] else failed), info
         if T < bound * (1 - 1e-9):
-            return unchanged(Status.gave_up, f"the OCP's motion ({T:.6g} s) is below the certified "
-                             f"duration bound ({bound:.6g} s): its ends are not those the bound covers")
-        pts = piece.at(piece.knots(self.samples))[0]
-        pts[0], pts[-1] = L[0], L[-1]
-        bad = _unsafe(problem, trajectory, pts, info)
+            return None, (f"the OCP's motion ({T:.6g} s) is below the certified duration bound "
+                          f"({bound:.6g} s): its ends are not those the bound covers"), Status.gave_up, info
+        bad = _unsafe(problem, trajectory, _samples(piece, self.samples, trajectory), info)
         if bad:
-            return unchanged(failed, f"the OCP's motion ({T:.6g} s, IPOPT: {sol.info['solver_status']}) {bad}")
-        out = Trajectory(pts, motion=Motion((piece,), limits))
-        return RefineResult(out, Status.ok, f"{T:.6g} s (input {t_in:.6g} s, bound {bound:.6g} s), IPOPT "
-                            f"{sol.info['solver_status']} in {sol.info['solver_iterations']} iterations",
-                            info=info, iterations=sol.info["solver_iterations"])
+            return None, f"the OCP's motion ({T:.6g} s, IPOPT: {sol.info['solver_status']}) {bad}", failed, info
+        return piece, "", Status.ok, info
 
     def _safety(self, problem: Problem, trajectory: Trajectory, sc: Scaled, warm: dict, info: dict):
         """The NLP's safety data (``ocp.solve``), or why there is none."""
@@ -141,7 +170,9 @@ class CasadiTimeRefiner(Refiner):
             need = 0.5 * math.sqrt(sc.m)
             upper = np.array(problem.free.shape, dtype=float) - 1
             info["clearance_required_cells"] = need
-            return {"clearance": (CasadiRefiner._grid_field(problem), need, upper)}
+            if not (_FIELD and _FIELD[0][0]() is problem.free):  # one field per B (seconds to build)
+                _FIELD[:] = [(weakref.ref(problem.free), CasadiRefiner._grid_field(problem))]
+            return {"clearance": (_FIELD[0][1], need, upper)}
         boxes, why = corridor(problem.free, trajectory.index_coords(problem.grid))
         if boxes is None:
             return f"no corridor along the input: {why}"
@@ -181,12 +212,32 @@ def _warm_start(problem: Problem, trajectory: Trajectory, sc: Scaled) -> dict:
         warm["A"] = np.clip(acc / sc.limits.amax, -1, 1)
         warm["U"] = np.clip(np.diff(acc, axis=0) / dt / sc.limits.jmax, -1, 1)
     warm["X"][[0, -1]] = problem.grid.index(np.asarray(trajectory.lengths, float)[[0, -1]])
+    warm["T"] = 1.0
+    return warm
+
+
+def _samples(piece: mo.PolyPiece, per_interval: int, trajectory: Trajectory) -> np.ndarray:
+    """The motion's positions at every knot and ``per_interval - 1`` times inside each
+    interval; the first and last exactly the input's ends."""
+    pts = piece.at(piece.knots(per_interval))[0]
+    L = np.asarray(trajectory.lengths, dtype=float)
+    pts[0], pts[-1] = L[0], L[-1]
+    return pts
+
+
+def _piece_warm(problem: Problem, piece: mo.PolyPiece, sc: Scaled) -> dict:
+    """A solved motion's knot states and controls as the next round's warm start."""
+    lim = sc.limits
+    warm = {"X": problem.grid.index(piece.S[:, 0]), "V": piece.S[:, 1] / lim.vmax,
+            "U": piece.U / sc.umax, "T": piece.duration / sc.T0}
+    if sc.order == 3:
+        warm["A"] = piece.S[:, 2] / lim.amax
     return warm
 
 
 def _warm_points(warm: dict, sc: Scaled) -> list[np.ndarray]:
     """Every interval's Bezier control points of the warm start (index units), knots included."""
-    X, V = warm["X"], warm["V"] * sc.limits.vmax * (sc.T0 / sc.N) / sc.h
+    X, V = warm["X"], warm["V"] * sc.limits.vmax * (sc.T0 * warm["T"] / sc.N) / sc.h
     if sc.order == 2:
         return [X[:-1], X[:-1] + V[:-1] / 2, X[1:]]
     return [X[:-1], X[:-1] + V[:-1] / 3, X[1:] - V[1:] / 3, X[1:]]

@@ -155,11 +155,12 @@ def solve(sc: Scaled, start_idx: np.ndarray, goal_idx: np.ndarray, warm: dict, s
         g.append(sdf.map(pts.shape[1])(pts).T)
         lbg.append(np.full(pts.shape[1], need)), ubg.append(np.full(pts.shape[1], np.inf))
     keys = ("X", "V", "U") if order == 2 else ("X", "V", "A", "U")
-    x0 = np.concatenate([np.asarray(warm[k], dtype=float).ravel() for k in keys] + [[1.0]])
+    x0 = np.concatenate([np.asarray(warm[k], dtype=float).ravel() for k in keys] + [[warm["T"]]])
     nlp = {"x": w, "f": T, "g": ca.vertcat(*g)}
-    opts = {"ipopt": ipopt, "print_time": False}
-    if sym is ca.MX:
+    opts = {"ipopt": dict(ipopt), "print_time": False}
+    if sym is ca.MX:  # second derivatives of the bspline field are costly: quasi-Newton
         opts["expand"] = False
+        opts["ipopt"]["hessian_approximation"] = "limited-memory"
     t0 = time.perf_counter()
     solver = ca.nlpsol("casadi_time", "ipopt", nlp, opts)
     build = time.perf_counter() - t0

@@ -15,6 +15,9 @@ import numpy as np
 
 from framework.boxes import Boxes
 
+#: weight of the depth tie-break: below one miss over any number of intervals
+TIE = 1e-6
+
 
 def regions(boxes: Boxes, margin: float) -> tuple[np.ndarray, np.ndarray]:
     """The boxes' closed regions in index units shrunk by ``margin``, ``(nb, m)`` each."""
@@ -33,10 +36,14 @@ def box_sequence(boxes: Boxes, points: list[np.ndarray], margin: float) -> tuple
     control points of every interval (knots included; index units)."""
     lo, hi = regions(boxes, margin)
     nb, N = len(lo), len(points[0])
-    miss = np.zeros((N, nb))
+    miss = np.zeros((N, nb), dtype=bool)
+    depth = np.full((N, nb), np.inf)
     for P in points:
-        miss += ~_inside(P, lo, hi)
-    miss = (miss > 0).astype(float)
+        miss |= ~_inside(P, lo, hi)
+        depth = np.minimum(depth, np.minimum(P[:, None] - lo[None], hi[None] - P[:, None]).min(axis=2))
+    # ties between sequences with as few misses are broken towards boxes the warm start is
+    # deep inside (more room for the solver)
+    miss = miss + TIE / (1.0 + np.maximum(depth, 0.0))
     olo, ohi = np.maximum(lo[:, None], lo[None]), np.minimum(hi[:, None], hi[None])
     order = np.arange(nb)
     joins = np.all(ohi > olo, axis=2) & (order[:, None] <= order[None])  # joins[b', b]: b' -> b
@@ -57,4 +64,4 @@ def box_sequence(boxes: Boxes, points: list[np.ndarray], margin: float) -> tuple
     seq[-1] = b
     for k in range(N - 1, 0, -1):
         seq[k - 1] = back[k, seq[k]]
-    return seq, int(cost[b])
+    return seq, int(np.floor(cost[b] + 1e-9))
