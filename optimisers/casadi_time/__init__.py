@@ -28,7 +28,14 @@ import numpy as np
 from pydantic import Field
 
 from framework.boxes import corridor
-from framework.dynamics import Motion, duration_bound, duration_for, motion_of, problem_limits
+from framework.dynamics import (
+    Motion,
+    RunPiece,
+    duration_bound,
+    duration_for,
+    motion_of,
+    problem_limits,
+)
 from framework.params import Params, check_params
 from framework.problem import Problem
 from framework.status import Status
@@ -107,34 +114,48 @@ class CasadiTimeRefiner(Refiner):
         order = 3 if limits.jmax is not None else 2
         grid = problem.grid
         sc = Scaled(self.intervals, grid.m, order, grid.h, grid.lmin, limits, t_in)
-        warm = _warm_start(problem, trajectory, sc)
-        best, why, status = None, "", Status.gave_up
+        floor = _floor(problem, trajectory)
         info["rounds"] = []
-        for _ in range(self.rounds):
-            piece, why, status, rinfo = self._round(problem, trajectory, sc, warm)
-            info["rounds"].append(rinfo)
-            if piece is None:
-                break
-            if best is not None and not piece.duration < best.duration * (1 - 1e-6):
-                break
-            best, warm = piece, _piece_warm(problem, piece, sc)
-        info.update(info["rounds"][-1] if best is None else info["rounds"][len(info["rounds"]) - 1])
+        best, why, status = self._rounds(problem, trajectory, sc, _warm_start(problem, trajectory, sc), floor, info)
+        if best is None or not best.duration < t_in:  # the input's time law: try the path's
+            info["warm_path"] = True
+            other, why2, status2 = self._rounds(problem, trajectory, sc, _path_warm(trajectory, sc), floor, info)
+            if other is not None and (best is None or other.duration < best.duration):
+                best, why, status = other, why2, status2
+        info.update({k: v for k, v in info["rounds"][-1].items() if k != "duration"})
         if best is None:
             return unchanged(status, why)
         T = best.duration
         info["duration"] = T
+        if not T < t_in:
+            return unchanged(Status.not_improved, f"the OCP's motion ({T:.6g} s) is not faster than the "
+                             f"input ({t_in:.6g} s)")
+        if T < bound * (1 - 1e-9):
+            return unchanged(Status.gave_up, f"the OCP's motion ({T:.6g} s) is below the certified "
+                             f"duration bound ({bound:.6g} s): its ends are not those the bound covers")
         pts = _samples(best, self.samples, trajectory)
         out = Trajectory(pts, motion=Motion((best,), limits))
         return RefineResult(out, Status.ok, f"{T:.6g} s (input {t_in:.6g} s, bound {bound:.6g} s), "
                             f"{len(info['rounds'])} round(s) of IPOPT",
                             info=info, iterations=sum(r.get("solver_iterations", 0) for r in info["rounds"]))
 
-    def _round(self, problem: Problem, trajectory: Trajectory, sc: Scaled, warm: dict):
-        """One solve from ``warm``: ``(piece, '', ok, info)`` for a safe motion faster than
-        the input and not below the bound, else ``(None, why, status, info)``."""
+    def _rounds(self, problem: Problem, trajectory: Trajectory, sc: Scaled, warm: dict, floor, info: dict):
+        """At most ``rounds`` solves, each from the last motion: ``(best piece or None, why,
+        status)``; they stop when a round gains under 1e-6."""
+        best, why, status = None, "", Status.gave_up
+        for _ in range(self.rounds):
+            piece, why, status, rinfo = self._round(problem, trajectory, sc, warm, floor)
+            info["rounds"].append(rinfo)
+            if piece is None or (best is not None and not piece.duration < best.duration * (1 - 1e-6)):
+                break
+            best, warm = piece, _piece_warm(problem, piece, sc)
+        return best, why, status
+
+    def _round(self, problem: Problem, trajectory: Trajectory, sc: Scaled, warm: dict, floor):
+        """One solve from ``warm``: ``(piece, '', ok, info)`` for a safe motion within the
+        limits with the input's ends, else ``(None, why, status, info)``."""
         info: dict = {}
-        t_in, limits = sc.T0, sc.limits
-        bound = duration_bound(problem.lower_bound, limits)
+        limits = sc.limits
         safety = self._safety(problem, trajectory, sc, warm, info)
         if isinstance(safety, str):
             return None, safety, Status.gave_up, info
@@ -148,18 +169,10 @@ class CasadiTimeRefiner(Refiner):
         U = mo.exact_ends(L[0], L[-1], sol.U, sol.T / sc.N, sc.order)
         info["end_correction"] = float(np.abs(U - sol.U).max() / sc.umax)
         piece = mo.within_limits(mo.PolyPiece(L[0], U, sol.T / sc.N, sc.order), limits)
-        T = piece.duration
-        info.update(duration_solver=sol.T, duration=T, time_scale=T / sol.T)
-        if not T < t_in:
-            return None, (f"the OCP's motion ({T:.6g} s, IPOPT: {sol.info['solver_status']}) is not "
-                          f"faster than the input ({t_in:.6g} s)"), (
-                Status.not_improved if sol.info["solver_success"] else failed), info
-        if T < bound * (1 - 1e-9):
-            return None, (f"the OCP's motion ({T:.6g} s) is below the certified duration bound "
-                          f"({bound:.6g} s): its ends are not those the bound covers"), Status.gave_up, info
-        bad = _unsafe(problem, trajectory, _samples(piece, self.samples, trajectory), info)
+        info.update(duration_solver=sol.T, duration=piece.duration, time_scale=piece.duration / sol.T)
+        bad = _unsafe(problem, floor, _samples(piece, self.samples, trajectory), info)
         if bad:
-            return None, f"the OCP's motion ({T:.6g} s, IPOPT: {sol.info['solver_status']}) {bad}", failed, info
+            return None, f"the OCP's motion ({piece.duration:.6g} s, IPOPT: {sol.info['solver_status']}) {bad}", failed, info
         return piece, "", Status.ok, info
 
     def _safety(self, problem: Problem, trajectory: Trajectory, sc: Scaled, warm: dict, info: dict):
@@ -202,17 +215,23 @@ def _warm_start(problem: Problem, trajectory: Trajectory, sc: Scaled) -> dict:
     pieces = motion_of(problem, trajectory)
     t = np.linspace(0.0, sc.T0, sc.N + 1)
     pos, vel, acc = mo.sample_motion(pieces, t)
+    pos[[0, -1]] = np.asarray(trajectory.lengths, float)[[0, -1]]
+    return _scaled_warm(pos, vel, acc, sc.T0, sc)
+
+
+def _scaled_warm(pos: np.ndarray, vel: np.ndarray, acc: np.ndarray, T: float, sc: Scaled) -> dict:
+    """Knot positions, speeds and accelerations of a motion of duration ``T`` in the NLP's
+    units (at rest at both ends; controls from the differences, clipped to the limits)."""
+    vel, acc = vel.copy(), acc.copy()
     vel[[0, -1]] = 0.0
-    dt = sc.T0 / sc.N
-    warm = {"X": problem.grid.index(pos), "V": vel / sc.limits.vmax}
+    dt = T / sc.N
+    warm = {"X": (pos - sc.lmin) / sc.h, "V": vel / sc.limits.vmax, "T": T / sc.T0}
     if sc.order == 2:
         warm["U"] = np.clip(np.diff(vel, axis=0) / dt / sc.limits.amax, -1, 1)
     else:
         acc[[0, -1]] = 0.0
         warm["A"] = np.clip(acc / sc.limits.amax, -1, 1)
         warm["U"] = np.clip(np.diff(acc, axis=0) / dt / sc.limits.jmax, -1, 1)
-    warm["X"][[0, -1]] = problem.grid.index(np.asarray(trajectory.lengths, float)[[0, -1]])
-    warm["T"] = 1.0
     return warm
 
 
@@ -223,6 +242,28 @@ def _samples(piece: mo.PolyPiece, per_interval: int, trajectory: Trajectory) -> 
     L = np.asarray(trajectory.lengths, dtype=float)
     pts[0], pts[-1] = L[0], L[-1]
     return pts
+
+
+def _path_warm(trajectory: Trajectory, sc: Scaled) -> dict:
+    """A warm start from the input's path alone: its points run as one straight rest-to-rest
+    profile of Chebyshev arc length (``RunPiece``: trapezoid, double-S with ``jmax``), so the
+    time is spread along the path as a near-optimal motion spreads it (an input that rests
+    at its corners spends most of its time near them)."""
+    L = np.asarray(trajectory.lengths, dtype=float)
+    d = np.diff(L, axis=0)
+    cheb = np.abs(d).max(axis=1)
+    keep = cheb > 0
+    L, d, cheb = np.vstack([L[:1], L[1:][keep]]), d[keep], cheb[keep]
+    arc = np.concatenate([[0.0], np.cumsum(cheb)])
+    run = RunPiece(np.zeros(1), arc[-1:], sc.limits)
+    t = np.linspace(0.0, run.duration, sc.N + 1)
+    sp, sv, sa = (x[:, 0] for x in run.at(t))
+    seg = np.clip(np.searchsorted(arc, sp, side="right") - 1, 0, len(cheb) - 1)
+    pos = L[seg] + ((sp - arc[seg]) / cheb[seg])[:, None] * d[seg]
+    pos[-1] = L[-1]
+    unit = d[seg] / cheb[seg][:, None]
+    vel, acc = unit * sv[:, None], unit * sa[:, None]
+    return _scaled_warm(pos, vel, acc, run.duration, sc)
 
 
 def _piece_warm(problem: Problem, piece: mo.PolyPiece, sc: Scaled) -> dict:
@@ -243,15 +284,23 @@ def _warm_points(warm: dict, sc: Scaled) -> list[np.ndarray]:
     return [X[:-1], X[:-1] + V[:-1] / 3, X[1:] - V[1:] / 3, X[1:]]
 
 
-def _unsafe(problem: Problem, trajectory: Trajectory, pts: np.ndarray, info: dict) -> str:
+def _floor(problem: Problem, trajectory: Trajectory) -> tuple[float, float] | None:
+    """The FK margins the output keeps: ``R`` and ``jmin``, or the input's own smallest values
+    along dense samples where those are lower (B certifies grid points; between them a
+    segment can come a little closer). None without FK."""
+    if not problem.mechanism.has_fk:
+        return None
+    cc = problem.continuous_check(trajectory)
+    return min(problem.clearance, cc["min_clearance"]), min(problem.mechanism.jmin, cc["min_jacobian"])
+
+
+def _unsafe(problem: Problem, floor: tuple[float, float] | None, pts: np.ndarray, info: dict) -> str:
     """Why the sampled motion ``pts`` is not safe ('' when it is): the exact segment test, the
-    FK margins (``R``, ``jmin``, or the input's own smallest values), the certified verdict."""
+    FK margins (``floor``), the certified verdict on certified B."""
     pt_ok, seg_ok = problem.space.path_safety(problem.grid.index(pts))
     if not (pt_ok.all() and seg_ok.all()):
         return f"is not segment-safe ({int((~pt_ok).sum())} points, {int((~seg_ok).sum())} chords)"
-    if problem.mechanism.has_fk:
-        cc = problem.continuous_check(trajectory)
-        floor = min(problem.clearance, cc["min_clearance"]), min(problem.mechanism.jmin, cc["min_jacobian"])
+    if floor is not None:
         clr, jac = problem.space.sample_margins(pts)
         info.update(min_clearance=float(clr.min()), min_jacobian=float(jac.min()))
         if clr.min() < floor[0] or jac.min() < floor[1]:

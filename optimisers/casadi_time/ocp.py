@@ -142,7 +142,9 @@ def solve(sc: Scaled, start_idx: np.ndarray, goal_idx: np.ndarray, warm: dict, s
         b[0] = b[-1] = 0.0
         lbx.append(-b.ravel()), ubx.append(b.ravel())
     lbx.append(-np.ones(m * N)), ubx.append(np.ones(m * N))
-    lbx.append([1e-3]), ubx.append([1.0])  # T / T0: never slower than the input
+    # T / T0: up to twice the input's, so a warm start whose boxes leave too little time stays
+    # feasible (the next round chooses the boxes again); the refiner keeps only faster motions
+    lbx.append([1e-3]), ubx.append([2.0])
     g = [_dynamics(parts, T, sc)]
     lbg, ubg = [np.zeros(g[0].shape[0])], [np.zeros(g[0].shape[0])]
     if "boxes" in safety:
