@@ -142,7 +142,7 @@ def _check_output(p: Problem, inp: Trajectory, res) -> None:
     assert p.space.sample_margins(out.lengths)[0].min() >= floor
 
 
-@pytest.mark.parametrize("seed,jmax", [(0, None), (1, None), (2, 2.0), (3, 1.0)])
+@pytest.mark.parametrize("seed,jmax", [(0, None), (4, None), (2, 2.0), (3, 1.0)])
 def test_random_scenes_safe_within_limits_faster(seed, jmax):
     """From the wave seed (rest at every corner) on random scenes: a safe motion within the
     limits, faster than the input and not below the bound."""
@@ -171,10 +171,8 @@ def test_refines_fir_and_is_deterministic():
 def test_unsafe_input_and_no_amax_return_the_input():
     p = _scene(0, L=16)
     inp = _wave(p)
-    bad = Trajectory(inp.lengths[[0, -1]])  # the straight chord crosses the obstacle
-    ok, seg = path_safety(p.free, p.grid.index(bad.lengths))
-    if ok.all() and seg.all():
-        pytest.skip("the chord is safe on this scene")
+    wall = np.argwhere(~p.free)[0]  # a path through a forbidden cell
+    bad = p.trajectory(np.vstack([inp.idx[:1], wall[None], inp.idx[-1:]]))
     res = REFINERS.make("casadi_time", intervals=40)(p, bad)
     assert res.status == Status.input_unsafe and res.trajectory is bad
     spec = p.spec.model_copy(update={"drives": None})

@@ -109,13 +109,15 @@ class CasadiTimeRefiner(Refiner):
 
         if limits.amax is None:
             return unchanged(Status.not_improved, "without an acceleration limit corners cost nothing")
-        if not t_in > 0:
-            return unchanged(Status.not_improved, "the input does not move")
+        if not t_in > bound * (1 + 1e-9):
+            return unchanged(Status.not_improved, f"the input ({t_in:.6g} s) is at the certified bound "
+                             f"({bound:.6g} s) already")
         order = 3 if limits.jmax is not None else 2
         grid = problem.grid
         sc = Scaled(self.intervals, grid.m, order, grid.h, grid.lmin, limits, t_in)
         floor = _floor(problem, trajectory)
         info["rounds"] = []
+        self._cache: dict = {}  # the solver and the corridor, shared by the rounds
         best, why, status = self._rounds(problem, trajectory, sc, _warm_start(problem, trajectory, sc), floor, info)
         if best is None or not best.duration < t_in:  # the input's time law: try the path's
             info["warm_path"] = True
@@ -161,7 +163,7 @@ class CasadiTimeRefiner(Refiner):
             return None, safety, Status.gave_up, info
         L = np.asarray(trajectory.lengths, dtype=float)
         ends = problem.grid.index(L[[0, -1]])
-        sol = solve(sc, ends[0], ends[1], warm, safety, self.ipopt_options())
+        sol = solve(sc, ends[0], ends[1], warm, safety, self.ipopt_options(), self._cache)
         info.update(sol.info)
         failed = Status.gave_up if sol.info["solver_success"] else Status.solver_failed
         if sol.U is None:
@@ -186,7 +188,9 @@ class CasadiTimeRefiner(Refiner):
             if not (_FIELD and _FIELD[0][0]() is problem.free):  # one field per B (seconds to build)
                 _FIELD[:] = [(weakref.ref(problem.free), CasadiRefiner._grid_field(problem))]
             return {"clearance": (_FIELD[0][1], need, upper)}
-        boxes, why = corridor(problem.free, trajectory.index_coords(problem.grid))
+        if "corridor" not in self._cache:
+            self._cache["corridor"] = corridor(problem.free, trajectory.index_coords(problem.grid))
+        boxes, why = self._cache["corridor"]
         if boxes is None:
             return f"no corridor along the input: {why}"
         seq, misses = box_sequence(boxes, _warm_points(warm, sc), BOX_MARGIN)

@@ -113,11 +113,9 @@ class Solution:
     info: dict
 
 
-def solve(sc: Scaled, start_idx: np.ndarray, goal_idx: np.ndarray, warm: dict, safety: dict,
-          ipopt: dict) -> Solution:
-    """Build and solve the NLP. ``warm``: ``X, V, (A), U`` scaled arrays ``(N + 1 | N, m)``;
-    ``safety``: ``{"boxes": (lo, hi)}`` per-interval regions, or ``{"clearance": (sdf, need,
-    upper)}``; ``ipopt``: IPOPT options."""
+def _solver(sc: Scaled, safety: dict, ipopt: dict):
+    """The IPOPT solver of the NLP (its structure does not depend on the boxes, which enter
+    as bounds only, so one solver serves every round)."""
     import casadi as ca
 
     N, m, order = sc.N, sc.m, sc.order
@@ -125,15 +123,32 @@ def solve(sc: Scaled, start_idx: np.ndarray, goal_idx: np.ndarray, warm: dict, s
     sym = ca.SX if "boxes" in safety else ca.MX  # B's bspline field is MX only
     w = sym.sym("w", nv)
     parts, T = _unpack(w, sc)
+    g = [_dynamics(parts, T, sc)]
+    if "boxes" in safety:
+        g.extend(ca.vec(P) for P in control_points(parts, T, sc))
+    else:
+        sdf = safety["clearance"][0]
+        pts = ca.horzcat(parts[0][:, 1:-1], midpoints(parts, T, sc))
+        g.append(sdf.map(pts.shape[1])(pts).T)
+    opts = {"ipopt": dict(ipopt), "print_time": False}
+    if sym is ca.MX:  # second derivatives of the bspline field are costly: quasi-Newton
+        opts["expand"] = False
+        opts["ipopt"]["hessian_approximation"] = "limited-memory"
+    return ca.nlpsol("casadi_time", "ipopt", {"x": w, "f": T, "g": ca.vertcat(*g)}, opts)
+
+
+def _bounds(sc: Scaled, start_idx: np.ndarray, goal_idx: np.ndarray, safety: dict):
+    """``lbx, ubx, lbg, ubg`` of the NLP: knots in the boxes of both adjacent intervals (or
+    in the grid), ends fixed at rest, scaled limits ``|.| <= 1``, inner control points in
+    their boxes (or the clearance ``>= need``)."""
+    N, m, order = sc.N, sc.m, sc.order
     lbx, ubx = [], []
-    # positions: knots in the boxes of both adjacent intervals, ends fixed
     if "boxes" in safety:
         lo, hi = safety["boxes"]
         klo = np.vstack([lo[:1], np.maximum(lo[:-1], lo[1:]), lo[-1:]])
         khi = np.vstack([hi[:1], np.minimum(hi[:-1], hi[1:]), hi[-1:]])
     else:
-        upper = safety["clearance"][2]
-        klo, khi = np.zeros((N + 1, m)), np.tile(upper, (N + 1, 1))
+        klo, khi = np.zeros((N + 1, m)), np.tile(safety["clearance"][2], (N + 1, 1))
     klo[0] = khi[0] = start_idx
     klo[-1] = khi[-1] = goal_idx
     lbx.append(klo.ravel()), ubx.append(khi.ravel())
@@ -145,29 +160,33 @@ def solve(sc: Scaled, start_idx: np.ndarray, goal_idx: np.ndarray, warm: dict, s
     # T / T0: up to twice the input's, so a warm start whose boxes leave too little time stays
     # feasible (the next round chooses the boxes again); the refiner keeps only faster motions
     lbx.append([1e-3]), ubx.append([2.0])
-    g = [_dynamics(parts, T, sc)]
-    lbg, ubg = [np.zeros(g[0].shape[0])], [np.zeros(g[0].shape[0])]
+    ndyn = m * N * order
+    lbg, ubg = [np.zeros(ndyn)], [np.zeros(ndyn)]
     if "boxes" in safety:
-        for P in control_points(parts, T, sc):
-            g.append(ca.vec(P))
+        for _ in range(order - 1):
             lbg.append(lo.ravel()), ubg.append(hi.ravel())
     else:
-        sdf, need, _ = safety["clearance"]
-        pts = ca.horzcat(parts[0][:, 1:-1], midpoints(parts, T, sc))
-        g.append(sdf.map(pts.shape[1])(pts).T)
-        lbg.append(np.full(pts.shape[1], need)), ubg.append(np.full(pts.shape[1], np.inf))
+        n = 2 * N - 1
+        lbg.append(np.full(n, safety["clearance"][1])), ubg.append(np.full(n, np.inf))
+    return tuple(np.concatenate(x) for x in (lbx, ubx, lbg, ubg))
+
+
+def solve(sc: Scaled, start_idx: np.ndarray, goal_idx: np.ndarray, warm: dict, safety: dict,
+          ipopt: dict, cache: dict | None = None) -> Solution:
+    """Solve the NLP. ``warm``: ``X, V, (A), U`` scaled arrays ``(N + 1 | N, m)`` and ``T``;
+    ``safety``: ``{"boxes": (lo, hi)}`` per-interval regions, or ``{"clearance": (sdf, need,
+    upper)}``; ``ipopt``: IPOPT options; ``cache``: keeps the solver between calls."""
+    N, m, order = sc.N, sc.m, sc.order
+    t0 = time.perf_counter()
+    cache = {} if cache is None else cache
+    if "solver" not in cache:
+        cache["solver"] = _solver(sc, safety, ipopt)
+    solver = cache["solver"]
+    build = time.perf_counter() - t0
+    lbx, ubx, lbg, ubg = _bounds(sc, start_idx, goal_idx, safety)
     keys = ("X", "V", "U") if order == 2 else ("X", "V", "A", "U")
     x0 = np.concatenate([np.asarray(warm[k], dtype=float).ravel() for k in keys] + [[warm["T"]]])
-    nlp = {"x": w, "f": T, "g": ca.vertcat(*g)}
-    opts = {"ipopt": dict(ipopt), "print_time": False}
-    if sym is ca.MX:  # second derivatives of the bspline field are costly: quasi-Newton
-        opts["expand"] = False
-        opts["ipopt"]["hessian_approximation"] = "limited-memory"
-    t0 = time.perf_counter()
-    solver = ca.nlpsol("casadi_time", "ipopt", nlp, opts)
-    build = time.perf_counter() - t0
-    res = solver(x0=x0, lbx=np.concatenate(lbx), ubx=np.concatenate(ubx),
-                 lbg=np.concatenate(lbg), ubg=np.concatenate(ubg))
+    res = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
     stats = solver.stats()
     info = {"build_seconds": build, "solve_seconds": time.perf_counter() - t0 - build,
             "solver_status": stats.get("return_status", "unknown"),
