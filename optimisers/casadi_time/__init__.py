@@ -119,7 +119,8 @@ class CasadiTimeRefiner(Refiner):
         info["rounds"] = []
         self._cache: dict = {}  # the solver and the corridor, shared by the rounds
         best, why, status = self._rounds(problem, trajectory, sc, _warm_start(problem, trajectory, sc), floor, info)
-        if best is None or not best.duration < t_in:  # the input's time law: try the path's
+        # an input timed from its points alone (e.g. resting at its corners): its path too
+        if (best is None or not best.duration < t_in) and trajectory.motion is None:
             info["warm_path"] = True
             other, why2, status2 = self._rounds(problem, trajectory, sc, _path_warm(trajectory, sc), floor, info)
             if other is not None and (best is None or other.duration < best.duration):
