@@ -238,7 +238,8 @@ def assemble(pieces: list, first: np.ndarray, last: np.ndarray, rate: float, res
 
 def polyline_schedule(lengths: np.ndarray, limits: DriveLimits, rate: float = 1000.0) -> pd.DataFrame:
     """Positions, speeds, accelerations of every drive at ``rate`` Hz along the path, at rest at
-    every corner: columns ``t, l1..lm, v1..vm, a1..am``; first and last rows are the path's
+    every corner: columns ``t, l1..lm, v1..vm, a1..am`` (and ``j1..jm`` under ``jmax``); first
+    and last rows are the path's
     exact end points, the last at ``t = T`` (``polyline_duration``)."""
     L = np.asarray(lengths, dtype=float)
     pieces = [RunPiece(L[i0], L[i1], limits) for i0, i1 in straight_runs(L)]

@@ -182,12 +182,15 @@ def test_bound_at_most_polyline_duration(seed, k, m, v, a, j):
 @pytest.mark.parametrize("limits", [DriveLimits(0.1), DriveLimits(0.1, 0.5), DriveLimits(0.1, 0.5, 5.0)])
 def test_schedule_five_waypoints(limits):
     df = polyline_schedule(FIVE, limits, rate=200.0)
-    assert list(df.columns) == ["t", "l1", "l2", "v1", "v2", "a1", "a2"]
+    jerks = ["j1", "j2"] if limits.jmax is not None else []  # jerk columns under jmax
+    assert list(df.columns) == ["t", "l1", "l2", "v1", "v2", "a1", "a2", *jerks]
     assert df.t.iloc[-1] == pytest.approx(polyline_duration(FIVE, limits), rel=1e-12)
     np.testing.assert_array_equal(df[["l1", "l2"]].to_numpy()[[0, -1]], FIVE[[0, -1]])
     np.testing.assert_allclose(np.diff(df.t.to_numpy())[:-1], 1 / 200.0, rtol=1e-9)
     r = schedule_limits_ratio(df, limits)
     assert r["v"] <= 1 + 1e-9 and r["a"] <= 1 + 1e-9
+    if jerks:
+        assert 0.99 < r["j"] <= 1 + 1e-9
     assert r["v"] > 0.99  # the leading drive reaches vmax on these runs
 
 
