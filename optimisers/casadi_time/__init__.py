@@ -45,6 +45,9 @@ from optimisers.casadi_time import motion as mo
 from optimisers.casadi_time.ocp import Scaled, solve
 from optimisers.casadi_time.sequence import box_sequence, regions
 
+#: an input this close to the certified bound (relative) returns at once: nothing to gain
+AT_BOUND = 1e-4
+
 _FIELD: list = []  # (weak reference to a B, its smooth signed distance): the last one
 
 #: index units by which an interval keeps off the faces of its box
@@ -92,7 +95,8 @@ class CasadiTimeRefiner(Refiner):
         """IPOPT's options (docs/duration_refiners.md says which ones matter)."""
         return {"max_iter": self.max_iter, "tol": self.tol, "constr_viol_tol": 1e-9,
                 "acceptable_tol": 1e-6, "linear_solver": "mumps", "mu_strategy": "adaptive",
-                "bound_relax_factor": 0.0, "print_level": 5 if self.verbose else 0, "sb": "yes"}
+                "bound_relax_factor": 0.0, "warm_start_init_point": "yes", "mu_init": 1e-4,
+                "print_level": 5 if self.verbose else 0, "sb": "yes"}
 
     def refine(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
         why = _input_problem(problem, trajectory)
@@ -109,9 +113,9 @@ class CasadiTimeRefiner(Refiner):
 
         if limits.amax is None:
             return unchanged(Status.not_improved, "without an acceleration limit corners cost nothing")
-        if not t_in > bound * (1 + 1e-9):
-            return unchanged(Status.not_improved, f"the input ({t_in:.6g} s) is at the certified bound "
-                             f"({bound:.6g} s) already")
+        if not t_in > bound * (1 + AT_BOUND):
+            return unchanged(Status.not_improved, f"the input ({t_in:.6g} s) is within {AT_BOUND:.0e} of "
+                             f"the certified bound ({bound:.6g} s) already")
         order = 3 if limits.jmax is not None else 2
         grid = problem.grid
         sc = Scaled(self.intervals, grid.m, order, grid.h, grid.lmin, limits, t_in)
