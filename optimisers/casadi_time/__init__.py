@@ -67,6 +67,9 @@ class CasadiTimeRefiner(Refiner):
     samples: samples per interval of the output trajectory (the exact test runs on them).
     rounds: most solves; each next one starts from the last motion, with the box of every
         interval chosen again from it, and the rounds stop when one gains under 1e-6.
+    times: ``one`` time variable (equal intervals, ``dt = T / N``) or ``per_box``: one per run
+        of intervals held in the same box (equal intervals within a run; ``boxes`` only), so
+        the time spent in each box is free.
     verbose: show IPOPT's output.
     """
 
@@ -80,16 +83,17 @@ class CasadiTimeRefiner(Refiner):
         tol: Annotated[float, Field(gt=0, lt=1, allow_inf_nan=False)] = 1e-8
         samples: Annotated[int, Field(ge=1, le=64)] = 4
         rounds: Annotated[int, Field(ge=1, le=20)] = 3
+        times: Literal["one", "per_box"] = "one"
         verbose: bool = False
 
     def __init__(self, intervals: int = 300, safety: Literal["boxes", "clearance"] = "boxes",
                  max_iter: int = 300, tol: float = 1e-8, samples: int = 4, rounds: int = 3,
-                 verbose: bool = False) -> None:
+                 times: Literal["one", "per_box"] = "one", verbose: bool = False) -> None:
         p = self.Params(**check_params(self.Params, {"intervals": intervals, "safety": safety,
                                                      "max_iter": max_iter, "tol": tol, "samples": samples,
-                                                     "rounds": rounds, "verbose": verbose}, "casadi_time"))
+                                                     "rounds": rounds, "times": times, "verbose": verbose}, "casadi_time"))
         self.intervals, self.safety, self.max_iter, self.tol = p.intervals, p.safety, p.max_iter, p.tol
-        self.samples, self.rounds, self.verbose = p.samples, p.rounds, p.verbose
+        self.samples, self.rounds, self.times, self.verbose = p.samples, p.rounds, p.times, p.verbose
 
     def ipopt_options(self) -> dict:
         """IPOPT's options (docs/duration_refiners.md says which ones matter)."""
@@ -173,9 +177,9 @@ class CasadiTimeRefiner(Refiner):
         failed = Status.gave_up if sol.info["solver_success"] else Status.solver_failed
         if sol.U is None:
             return None, f"IPOPT returned no solution ({sol.info['solver_status']})", Status.solver_failed, info
-        U = mo.exact_ends(L[0], L[-1], sol.U, sol.T / sc.N, sc.order)
+        U = mo.exact_ends(L[0], L[-1], sol.U, sol.dt, sc.order)
         info["end_correction"] = float(np.abs(U - sol.U).max() / sc.umax)
-        piece = mo.within_limits(mo.PolyPiece(L[0], U, sol.T / sc.N, sc.order), limits)
+        piece = mo.within_limits(mo.PolyPiece(L[0], U, sol.dt, sc.order), limits)
         info.update(duration_solver=sol.T, duration=piece.duration, time_scale=piece.duration / sol.T)
         bad = _unsafe(problem, floor, _samples(piece, self.samples, trajectory), info)
         if bad:
@@ -203,6 +207,8 @@ class CasadiTimeRefiner(Refiner):
             return "no sequence of overlapping corridor boxes joins the ends"
         info.update(boxes=len(boxes), boxes_used=int(len(np.unique(seq))), warm_outside=misses)
         lo, hi = regions(boxes, BOX_MARGIN)
+        if self.times == "per_box":  # one time variable per run of intervals in one box
+            sc.seg = np.concatenate([[0], np.cumsum(seq[1:] != seq[:-1])]).astype(np.int64)
         return {"boxes": (lo[seq], hi[seq])}
 
 
@@ -234,7 +240,7 @@ def _scaled_warm(pos: np.ndarray, vel: np.ndarray, acc: np.ndarray, T: float, sc
     vel, acc = vel.copy(), acc.copy()
     vel[[0, -1]] = 0.0
     dt = T / sc.N
-    warm = {"X": (pos - sc.lmin) / sc.h, "V": vel / sc.limits.vmax, "T": T / sc.T0}
+    warm = {"X": (pos - sc.lmin) / sc.h, "V": vel / sc.limits.vmax, "dt": np.full(sc.N, dt)}
     if sc.order == 2:
         warm["U"] = np.clip(np.diff(vel, axis=0) / dt / sc.limits.amax, -1, 1)
     else:
@@ -279,7 +285,7 @@ def _piece_warm(problem: Problem, piece: mo.PolyPiece, sc: Scaled) -> dict:
     """A solved motion's knot states and controls as the next round's warm start."""
     lim = sc.limits
     warm = {"X": problem.grid.index(piece.S[:, 0]), "V": piece.S[:, 1] / lim.vmax,
-            "U": piece.U / sc.umax, "T": piece.duration / sc.T0}
+            "U": piece.U / sc.umax, "dt": piece.dt.copy()}
     if sc.order == 3:
         warm["A"] = piece.S[:, 2] / lim.amax
     return warm
@@ -287,10 +293,11 @@ def _piece_warm(problem: Problem, piece: mo.PolyPiece, sc: Scaled) -> dict:
 
 def _warm_points(warm: dict, sc: Scaled) -> list[np.ndarray]:
     """Every interval's Bezier control points of the warm start (index units), knots included."""
-    X, V = warm["X"], warm["V"] * sc.limits.vmax * (sc.T0 * warm["T"] / sc.N) / sc.h
+    X, V = warm["X"], warm["V"] * (sc.limits.vmax / sc.h)
+    c = warm["dt"][:, None]  # interval k's length
     if sc.order == 2:
-        return [X[:-1], X[:-1] + V[:-1] / 2, X[1:]]
-    return [X[:-1], X[:-1] + V[:-1] / 3, X[1:] - V[1:] / 3, X[1:]]
+        return [X[:-1], X[:-1] + V[:-1] * c / 2, X[1:]]
+    return [X[:-1], X[:-1] + V[:-1] * c / 3, X[1:] - V[1:] * c / 3, X[1:]]
 
 
 def _floor(problem: Problem, trajectory: Trajectory) -> tuple[float, float] | None:

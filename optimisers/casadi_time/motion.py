@@ -28,22 +28,24 @@ def transition(dt: float, order: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 class PolyPiece:
-    """``N`` intervals of length ``dt``, a constant ``order``-th derivative ``U[k]`` on each:
+    """``N`` intervals of lengths ``dt`` (one number or one per interval), a constant
+    ``order``-th derivative ``U[k]`` on each:
     ``duration`` and ``at(t) -> (pos, vel, acc)`` (jerks too with ``jerk=True``), the
     ``Motion`` piece of ``casadi_time`` (framework/dynamics.py)."""
 
-    def __init__(self, start: np.ndarray, U: np.ndarray, dt: float, order: int) -> None:
+    def __init__(self, start: np.ndarray, U: np.ndarray, dt, order: int) -> None:
         self.start, self.U = np.asarray(start, dtype=float), np.asarray(U, dtype=float)
-        self.dt, self.order = float(dt), int(order)
-        self.N = len(self.U)
-        self.duration = self.N * self.dt
+        self.N, self.order = len(self.U), int(order)
+        self.dt = np.broadcast_to(np.asarray(dt, dtype=float), (self.N,)).copy()
+        self.t0 = np.concatenate([[0.0], np.cumsum(self.dt)])
+        self.duration = float(self.t0[-1])
         self.S = knot_states(self.start, self.U, self.dt, self.order)
 
     def at(self, t: np.ndarray, jerk: bool = False):
         """Positions, speeds, accelerations ``(n, m)`` (and jerks) at times ``t``."""
         t = np.clip(np.asarray(t, dtype=float), 0.0, self.duration)
-        k = np.clip(np.floor(t / self.dt).astype(np.int64), 0, self.N - 1)
-        tau = (t - k * self.dt)[:, None]
+        k = np.clip(np.searchsorted(self.t0, t, side="right") - 1, 0, self.N - 1)
+        tau = (t - self.t0[k])[:, None]
         S, u = self.S[k], self.U[k]
         x, v = S[:, 0], S[:, 1]
         a0 = S[:, 2] if self.order == 3 else np.zeros_like(x)
@@ -65,7 +67,7 @@ class PolyPiece:
         A0, A1 = S[:-1, 2], S[1:, 2]
         with np.errstate(divide="ignore", invalid="ignore"):
             tau = np.where(U != 0, -A0 / U, -1.0)
-        inner = (tau > 0) & (tau < self.dt)
+        inner = (tau > 0) & (tau < self.dt[:, None])
         vin = S[:-1, 1] + A0 * tau + U * tau**2 / 2
         v = max(v, float(np.abs(np.where(inner, vin, 0.0)).max(initial=0.0)))
         a = float(max(np.abs(A0).max(initial=0.0), np.abs(A1).max(initial=0.0)))
@@ -74,35 +76,36 @@ class PolyPiece:
     def knots(self, per_interval: int) -> np.ndarray:
         """Sample times: every knot and ``per_interval - 1`` evenly spaced times inside each
         interval (every chord between samples then lies inside one interval)."""
-        n = self.N * per_interval
-        t = np.arange(n + 1) * (self.dt / per_interval)
-        t[-1] = self.duration
-        return t
+        frac = np.arange(per_interval) / per_interval
+        t = (self.t0[:-1, None] + self.dt[:, None] * frac[None]).ravel()
+        return np.append(t, self.duration)
 
 
-def knot_states(start: np.ndarray, U: np.ndarray, dt: float, order: int) -> np.ndarray:
+def knot_states(start: np.ndarray, U: np.ndarray, dt, order: int) -> np.ndarray:
     """Knot states ``(N + 1, order, m)``, ``(x, v[, a])`` per drive, from rest at ``start``."""
-    Phi, Gam = transition(dt, order)
     N, m = U.shape
+    dt = np.broadcast_to(np.asarray(dt, dtype=float), (N,))
     S = np.zeros((N + 1, order, m))
     S[0, 0] = start
     for k in range(N):
+        Phi, Gam = transition(float(dt[k]), order)
         S[k + 1] = Phi @ S[k] + Gam[:, None] * U[k][None]
     return S
 
 
-def end_map(N: int, dt: float, order: int) -> np.ndarray:
+def end_map(N: int, dt, order: int) -> np.ndarray:
     """``G (order, N)``: the end state of one drive from rest at 0 is ``G @ u``."""
-    Phi, Gam = transition(dt, order)
+    dt = np.broadcast_to(np.asarray(dt, dtype=float), (N,))
     G = np.zeros((order, N))
-    g = Gam.copy()
+    P = np.eye(order)  # Phi_{N-1} ... Phi_{k+1}
     for k in range(N - 1, -1, -1):
-        G[:, k] = g
-        g = Phi @ g
+        Phi, Gam = transition(float(dt[k]), order)
+        G[:, k] = P @ Gam
+        P = P @ Phi
     return G
 
 
-def exact_ends(start: np.ndarray, goal: np.ndarray, U: np.ndarray, dt: float, order: int) -> np.ndarray:
+def exact_ends(start: np.ndarray, goal: np.ndarray, U: np.ndarray, dt, order: int) -> np.ndarray:
     """The least-norm correction of the controls ``U (N, m)`` that puts the integrated motion
     exactly at ``goal`` at rest (speed, and acceleration for a triple integrator, zero):
     ``U + G^T (G G^T)^-1 (target - G U)`` per drive, ``G`` from ``end_map`` (rows scaled)."""

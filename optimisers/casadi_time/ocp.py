@@ -39,10 +39,36 @@ class Scaled:
     lmin: float
     limits: DriveLimits
     T0: float
+    #: per interval, the index of its time variable (all zero: one ``T``, equal intervals)
+    seg: np.ndarray | None = None
 
     @property
     def umax(self) -> float:
         return self.limits.amax if self.order == 2 else self.limits.jmax
+
+    @property
+    def segments(self) -> np.ndarray:
+        return np.zeros(self.N, dtype=np.int64) if self.seg is None else self.seg
+
+    @property
+    def nseg(self) -> int:
+        return int(self.segments.max()) + 1
+
+    def spread(self) -> np.ndarray:
+        """``(nseg, N)``: interval ``k``'s length is ``T0 * sum_j T_j S[j, k]`` (``T_j`` the
+        scaled time of its segment, shared equally by the segment's intervals)."""
+        seg = self.segments
+        S = np.zeros((self.nseg, self.N))
+        S[seg, np.arange(self.N)] = 1.0 / np.bincount(seg)[seg]
+        return S
+
+    def interval_times(self, Tn: np.ndarray) -> np.ndarray:
+        """Physical interval lengths ``(N,)`` from the scaled segment times ``Tn``."""
+        return self.T0 * (np.asarray(Tn, dtype=float) @ self.spread())
+
+    def segment_times(self, dt: np.ndarray) -> np.ndarray:
+        """Scaled segment times from physical interval lengths ``dt (N,)``."""
+        return np.bincount(self.segments, weights=np.asarray(dt, dtype=float), minlength=self.nseg) / self.T0
 
 
 def _unpack(w, sc: Scaled):
@@ -55,25 +81,32 @@ def _unpack(w, sc: Scaled):
     for size, cols in [(n1, N + 1)] * sc.order + [(m * N, N)]:
         parts.append(ca.reshape(w[o : o + size], m, cols))
         o += size
-    return parts, w[o]
+    return parts, w[o:]
+
+
+def _dt(T, sc: Scaled):
+    """``m x N``: every interval's length (a row repeated per drive) from the time variables."""
+    import casadi as ca
+
+    return ca.repmat(sc.T0 * (T.T @ ca.DM(sc.spread())), sc.m, 1)
 
 
 def _dynamics(parts, T, sc: Scaled):
     """Equality residuals (scaled) of the exact integration of each interval."""
     import casadi as ca
 
-    lim, dt = sc.limits, T * sc.T0 / sc.N
+    lim, dt = sc.limits, _dt(T, sc)
     if sc.order == 2:
         X, V, U = parts
         cx = dt * lim.vmax / sc.h
-        rx = X[:, 1:] - X[:, :-1] - cx * V[:, :-1] - (dt * dt * lim.amax / (2 * sc.h)) * U
+        rx = X[:, 1:] - X[:, :-1] - cx * V[:, :-1] - (dt * dt * (lim.amax / (2 * sc.h))) * U
         rv = V[:, 1:] - V[:, :-1] - (dt * lim.amax / lim.vmax) * U
         return ca.vertcat(ca.vec(rx), ca.vec(rv))
     X, V, A, U = parts
     j = lim.jmax
-    rx = (X[:, 1:] - X[:, :-1] - (dt * lim.vmax / sc.h) * V[:, :-1]
-          - (dt * dt * lim.amax / (2 * sc.h)) * A[:, :-1] - (dt**3 * j / (6 * sc.h)) * U)
-    rv = V[:, 1:] - V[:, :-1] - (dt * lim.amax / lim.vmax) * A[:, :-1] - (dt * dt * j / (2 * lim.vmax)) * U
+    rx = (X[:, 1:] - X[:, :-1] - (dt * (lim.vmax / sc.h)) * V[:, :-1]
+          - (dt * dt * (lim.amax / (2 * sc.h))) * A[:, :-1] - (dt * dt * dt * (j / (6 * sc.h))) * U)
+    rv = V[:, 1:] - V[:, :-1] - (dt * (lim.amax / lim.vmax)) * A[:, :-1] - (dt * dt * (j / (2 * lim.vmax))) * U
     ra = A[:, 1:] - A[:, :-1] - (dt * j / lim.amax) * U
     return ca.vertcat(ca.vec(rx), ca.vec(rv), ca.vec(ra))
 
@@ -83,7 +116,7 @@ def control_points(parts, T, sc: Scaled) -> list:
     ``x_k + v_k dt / 2`` (quadratic) or ``x_k + v_k dt / 3`` and ``x_{k+1} - v_{k+1} dt / 3``
     (cubic); with the knots they span a convex hull that holds the interval's curve."""
     X, V = parts[0], parts[1]
-    c = T * sc.T0 / sc.N * sc.limits.vmax / sc.h
+    c = _dt(T, sc) * (sc.limits.vmax / sc.h)
     if sc.order == 2:
         return [X[:, :-1] + (c / 2) * V[:, :-1]]
     return [X[:, :-1] + (c / 3) * V[:, :-1], X[:, 1:] - (c / 3) * V[:, 1:]]
@@ -92,13 +125,14 @@ def control_points(parts, T, sc: Scaled) -> list:
 def midpoints(parts, T, sc: Scaled):
     """Positions at the middle of every interval (index units, ``m x N``)."""
     X, V, U = parts[0], parts[1], parts[-1]
-    lim, dt = sc.limits, T * sc.T0 / sc.N
-    half = dt / 2
-    out = X[:, :-1] + (half * lim.vmax / sc.h) * V[:, :-1]
+    lim = sc.limits
+    half = _dt(T, sc) / 2
+    out = X[:, :-1] + (half * (lim.vmax / sc.h)) * V[:, :-1]
     if sc.order == 2:
-        return out + (half * half * lim.amax / (2 * sc.h)) * U
+        return out + (half * half * (lim.amax / (2 * sc.h))) * U
     A = parts[2]
-    return out + (half * half * lim.amax / (2 * sc.h)) * A[:, :-1] + (half**3 * lim.jmax / (6 * sc.h)) * U
+    return (out + (half * half * (lim.amax / (2 * sc.h))) * A[:, :-1]
+            + (half * half * half * (lim.jmax / (6 * sc.h))) * U)
 
 
 def box_bounds(boxes: Boxes, seq: np.ndarray, margin: float) -> tuple[np.ndarray, np.ndarray]:
@@ -109,8 +143,12 @@ def box_bounds(boxes: Boxes, seq: np.ndarray, margin: float) -> tuple[np.ndarray
 @dataclass
 class Solution:
     U: np.ndarray | None  # (N, m) controls in physical units
-    T: float
+    dt: np.ndarray | float  # (N,) interval lengths
     info: dict
+
+    @property
+    def T(self) -> float:
+        return float(np.sum(self.dt))
 
 
 def _solver(sc: Scaled, safety: dict, ipopt: dict):
@@ -119,7 +157,7 @@ def _solver(sc: Scaled, safety: dict, ipopt: dict):
     import casadi as ca
 
     N, m, order = sc.N, sc.m, sc.order
-    nv = m * (N + 1) * order + m * N + 1
+    nv = m * (N + 1) * order + m * N + sc.nseg
     sym = ca.SX if "boxes" in safety else ca.MX  # B's bspline field is MX only
     w = sym.sym("w", nv)
     parts, T = _unpack(w, sc)
@@ -134,7 +172,7 @@ def _solver(sc: Scaled, safety: dict, ipopt: dict):
     if sym is ca.MX:  # second derivatives of the bspline field are costly: quasi-Newton
         opts["expand"] = False
         opts["ipopt"]["hessian_approximation"] = "limited-memory"
-    return ca.nlpsol("casadi_time", "ipopt", {"x": w, "f": T, "g": ca.vertcat(*g)}, opts)
+    return ca.nlpsol("casadi_time", "ipopt", {"x": w, "f": ca.sum1(T), "g": ca.vertcat(*g)}, opts)
 
 
 def _bounds(sc: Scaled, start_idx: np.ndarray, goal_idx: np.ndarray, safety: dict):
@@ -159,7 +197,7 @@ def _bounds(sc: Scaled, start_idx: np.ndarray, goal_idx: np.ndarray, safety: dic
     lbx.append(-np.ones(m * N)), ubx.append(np.ones(m * N))
     # T / T0: up to twice the input's, so a warm start whose boxes leave too little time stays
     # feasible (the next round chooses the boxes again); the refiner keeps only faster motions
-    lbx.append([1e-3]), ubx.append([2.0])
+    lbx.append(np.full(sc.nseg, 1e-6)), ubx.append(np.full(sc.nseg, 2.0))
     ndyn = m * N * order
     lbg, ubg = [np.zeros(ndyn)], [np.zeros(ndyn)]
     if "boxes" in safety:
@@ -179,13 +217,17 @@ def solve(sc: Scaled, start_idx: np.ndarray, goal_idx: np.ndarray, warm: dict, s
     N, m, order = sc.N, sc.m, sc.order
     t0 = time.perf_counter()
     cache = {} if cache is None else cache
-    if "solver" not in cache:
-        cache["solver"] = _solver(sc, safety, ipopt)
-    solver = cache["solver"]
+    key = ("solver", sc.segments.tobytes())
+    if key not in cache:
+        for old in [k for k in cache if isinstance(k, tuple)]:  # one solver at a time
+            del cache[old]
+        cache[key] = _solver(sc, safety, ipopt)
+    solver = cache[key]
     build = time.perf_counter() - t0
     lbx, ubx, lbg, ubg = _bounds(sc, start_idx, goal_idx, safety)
     keys = ("X", "V", "U") if order == 2 else ("X", "V", "A", "U")
-    x0 = np.concatenate([np.asarray(warm[k], dtype=float).ravel() for k in keys] + [[warm["T"]]])
+    x0 = np.concatenate([np.asarray(warm[k], dtype=float).ravel() for k in keys]
+                        + [sc.segment_times(warm["dt"])])
     res = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
     stats = solver.stats()
     info = {"build_seconds": build, "solve_seconds": time.perf_counter() - t0 - build,
@@ -193,8 +235,8 @@ def solve(sc: Scaled, start_idx: np.ndarray, goal_idx: np.ndarray, warm: dict, s
             "solver_success": bool(stats.get("success", False)),
             "solver_iterations": int(stats.get("iter_count", -1))}
     wv = np.asarray(res["x"]).ravel()
-    Un = wv[m * (N + 1) * order : -1].reshape(N, m)  # vec of an m x N matrix: interval-major
-    Tn = float(wv[-1])
-    if not math.isfinite(Tn):
+    Un = wv[m * (N + 1) * order : -sc.nseg].reshape(N, m)  # vec of an m x N matrix: interval-major
+    Tn = wv[-sc.nseg :]
+    if not np.all(np.isfinite(Tn)):
         return Solution(None, math.nan, info)
-    return Solution(Un * sc.umax, Tn * sc.T0, info)
+    return Solution(Un * sc.umax, sc.interval_times(Tn), info)
