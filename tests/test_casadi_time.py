@@ -198,3 +198,15 @@ def test_clearance_safety():
         _check_output(p, inp, res)
     else:
         assert res.trajectory is inp
+
+
+def test_per_box_times_safe_within_limits_faster():
+    """``times: per_box`` (one time variable per run of intervals in one box): the intervals
+    differ in length, and the output passes the same checks."""
+    p = _scene(2, L=16)
+    inp = _wave(p)
+    res = REFINERS.make("casadi_time", intervals=60, times="per_box", max_iter=100)(p, inp)
+    assert res.status == Status.ok, res.message
+    _check_output(p, inp, res)
+    dt = res.trajectory.motion.pieces[0].dt
+    assert dt.max() > dt.min() * (1 + 1e-6)
