@@ -1,6 +1,8 @@
 """The minimum-time NLP of ``casadi_time`` (docs/duration_refiners.md, "casadi_time").
 
-Multiple shooting over ``N`` equal intervals ``dt = T / N`` with one free final time ``T``.
+Multiple shooting over ``N`` equal intervals ``dt = T / N`` with one free final time ``T``
+(or, ``times: per_box``, one time variable per run of intervals held in one box, shared
+equally by its intervals).
 Per drive the state at the knots is ``(x, v)`` (double integrator, a constant acceleration
 ``u`` per interval) or ``(x, v, a)`` (triple integrator under ``jmax``, a constant jerk).
 Everything is scaled to order one: positions in grid index units, speeds by ``vmax``,
@@ -24,7 +26,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from framework.boxes import Boxes
 from framework.drives import DriveLimits
 
 
@@ -133,11 +134,6 @@ def midpoints(parts, T, sc: Scaled):
     A = parts[2]
     return (out + (half * half * (lim.amax / (2 * sc.h))) * A[:, :-1]
             + (half * half * half * (lim.jmax / (6 * sc.h))) * U)
-
-
-def box_bounds(boxes: Boxes, seq: np.ndarray, margin: float) -> tuple[np.ndarray, np.ndarray]:
-    """Per interval, its box's closed region shrunk by ``margin`` (index units), ``(N, m)``."""
-    return boxes.lo[seq] - 0.5 + margin, boxes.hi[seq] + 0.5 - margin
 
 
 @dataclass
