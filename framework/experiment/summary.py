@@ -7,6 +7,8 @@ from pathlib import Path
 
 import pandas as pd
 
+from framework.experiment.rows import flag
+
 IDENT = {"row_id", "sweep", "scene_file", "seeder", "pipeline", "seed", "index", "status", "error",
          "deterministic", "job_id", "order", "seeder_name", "seeder_params", "pipeline_index",
          "refine_status", "refine_iterations", "B_cached", "seeder_info", "cost_progress", "git_commit"}
@@ -52,8 +54,7 @@ def summarise(df: pd.DataFrame) -> pd.DataFrame:
 def _not_certified(g: pd.DataFrame) -> int:
     if "certified_safe" not in g or "segment_safe" not in g:
         return 0
-    seg = g["segment_safe"].astype("boolean").fillna(False)
-    cert = g["certified_safe"].astype("boolean").fillna(False)
+    seg, cert = flag(g, "segment_safe"), flag(g, "certified_safe")
     return int((seg & ~cert).sum())
 
 

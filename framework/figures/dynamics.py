@@ -26,6 +26,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from framework.experiment.rows import flag
+
 #: the swept drive-limit column that makes a sweep a dynamics sweep
 AMAX = "drives.amax"
 #: (scene file stem, L, amax) -> the goal on the best method's median gap_dynamic
@@ -58,9 +60,7 @@ def _num(df: pd.DataFrame, col: str) -> pd.Series:
 
 def _flag(df: pd.DataFrame, col: str) -> pd.Series:
     """A boolean column with missing values as NA (rows without a trajectory)."""
-    if col not in df:
-        return pd.Series(pd.NA, index=df.index, dtype="boolean")
-    return df[col].astype("boolean")
+    return flag(df, col, missing=None)
 
 
 def prepare(df: pd.DataFrame, clearances: dict[str, float] | None = None) -> pd.DataFrame:

@@ -26,6 +26,7 @@ import numpy as np
 import pandas as pd
 
 from framework.errors import TripodError
+from framework.experiment.rows import flag_value
 from framework.viz.results import Results, load_results
 
 #: (OMPL property name with its type, column of results.parquet or a function of the rows)
@@ -48,12 +49,12 @@ def planner_name(seeder: str, pipeline: str) -> str:
 
 
 def _value(v, kind: str) -> str:
+    if kind == "BOOLEAN":  # a row without the value (timed out, failed) is not true
+        return "1" if flag_value(v) else "0"
     if v is None or (isinstance(v, (float, np.floating)) and not math.isfinite(float(v))):
         return "nan"
     if pd.isna(v):
         return "nan"
-    if kind == "BOOLEAN":
-        return "1" if bool(v) else "0"
     if kind == "INTEGER":
         return str(int(v))
     return repr(float(v))
