@@ -35,3 +35,40 @@ def two_link_problem():
     from framework.problem import load_problem
 
     return load_problem(TWO_LINK)
+
+
+TINY_SWEEP = """\
+name: tiny
+output: {out}
+seeds: [0]
+scenes:
+  - {{file: {scene}, set: {{grid.L: 16}}}}
+seeders:
+  - {{name: wave, n: 2}}
+  - {{name: ompl_rrtstar, n: 1, params: {{time_limit: 0.2}}}}
+refiners:
+  - []
+  - [discrete_local]
+executor: {{kind: serial}}
+time_limit: 120
+"""
+
+
+def write_tiny_sweep(folder: Path, out: str = "out", scene: Path = DEFAULT) -> Path:
+    """The tiny sweep's file in ``folder`` (its scene is the default one at L = 16)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    src = folder / "tiny.yaml"
+    src.write_text(TINY_SWEEP.format(out=out, scene=scene))
+    return src
+
+
+@pytest.fixture(scope="session")
+def tiny_results(tmp_path_factory) -> Path:
+    """A results folder of a real sweep (one scene at L = 16, seeders wave and ompl_rrtstar,
+    one seed, pipelines none and discrete_local) run once per test session: the tests of the
+    readers of results folders use it, never the committed ``results/``."""
+    from framework.experiment.runner import run_sweep
+
+    src = write_tiny_sweep(tmp_path_factory.mktemp("tiny"))
+    rep = run_sweep(src, progress=False, log=lambda m: None)
+    return rep.sweep.output

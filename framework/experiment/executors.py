@@ -22,6 +22,7 @@ hangs or runs past the time limit gives failed rows; the sweep goes on.
 
 from __future__ import annotations
 
+import dataclasses
 import multiprocessing as mp
 import os
 import pickle
@@ -65,26 +66,82 @@ def _alarm(seconds: float):
         signal.signal(signal.SIGALRM, old)
 
 
-def run_guarded(job: Job, problem: Problem | None) -> JobOutput:
-    """``execute_job`` with the time limit as an alarm; a crash of the harness itself is rows too."""
+#: grid resolution of the warm-up's dry run (small: it is there to load/compile kernels)
+WARM_L = 12
+#: seconds a wall-clock-budgeted plug-in (a ``time_limit`` parameter, the OMPL peers) gets in
+#: the dry run
+WARM_BUDGET = 0.1
+_WARMED: set[str] = set()
+
+
+def _warm_key(job: Job) -> str:
+    mech = (job.scene_data.get("mechanism") or {}).get("kind", "")
+    return repr((mech, job.seeder, sorted(job.seeder_params.items(), key=str),
+                 [[(st.name, st.params) for st in p] for p in job.pipelines]))
+
+
+def warm_up(job: Job) -> float:
+    """Load (or compile) every kernel the job's seeder, refiners and evaluation use, once per
+    process and kind of job, before the job's timer starts; returns its seconds (0 when this
+    process is warm already). It is a dry run of the job on its scene at ``grid.L = WARM_L``
+    with one trajectory (a failing dry run is ignored: it only warms), stopped after the
+    sweep's ``warmup_limit`` seconds."""
+    key = _warm_key(job)
+    if key in _WARMED:
+        return 0.0
+    t0 = time.perf_counter()
+    params = {k: (min(float(v), WARM_BUDGET) if k == "time_limit" and isinstance(v, (int, float)) else v)
+              for k, v in job.seeder_params.items()}
+    dry = dataclasses.replace(job, n=1, swept={**job.swept, "grid.L": WARM_L}, seeder_params=params)
+    try:
+        from framework.paths import warm_up as warm_paths
+
+        with _alarm(job.warmup_limit):
+            warm_paths()
+            execute_job(dry)
+    except (JobTimeout, Exception):  # noqa: BLE001 - a dry run only warms
+        pass
+    _WARMED.add(key)
+    return time.perf_counter() - t0
+
+
+def run_guarded(job: Job, problem: Problem | None, warm_seconds: float = 0.0,
+                warmed: Callable[[], None] | None = None) -> JobOutput:
+    """``warm_up``, then ``execute_job`` with the time limit as an alarm (the warm-up is not in
+    it); ``warmed()`` is called between the two. Every row gets ``seconds_warmup`` (the
+    warm-up here plus ``warm_seconds``, the time the caller spent building or loading B); a
+    crash of the harness itself is rows too."""
+    warm = warm_seconds + warm_up(job)
+    if warmed is not None:
+        warmed()
     t0 = time.perf_counter()
     try:
         with _alarm(job.time_limit):
-            return execute_job(job, problem)
+            out = execute_job(job, problem)
     except JobTimeout:
-        return JobOutput(job.job_id, failed_rows(job, "timeout", _timeout_message(job), time.perf_counter() - t0))
+        out = JobOutput(job.job_id, failed_rows(job, "timeout", _timeout_message(job), time.perf_counter() - t0))
     except Exception as e:
-        return JobOutput(job.job_id, failed_rows(job, "error", f"{type(e).__name__}: {e}", time.perf_counter() - t0))
+        out = JobOutput(job.job_id, failed_rows(job, "error", f"{type(e).__name__}: {e}", time.perf_counter() - t0))
+    for r in out.rows:
+        r["seconds_warmup"] = warm
+    return out
+
+
+def _problem(problem_for: ProblemFor, job: Job) -> tuple[Problem, float]:
+    """The job's problem (B and wavefront, built or loaded now or earlier) and the seconds it took."""
+    t0 = time.perf_counter()
+    prob = problem_for(job)
+    return prob, time.perf_counter() - t0
 
 
 def run_serial(jobs: list[Job], problem_for: ProblemFor) -> Iterator[JobOutput]:
     for job in jobs:
         try:
-            prob = problem_for(job)
+            prob, secs = _problem(problem_for, job)
         except Exception as e:
             yield JobOutput(job.job_id, failed_rows(job, "error", f"scene: {type(e).__name__}: {e}"))
             continue
-        yield run_guarded(job, prob)
+        yield run_guarded(job, prob, secs)
 
 
 # --- processes -----------------------------------------------------------------------------
@@ -106,11 +163,15 @@ def _adopt(entries: dict) -> None:
                 reg.register(name, target)
 
 
-def _child(job: Job, problem: Problem | None, conn, entries: dict | None = None) -> None:
+#: what a child sends once warm, before its job's timer starts (a pickle never starts so)
+WARMED = b"warm"
+
+
+def _child(job: Job, problem: Problem | None, conn, entries: dict | None = None, b_seconds: float = 0.0) -> None:
     isolation.own_group()  # the parent stops this child and whatever it starts as one group
     try:
         _adopt(entries or {})
-        out = run_guarded(job, problem)
+        out = run_guarded(job, problem, b_seconds, warmed=lambda: conn.send_bytes(WARMED))
         data = pickle.dumps(out, protocol=pickle.HIGHEST_PROTOCOL)
     except BaseException as e:  # noqa: BLE001 - the parent must always get an answer
         data = pickle.dumps(JobOutput(job.job_id, failed_rows(job, "error", f"worker: {type(e).__name__}: {e}")))
@@ -143,25 +204,29 @@ def run_processes(jobs: list[Job], problem_for: ProblemFor, workers: int) -> Ite
             while pending and len(running) < workers:
                 job = pending.pop(0)
                 try:
-                    prob = problem_for(job)
+                    prob, secs = _problem(problem_for, job)
                 except Exception as e:
                     yield JobOutput(job.job_id, failed_rows(job, "error", f"scene: {type(e).__name__}: {e}"))
                     continue
                 r, w = ctx.Pipe(duplex=False)
-                proc = ctx.Process(target=_child, args=(job, prob, w, entries), daemon=True)
+                proc = ctx.Process(target=_child, args=(job, prob, w, entries, secs), daemon=True)
                 # the problem is pickled to the child: its B and wavefront come with it
                 with isolation.starting():
                     proc.start()
                     isolation.adopt(proc.pid, _joiner(proc))
                 w.close()
-                running[r] = (job, proc, time.monotonic())
+                running[r] = (job, proc, time.monotonic(), False)
             if not running:
                 continue
             ready = mp.connection.wait(list(running), timeout=0.2)
             for r in ready:
-                job, proc, _ = running.pop(r)
+                job, proc, t0, _ = running.pop(r)
                 try:
-                    out = pickle.loads(r.recv_bytes())
+                    data = r.recv_bytes()
+                    if data == WARMED:  # the job's timer starts now
+                        running[r] = (job, proc, time.monotonic(), True)
+                        continue
+                    out = pickle.loads(data)
                 except (EOFError, OSError):
                     proc.join(1.0)
                     code = proc.exitcode
@@ -172,15 +237,15 @@ def run_processes(jobs: list[Job], problem_for: ProblemFor, workers: int) -> Ite
                 isolation.stop(proc.pid)
                 yield out
             now = time.monotonic()
-            for r, (job, proc, t0) in list(running.items()):
+            for r, (job, proc, t0, warm) in list(running.items()):
                 # the child's alarm normally fires first; this catches a hang inside C code
-                if now - t0 > job.time_limit + 2.0:
+                if now - t0 > job.time_limit + 2.0 + (0.0 if warm else job.warmup_limit):
                     isolation.stop(proc.pid)
                     r.close()
                     del running[r]
                     yield JobOutput(job.job_id, failed_rows(job, "timeout", _timeout_message(job), now - t0))
     finally:
-        for r, (_job, proc, _) in running.items():
+        for r, (_job, proc, _, _) in running.items():
             isolation.stop(proc.pid)
             r.close()
 
@@ -205,14 +270,27 @@ def _dask_task(job: Job, entries: dict | None = None) -> JobOutput:
     """One job on a Dask worker; the worker keeps the problems it has built."""
     try:
         _adopt(entries or {})
+        t0 = time.perf_counter()
         prob = _WORKER_PROBLEMS.get(job.problem_key)
         if prob is None:
             prob = job.build_problem()
             _ = prob.dist
             _WORKER_PROBLEMS[job.problem_key] = prob
+        secs = time.perf_counter() - t0
     except Exception as e:
         return JobOutput(job.job_id, failed_rows(job, "error", f"scene: {type(e).__name__}: {e}"))
-    return run_guarded(job, prob)
+    return run_guarded(job, prob, secs, warmed=_dask_warmed)
+
+
+def _dask_warmed() -> None:
+    """Tell the client that this task's timer starts now (an event of topic ``tripod-warm``)."""
+    try:
+        from distributed import get_worker
+
+        w = get_worker()
+        w.log_event("tripod-warm", str(w.get_current_task()))
+    except Exception:  # noqa: BLE001 - without the event the client allows the warm-up limit
+        pass
 
 
 def run_dask(jobs: list[Job], workers: int, address: str | None = None, processes: bool = True) -> Iterator[JobOutput]:
@@ -230,6 +308,7 @@ def run_dask(jobs: list[Job], workers: int, address: str | None = None, processe
         futures = {client.submit(_dask_task, job, entries, pure=False, key=f"tripod-{job.job_id}-{os.getpid()}"): job
                    for job in jobs}
         started: dict = {}
+        warm: set[str] = set()
         remaining = set(futures)
         while remaining:
             try:
@@ -246,11 +325,16 @@ def run_dask(jobs: list[Job], workers: int, address: str | None = None, processe
             # a task counts from when it started processing (queued tasks are not late)
             now = time.monotonic()
             processing = {k for ks in client.processing().values() for k in ks}
+            for _, key in client.get_events("tripod-warm"):
+                if key not in warm:
+                    warm.add(key)
+                    started[key] = now  # the job's timer starts when its worker is warm
             for f in list(remaining):
                 if f.key in processing:
                     started.setdefault(f.key, now)
                     job = futures[f]
-                    if now - started[f.key] > job.time_limit + 5.0:
+                    allow = 0.0 if str(f.key) in warm else job.warmup_limit
+                    if now - started[f.key] > job.time_limit + 5.0 + allow:
                         f.cancel()
                         remaining.discard(f)
                         yield JobOutput(job.job_id, failed_rows(job, "timeout", _timeout_message(job), now - started[f.key]))

@@ -52,6 +52,8 @@ class Job:
     pipelines: list[tuple[Stage, ...]]
     time_limit: float
     continuous_check: bool = True
+    #: the sweep's limit on the warm-up before the job's timer starts (``executors.warm_up``)
+    warmup_limit: float = 600.0
     #: the sweep's label of each pipeline (before swept parameters are applied)
     pipeline_labels: list[str] = field(default_factory=list)
     #: the ``git_commit`` column of the rows (``framework.experiment.provenance``)
@@ -115,6 +117,7 @@ def expand(sweep: Sweep) -> list[Job]:
                         seeder=se.name, seeder_label=se.label or se.name, seeder_params=params,
                         n=se.n, seed=int(seed), pipelines=pipes, time_limit=sweep.time_limit,
                         continuous_check=sweep.continuous_check, pipeline_labels=labels,
+                        warmup_limit=sweep.warmup_limit,
                         provenance=sweep.provenance,
                     ))
     return jobs
@@ -148,7 +151,7 @@ def _base_row(job: Job, pipe: int, index: int) -> dict:
     for m in METRICS:
         row[m] = math.nan
     row.update({"seed_chebyshev_length": math.nan, "seed_objective": math.nan,
-                "L": math.nan, "alpha": math.nan, "seconds_B": math.nan, "B_cached": False,
+                "L": math.nan, "alpha": math.nan, "seconds_B": math.nan, "B_cached": False, "seconds_warmup": math.nan,
                 "seconds_wavefront": math.nan, "seconds_seeding": math.nan, "seconds_refine": math.nan,
                 "seconds_total": math.nan, "seeder_info": "", "cost_progress": ""})
     return row

@@ -102,7 +102,7 @@ def run_sweep(
         if bar is not None:
             bar.close()
         holder.pop("bar", None)
-    report = finish(sw, store, jobs, log=log, figures=figures)
+    report = finish(sw, store, jobs, log=log, figures=figures, problems=problems)
     report.skipped, report.ran, report.failed_rows = skipped, len(todo), failed
     report.seconds = time.perf_counter() - t0
     return report
@@ -137,9 +137,34 @@ def _bar(total: int, initial: int, enabled: bool):
                 file=sys.stderr, mininterval=0.5)
 
 
-def finish(sw: Sweep, store: ResultStore, jobs: list[Job], log=print, figures: bool = True) -> RunReport:
-    """Consolidate the parts, write summary.md, the figures and the paper's extras."""
-    df = store.consolidate(jobs, meta=sw.describe())
+def write_scene_views(folder: Path, df: pd.DataFrame, meta: dict, jobs: list[Job],
+                      problems: ProblemCache | None = None) -> None:
+    """Keep each experiment's scene and B summary in the folder (``framework.viz.views``), so
+    that ``tripod report`` of a copied folder still draws its scenes."""
+    from framework.scene import apply_overrides
+    from framework.viz.results import Results, experiment_jobs
+    from framework.viz.views import write_views
+
+    problems = problems or ProblemCache()
+    chosen = experiment_jobs(Results(folder, df, meta), jobs)
+    keep = {}
+    for name, job in chosen.items():
+        try:
+            prob = problems(job)
+        except Exception:  # noqa: BLE001 - a scene that cannot be built has its error rows already
+            continue
+        data = apply_overrides(job.scene_data, job.scene_swept, job.scene) if job.scene_swept else job.scene_data
+        keep[name] = (data, prob)
+    write_views(folder, keep)
+
+
+def finish(sw: Sweep, store: ResultStore, jobs: list[Job], log=print, figures: bool = True,
+           problems: ProblemCache | None = None) -> RunReport:
+    """Consolidate the parts, write summary.md, the scene views, the figures and the paper's extras."""
+    meta = sw.describe()
+    df = store.consolidate(jobs, meta=meta)
+    if not df.empty:
+        write_scene_views(store.folder, df, meta, jobs, problems)
     notes: list[str] = []
     extras: dict = {}
     if sw.paper is not None:

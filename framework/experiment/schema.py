@@ -82,6 +82,8 @@ class SweepSpec(Strict):
     sweep: dict[str, list[Any]] = {}
     executor: ExecutorSpec = ExecutorSpec()
     time_limit: float = Field(300.0, gt=0)
+    #: seconds a worker may spend loading/compiling a job's kernels before its timer starts
+    warmup_limit: float = Field(600.0, gt=0)
     continuous_check: bool = True
     paper: PaperSpec | None = None
 
@@ -162,6 +164,7 @@ class Sweep:
     spec: SweepSpec
     #: set by the runner (``framework.experiment.provenance.collect``)
     provenance: dict = field(default_factory=dict)
+    warmup_limit: float = 600.0
 
     def combinations(self) -> list[dict[str, Any]]:
         """The Cartesian product of the ``sweep:`` block, in file order."""
@@ -182,7 +185,7 @@ class Sweep:
             "seeders": [s.model_dump() for s in self.seeders],
             "pipelines": [pipeline_label(p) for p in self.pipelines], "sweep": self.sweep,
             "executor": self.executor.model_dump(), "time_limit": self.time_limit,
-            "paper": self.paper.model_dump() if self.paper else None,
+            "warmup_limit": self.warmup_limit, "paper": self.paper.model_dump() if self.paper else None,
             "provenance": self.provenance,
         }
 
@@ -290,6 +293,7 @@ def load_sweep(path: str | Path) -> Sweep:
         name=spec.name, source=path, output=out.resolve(), seeds=list(spec.seeds), scenes=scenes,
         seeders=seeders, pipelines=pipelines, sweep=dict(spec.sweep), executor=spec.executor,
         time_limit=spec.time_limit, continuous_check=spec.continuous_check, paper=spec.paper, spec=spec,
+        warmup_limit=spec.warmup_limit,
     )
 
 

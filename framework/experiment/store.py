@@ -21,7 +21,7 @@ from framework.experiment.jobs import METRICS, Job, JobOutput, write_job_traject
 #: columns first in the table, in this order (the swept keys follow ``scene_file``)
 LEAD = ["row_id", "sweep", "scene", "scene_file"]
 MIDDLE = ["seeder", "pipeline", "seed", "index", "status", "error", "deterministic", "git_commit"]
-TAIL = ["seed_chebyshev_length", "seed_objective", "L", "alpha", "B_cached", "seconds_B",
+TAIL = ["seed_chebyshev_length", "seed_objective", "L", "alpha", "B_cached", "seconds_warmup", "seconds_B",
         "seconds_wavefront", "seconds_seeding"]
 #: JSON columns at the end: the seeder's info and the row's best-cost progress (OMPL peers)
 INFO = ["seeder_info", "cost_progress"]
@@ -109,7 +109,7 @@ def order_columns(df: pd.DataFrame) -> pd.DataFrame:
                                                     "refine_status", "refine_iterations", *INFO}
     swept = [c for c in df.columns if c not in fixed and not c.startswith("seconds_")]
     stage_secs = sorted(c for c in df.columns if c.startswith("seconds_") and c not in
-                        {"seconds_B", "seconds_wavefront", "seconds_seeding", "seconds_refine", "seconds_per_trajectory", "seconds_total"})
+                        {"seconds_warmup", "seconds_B", "seconds_wavefront", "seconds_seeding", "seconds_refine", "seconds_per_trajectory", "seconds_total"})
     cols = (LEAD + swept + MIDDLE + METRICS + TAIL + stage_secs
             + ["seconds_refine", "seconds_per_trajectory", "seconds_total", "refine_status", "refine_iterations",
                "seeder_name", "seeder_params", "pipeline_index", "job_id", "order"] + INFO)

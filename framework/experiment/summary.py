@@ -78,8 +78,25 @@ def markdown_table(df: pd.DataFrame) -> str:
     return "\n".join(lines) + "\n"
 
 
+def warmup_note(df: pd.DataFrame) -> str | None:
+    """The sweep's warm-up (``seconds_warmup``: kernels loaded or compiled, B built or loaded,
+    before each job's timer started), per job, apart from every timed column."""
+    if df.empty or "seconds_warmup" not in df:
+        return None
+    key = "job_id" if "job_id" in df else "row_id"
+    per_job = pd.to_numeric(df.groupby(key, sort=False)["seconds_warmup"].first(), errors="coerce").dropna()
+    if per_job.empty:
+        return None
+    return (f"Warm-up (kernels loaded or compiled once per worker process, B built or loaded; before "
+            f"each job's timer, so in no time limit and no other seconds_ column): "
+            f"{per_job.sum():.1f} s in total over {len(per_job)} jobs, at most {per_job.max():.1f} s "
+            f"for one job, median {per_job.median():.2f} s.")
+
+
 def write_summary(df: pd.DataFrame, folder: Path, title: str, notes: list[str] | None = None) -> pd.DataFrame:
     s = summarise(df)
+    warm = warmup_note(df)
+    notes = ([warm] if warm else []) + list(notes or [])
     text = [f"# {title}", ""]
     if not df.empty:
         n_ok = int((df["status"] == "ok").sum())

@@ -152,7 +152,12 @@ def _geometry(mech, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarra
 
 
 class Renderer:
-    """One matplotlib figure (Agg) whose moving artists are updated frame by frame."""
+    """One matplotlib figure (Agg) whose moving artists are updated frame by frame.
+
+    The static layers (workpiece or B, base joints, planned path, the panel's curves, axes,
+    legends) are drawn once and kept as a bitmap; each frame restores it and draws only the
+    moving artists on top (matplotlib's blitting), which is what makes a GIF of a few hundred
+    frames take seconds (docs/look.md)."""
 
     def __init__(self, problem, frames: Frames, dpi: int = 80) -> None:
         import matplotlib.pyplot as plt
@@ -171,6 +176,7 @@ class Renderer:
         (self._static_joint if self.joint else self._static_mechanism)()
         self._static_panel()
         self.title = self.fig.suptitle("", fontsize=10)
+        self._background = None
 
     def _static_mechanism(self) -> None:
         from matplotlib.patches import Circle, Polygon
@@ -272,11 +278,30 @@ class Renderer:
             extra = f"   clearance {fr.clearance[k]:.4f} (R = {prob.clearance:g})" + ("  VIOLATED" if fr.violated[k] else "")
         self.title.set_text(f"{prob.name}: t = {t:6.2f} s of {fr.duration:.2f} s   lengths ({lens}){extra}")
 
+    def moving(self) -> list:
+        """The artists that change from frame to frame (drawn over the static bitmap)."""
+        arts = [*self.rods, self.trace, self.tool, *self.dots_l, *self.dots_v, *self.cursor, self.title]
+        return arts + [a for a in (self.platform, self.circle) if a is not None]
+
+    def _static(self):
+        """The bitmap of everything but the moving artists (drawn once)."""
+        if self._background is None:
+            for a in self.moving():
+                a.set_animated(True)  # a full draw skips them
+            self.fig.canvas.draw()
+            self._background = self.fig.canvas.copy_from_bbox(self.fig.bbox)
+        return self._background
+
     def draw(self, k: int) -> np.ndarray:
         """Frame ``k`` as an ``(H, W, 3)`` uint8 RGB array."""
+        canvas = self.fig.canvas
+        background = self._static()
         self.update(k)
-        self.fig.canvas.draw()
-        return np.asarray(self.fig.canvas.buffer_rgba())[..., :3].copy()
+        canvas.restore_region(background)
+        for a in self.moving():
+            if a.get_visible():
+                self.fig.draw_artist(a)
+        return np.asarray(canvas.buffer_rgba())[..., :3].copy()
 
     def pixel_of(self, xy) -> tuple[float, float]:
         """(column, row) of a data point of the main view in the image (row 0 at the top)."""

@@ -87,9 +87,20 @@ def best_rows(res: Results) -> pd.DataFrame:
     return ok.loc[idx.dropna().astype(int)]
 
 
-def scene_problems(res: Results, log=None) -> dict[str, object]:
-    """The Problem of every experiment (by its name), rebuilt from the sweep file recorded in
-    ``sweep.json``; {} when that file is not there (a note goes to ``log``)."""
+def experiment_jobs(res: Results, jobs: list) -> dict[str, object]:
+    """One job of every experiment of the table (by its name) among ``jobs``."""
+    names = {(sc, tuple(sorted(v.items()))): n for n, v, g in res.experiments() for sc in [g["scene"].iloc[0]]}
+    out: dict[str, object] = {}
+    for job in jobs:
+        swept = {k: v for k, v in job.swept.items() if k in res.swept}
+        name = names.get((job.scene, tuple(sorted(swept.items()))))
+        if name is not None and name not in out:
+            out[name] = job
+    return out
+
+
+def _sweep_problems(res: Results, log=None) -> dict[str, object]:
+    """The problems rebuilt from the sweep file recorded in ``sweep.json`` (old folders)."""
     from framework.experiment.jobs import expand
     from framework.experiment.schema import load_sweep
 
@@ -99,14 +110,45 @@ def scene_problems(res: Results, log=None) -> dict[str, object]:
         if log:
             log(f"{res.folder}: the sweep file {src or '(not recorded)'} is not there: no scene views")
         return {}
-    sweep = load_sweep(path)
+    built: dict[str, object] = {}
+    out = {}
+    for name, job in experiment_jobs(res, expand(load_sweep(path))).items():
+        if job.problem_key not in built:
+            built[job.problem_key] = job.build_problem()
+        out[name] = built[job.problem_key]
+    return out
+
+
+def scene_problems(res: Results, log=None) -> dict[str, object]:
+    """The Problem of every experiment (by its name): from the scene kept in the folder
+    (``scenes/``, ``framework.viz.views``), else rebuilt from the sweep file recorded in
+    ``sweep.json``; {} when neither is there (a note goes to ``log``)."""
+    import yaml
+
+    from framework.problem import build_problem
+    from framework.scene import parse_scene
+    from framework.viz.views import stored_index
+
+    index = stored_index(res.folder)
     out: dict[str, object] = {}
-    names = {(sc, tuple(sorted(v.items()))): n for n, v, g in res.experiments() for sc in [g["scene"].iloc[0]]}
-    for job in expand(sweep):
-        key = (job.scene, tuple(sorted(job.swept.items())))
-        name = names.get(key)
-        if name is not None and name not in out:
-            out[name] = job.build_problem()
+    for name, entry in index.items():
+        p = res.folder / entry.get("scene", "")
+        if p.is_file():
+            spec = parse_scene(yaml.safe_load(p.read_text()), f"scene {p}")
+            out[name] = build_problem(spec, p.parent, name=entry.get("name") or name)
+    if len(out) < len(res.experiments()):
+        out = _sweep_problems(res, log) | out
+    return out
+
+
+def scene_views(res: Results, log=None) -> dict[str, object]:
+    """What the report draws of every experiment (``framework.viz.views.SceneView``): the
+    views kept in the folder, else rebuilt from the sweep file (old folders)."""
+    from framework.viz.views import load_views, view_of
+
+    out = load_views(res.folder)
+    if len(out) < len(res.experiments()):
+        out = {n: view_of(p) for n, p in _sweep_problems(res, log).items() if n not in out} | out
     return out
 
 
