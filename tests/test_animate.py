@@ -251,12 +251,35 @@ def test_trajectory_not_of_the_scene(case, words, capsys, good_csv, tmp_path, mo
     assert not out.exists()
 
 
-def test_motion_strip_of_a_results_folder(tmp_path):
-    """The README's strip: the best ok row of results/paper, first frame at C0, last at CK."""
-    paper = Path(__file__).resolve().parents[1] / "results" / "paper"
+def test_motion_strip_of_a_results_folder(tmp_path, tiny_results):
+    """The README's strip: the best ok row of a results folder, first frame at C0, last at CK."""
+    paper = tiny_results
     out = tmp_path / "strip.png"
     info = A.motion_strip(paper, out, count=3, dpi=30)
     df = pd.read_parquet(paper / "results.parquet")
     ok = df[df["status"] == "ok"]
     assert info["frames"] == 3 and out.exists()
     assert df.set_index("row_id").loc[info["row_id"], "objective"] == ok["objective"].min()
+
+
+@pytest.mark.parametrize("which", ["default", "two_rod"])
+def test_blitted_frames_equal_full_redraws(which, default_problem_24, two_rod_24):
+    """Each frame drawn over the kept static bitmap is the frame a full redraw gives."""
+    prob = default_problem_24 if which == "default" else two_rod_24
+    fr = A.frames_of(prob, _wave(prob), 2.0)
+    r = A.Renderer(prob, fr, dpi=50)
+    try:
+        ks = [0, len(fr) // 2, len(fr) - 1]
+        fast = [r.draw(k) for k in ks]
+        for a in r.moving():
+            a.set_animated(False)
+        full = []
+        for k in ks:
+            r.update(k)
+            r.fig.canvas.draw()
+            full.append(np.asarray(r.fig.canvas.buffer_rgba())[..., :3].copy())
+    finally:
+        r.close()
+    assert not np.array_equal(fast[0], fast[-1])  # the frames differ: something moves
+    for a, b in zip(fast, full, strict=True):
+        assert (np.abs(a.astype(int) - b).max(axis=-1) > 8).mean() < 1e-3
