@@ -277,9 +277,10 @@ def test_blitted_frames_equal_full_redraws(which, default_problem_24, two_rod_24
         for k in ks:
             r.update(k)
             r.fig.canvas.draw()
-            full.append(np.asarray(r.fig.canvas.buffer_rgba())[..., :3].copy())
+            full.append(r.caption(np.asarray(r.fig.canvas.buffer_rgba())[..., :3]))
     finally:
         r.close()
     assert not np.array_equal(fast[0], fast[-1])  # the frames differ: something moves
+    assert (fast[0][: fast[0].shape[0] // 20] < 100).all(axis=-1).sum() > 50  # the title is written
     for a, b in zip(fast, full, strict=True):
         assert (np.abs(a.astype(int) - b).max(axis=-1) > 8).mean() < 1e-3

@@ -175,7 +175,11 @@ class Renderer:
         self.joint = frames.poses is None
         (self._static_joint if self.joint else self._static_mechanism)()
         self._static_panel()
+        # the title changes every frame; Agg's text rendering would be most of a frame's
+        # time, so it is written into the image with Pillow (``caption``)
         self.title = self.fig.suptitle("", fontsize=10)
+        self.title.set_visible(False)
+        self._font = None
         self._background = None
 
     def _static_mechanism(self) -> None:
@@ -280,7 +284,7 @@ class Renderer:
 
     def moving(self) -> list:
         """The artists that change from frame to frame (drawn over the static bitmap)."""
-        arts = [*self.rods, self.trace, self.tool, *self.dots_l, *self.dots_v, *self.cursor, self.title]
+        arts = [*self.rods, self.trace, self.tool, *self.dots_l, *self.dots_v, *self.cursor]
         return arts + [a for a in (self.platform, self.circle) if a is not None]
 
     def _static(self):
@@ -301,7 +305,22 @@ class Renderer:
         for a in self.moving():
             if a.get_visible():
                 self.fig.draw_artist(a)
-        return np.asarray(canvas.buffer_rgba())[..., :3].copy()
+        return self.caption(np.asarray(canvas.buffer_rgba())[..., :3])
+
+    def caption(self, img: np.ndarray) -> np.ndarray:
+        """A copy of ``img`` with the title text written centred at the top (Pillow)."""
+        from PIL import Image, ImageDraw, ImageFont
+
+        if self._font is None:
+            from matplotlib import font_manager
+
+            path = font_manager.findfont(self.title.get_fontproperties())
+            self._font = ImageFont.truetype(path, max(1, round(self.title.get_fontsize() * self.fig.dpi / 72)))
+        pic = Image.fromarray(np.ascontiguousarray(img))
+        w, h = pic.size
+        ImageDraw.Draw(pic).text((w / 2, h * (1 - 0.98)), self.title.get_text(), fill=(0, 0, 0), font=self._font,
+                                 anchor="ma")
+        return np.asarray(pic).copy()
 
     def pixel_of(self, xy) -> tuple[float, float]:
         """(column, row) of a data point of the main view in the image (row 0 at the top)."""
