@@ -155,6 +155,7 @@ def test_failures_and_timeouts_become_rows(tmp_path, test_seeders, executor):
     seeders: [{name: wave, n: 2}, {name: failing_test, n: 2}, {name: sleepy_test, n: 1}, {name: short_test, n: 3}]
     refiners: [[], [discrete_local]]
     time_limit: 5
+    warmup_limit: 3
     """)
     rep = run_sweep(p, executor=executor, workers=2, progress=False, figures=False)
     df = rep.table

@@ -169,6 +169,12 @@ WARMED = b"warm"
 
 def _child(job: Job, problem: Problem | None, conn, entries: dict | None = None, b_seconds: float = 0.0) -> None:
     isolation.own_group()  # the parent stops this child and whatever it starts as one group
+    # Under the start method "forkserver", numba's thread-launch lock is a named semaphore
+    # registered with the resource tracker; a child stopped at its time limit never unregisters
+    # it ("leaked semaphore objects" at the end of the sweep). With "fork" as this child's start
+    # method the semaphore is unlinked as soon as it is made. The child starts no
+    # multiprocessing children of its own (its OMPL jobs are subprocesses).
+    mp.set_start_method("fork", force=True)
     try:
         _adopt(entries or {})
         out = run_guarded(job, problem, b_seconds, warmed=lambda: conn.send_bytes(WARMED))
