@@ -64,7 +64,12 @@ def test_scene_views_for_two_drive_mechanisms():
         assert np.array_equal(np.asarray(jf.data[0].z), (~prob.free).T.astype(np.uint8))
         pf = pose_figure(prob, trajs)
         if pose:
-            assert [tr.type for tr in pf.data] == ["heatmap", "scatter"] and np.allclose(pf.data[1].y, poses[:, 1])
+            assert [tr.type for tr in pf.data][:2] == ["heatmap", "scatter"] and np.allclose(pf.data[1].y, poses[:, 1])
+            robot = {tr.name: tr for tr in pf.data[2:]}  # two rods from their pivots, the tool at C0
+            assert set(robot) == {"robot at C0: rods", "robot at C0: base", "robot at C0: tool"}
+            rods = np.column_stack([robot["robot at C0: rods"].x, robot["robot at C0: rods"].y]).astype(float)
+            ends = rods.reshape(-1, 3, 2)[:, :2]
+            assert np.allclose(np.hypot(*(ends[:, 1] - ends[:, 0]).T), prob.start_lengths)
         else:
             assert pf is None
 

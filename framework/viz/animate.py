@@ -285,7 +285,8 @@ class Renderer:
     def moving(self) -> list:
         """The artists that change from frame to frame (drawn over the static bitmap)."""
         arts = [*self.rods, self.trace, self.tool, *self.dots_l, *self.dots_v, *self.cursor]
-        return arts + [a for a in (self.platform, self.circle) if a is not None]
+        arts += [a for a in (self.platform, self.circle) if a is not None]
+        return sorted(arts, key=lambda a: a.get_zorder())  # the order a full draw uses
 
     def _static(self):
         """The bitmap of everything but the moving artists (drawn once)."""
