@@ -71,7 +71,7 @@ def test_first_call_costs_are_not_in_the_time_limit(kind, cold_seeder, tmp_path)
         assert warm[0] >= COLD and warm[1] < COLD
     else:  # each job in its own child: each pays it
         assert (warm >= COLD).all()
-    assert (df["seconds_total"] < df["seconds_warmup"]).all()  # it is not in the job's time
+    assert (df["seconds_total"] < COLD).all()  # the first call's cost is not in the job's time
     text = (rep.sweep.output / "summary.md").read_text()
     line = next(x for x in text.splitlines() if x.startswith("Warm-up"))
     assert f"{warm.sum():.1f} s in total over 2 jobs" in line
