@@ -95,7 +95,7 @@ def test_warmup_limit_is_a_sweep_option(tmp_path):
 
 
 HANG_MODULE = """
-import signal, time
+import multiprocessing, signal, time
 from seeders.wave import WaveSeeder
 
 class HangingSeeder(WaveSeeder):
@@ -104,6 +104,9 @@ class HangingSeeder(WaveSeeder):
     def seed(self, problem, n, rng):
         if problem.grid.L <= 12:  # the warm-up's dry run: as wave
             return super().seed(problem, n, rng)
+        # a lock of the default context, as numba's thread launch made one (a named semaphore
+        # under the start method "forkserver", leaked when the child is stopped)
+        self.lock = multiprocessing.get_context().RLock()
         signal.signal(signal.SIGALRM, signal.SIG_IGN)  # the child's alarm cannot stop it
         time.sleep(600)
 """
