@@ -116,6 +116,8 @@ def cells_with(state: ArrayLike, value: int, count: int) -> np.ndarray:
     """Flat indices of the first ``count`` cells equal to ``value``."""
     flat = _arr(state, np.uint8, "state").reshape(-1)
     out = np.empty(max(int(count), 0), dtype=np.int64)
+    if not 0 <= int(value) <= 255:  # no uint8 cell holds it
+        return out[:0]
     t = _fn("tp_cells_with")(native.ptr(flat), flat.size, int(value), out.size, native.ptr(out))
     return out[: min(int(t), out.size)]
 

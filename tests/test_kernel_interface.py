@@ -138,3 +138,13 @@ def test_few_point_clearance_scan_equals_the_distance_transform(seed):
     px, py = x0 + m / M * (x1 - x0), y0 + n / N * (y1 - y0)
     brute = (np.hypot(xy[:, :1] - px, xy[:, 1:] - py) < R).any(axis=1)
     assert np.array_equal(few, brute)
+
+
+def test_cells_with_matches_numpy():
+    rng = np.random.default_rng(5)
+    state = rng.integers(0, 3, (9, 10, 11)).astype(np.uint8)
+    want = np.flatnonzero(state == 2)
+    assert np.array_equal(kernels.cells_with(state, 2, len(want)), want)
+    assert np.array_equal(kernels.cells_with(state, 2, 7), want[:7])
+    assert np.array_equal(kernels.cells_with(state.astype(np.int64), 2, 10 * len(want)), want)
+    assert kernels.cells_with(state, 258, 5).size == 0  # 258 would wrap to 2 as a uint8
