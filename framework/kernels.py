@@ -1,5 +1,5 @@
 """The grid-mode kernels: B construction (Fig. 7), clearance (eqs. 9-11), wavefront and
-segment traversal, in C (``framework/native/grid.c``) behind typed wrappers.
+segment traversal, in C (``framework/native/grid.c``, ``traverse.c``) behind typed wrappers.
 
 All grids are passed flattened in C order with their shape; functions work for any m. Every
 wrapper converts its inputs to the dtype and C-contiguous layout the C function reads (a
