@@ -180,14 +180,6 @@ def _workpiece_args(workpiece: Workpiece | None, clearance: float):
     return A, tuple(float(v) for v in workpiece.extent), float(clearance), D, pad
 
 
-def _threads_for(cells: int) -> int:
-    """``framework.native.threads``, under the name framework/certified/build.py still imports
-    (until its kernels are ported to C)."""
-    from framework import native
-
-    return native.threads(cells)
-
-
 #: ``clearance_blocked`` scans each point's eq. 9 window directly while the points times the
 #: window's pixels stay below this (about 20 ms), instead of importing scipy.ndimage and
 #: building the workpiece's padded distance transform (0.1-1 s, then cached)
