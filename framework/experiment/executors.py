@@ -7,7 +7,7 @@ hangs or runs past the time limit gives failed rows; the sweep goes on.
   interrupts Python code, not a C call that never returns). Child processes a job started
   (the OMPL planning jobs) are stopped when the alarm's exception unwinds the job.
 - ``processes``: each job in its own child process, forked from a clean fork server (this
-  process may already run OpenMP threads, e.g. numba's, and GNU OpenMP does not survive a
+  process may already run OpenMP threads (the C kernels'), and GNU OpenMP does not survive a
   fork); the child gets the problem built here (B is built once per scene) and a
   process-global RNG such as OMPL's is per job. Each child leads its own process group
   (``framework.isolation``); a child that passes the time limit is stopped with its group
@@ -169,10 +169,10 @@ WARMED = b"warm"
 
 def _child(job: Job, problem: Problem | None, conn, entries: dict | None = None, b_seconds: float = 0.0) -> None:
     isolation.own_group()  # the parent stops this child and whatever it starts as one group
-    # Under the start method "forkserver", numba's thread-launch lock is a named semaphore
-    # registered with the resource tracker; a child stopped at its time limit never unregisters
-    # it ("leaked semaphore objects" at the end of the sweep). With "fork" as this child's start
-    # method the semaphore is unlinked as soon as it is made. The child starts no
+    # Under the start method "forkserver", a lock made in this child (numba's thread launch made
+    # one) is a named semaphore registered with the resource tracker; a child stopped at its time
+    # limit never unregisters it ("leaked semaphore objects" at the end of the sweep). With
+    # "fork" as this child's start method the semaphore is unlinked as soon as it is made. The child starts no
     # multiprocessing children of its own (its OMPL jobs are subprocesses).
     mp.set_start_method("fork", force=True)
     try:

@@ -294,6 +294,13 @@ static inline int label_safe(int k, int j, const box_t *b, double c0, double c1,
     const double theta = b->theta, r = b->r, R = w->R;
     iv_t sn = sin_of(c0, c1, j);
     iv_t as = j == 0 ? sn : IV(-sn.hi, -sn.lo); /* |sin phi|, > 0 */
+    if (!(m0 > 0.0) || !(as.lo > 0.0)) {
+        /* a reciprocal below would be unbounded (numba raised ZeroDivisionError here): the box
+         * proves nothing, so it fails and the caller bisects it (docs/certified.md) */
+        *aj = -INFINITY;
+        *cl_out = 0.0;
+        return 0;
+    }
     iv_t x, y;
     pose(r, theta, c0, c1, sn.lo, sn.hi, b->qx0, b->qx1, b->qy0, b->qy1, m0, m1, &x, &y);
     /* plain interval arithmetic decides most boxes; the mean-value forms the rest */
@@ -385,7 +392,8 @@ static int box_3rpr(const double *lo, const double *hi, const mech_t *mc, const 
             double c[3];
             for (int i = 0; i < 3; i++) c[i] = 0.5 * (lo[i] + hi[i]);
             b.mid = fk_box(c[0], c[1], c[2], c[0], c[1], c[2]);
-            smooth = b.mid.d0 > 0.0;
+            /* (12 rho0 > 0: its reciprocal below is bounded) */
+            smooth = b.mid.d0 > 0.0 && dn(12.0 * f.rho0) > 0.0;
             if (smooth) {
                 double ir0 = dn(1.0 / up(12.0 * f.rho1)), ir1 = up(1.0 / dn(12.0 * f.rho0));
                 iv_t s[3];
