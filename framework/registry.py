@@ -132,6 +132,7 @@ REFINERS = Registry(
         # duration under the drive limits (docs/dynamics.md)
         "blend": "optimisers.blend:BlendRefiner",
         "fir": "optimisers.fir:FirRefiner",
+        "casadi_time": "optimisers.casadi_time:CasadiTimeRefiner",
         # Drake's convex restriction over a box corridor (docs/gcs.md)
         "gcs_corridor": "optimisers.gcs_corridor:GcsCorridorRefiner",
     },

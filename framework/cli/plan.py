@@ -26,11 +26,12 @@ def _make_refiners(text: str | None) -> list:
     return [REFINERS.make(name, **params) for name, params in _refine_specs(text)]
 
 
-def schedule_columns(t, pos, vel, acc) -> tuple[list[str], list]:
-    """The schedule's columns ``t, l1..lm, v1..vm, a1..am`` (``framework.dynamics.schedule_frame``)."""
+def schedule_columns(t, pos, vel, acc, jrk=None) -> tuple[list[str], list]:
+    """The schedule's columns ``t, l1..lm, v1..vm, a1..am`` and ``j1..jm`` with jerks
+    (``framework.dynamics.schedule_frame``)."""
     m = pos.shape[1]
     names, cols = ["t"], [t]
-    for key, arr in (("l", pos), ("v", vel), ("a", acc)):
+    for key, arr in (("l", pos), ("v", vel), ("a", acc)) + ((("j", jrk),) if jrk is not None else ()):
         names += [f"{key}{j + 1}" for j in range(m)]
         cols += [arr[:, j] for j in range(m)]
     return names, cols

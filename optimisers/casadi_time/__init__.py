@@ -1,0 +1,331 @@
+"""``casadi_time``: a minimum-time optimal control problem on CasADi/IPOPT, warm-started from
+the input's motion (docs/duration_refiners.md, "casadi_time").
+
+Per drive a double integrator (constant acceleration per interval), or a triple one (constant
+jerk) when the scene sets ``jmax``; ``intervals`` equal intervals, one free final time;
+``|v| <= vmax``, ``|a| <= amax``, ``|j| <= jmax``; rest at both ends at the input's own end
+lengths (the exact requested lengths when the input carries them). Safety ``boxes`` holds
+every interval inside one box of a corridor of allowed cells along the input (linear
+constraints, ``ocp``); ``clearance`` uses the smooth signed distance of B of
+``optimisers.casadi_relaxation``.
+
+After IPOPT the motion is rebuilt from its controls with exact ends and scaled in time until
+the limits hold exactly (``motion``); it is sampled (every knot and ``samples`` points per
+interval) and must pass the exact segment test, the FK margins (``R`` and ``jmin``, or the
+input's own smallest values where those are lower) and, on certified B, the certified
+verdict (framework/certified/verdict.py). It must also be faster than the input and not
+below the certified duration bound; otherwise the input comes back with the reason. The
+output carries its exact ``Motion``: rows and schedules use it.
+"""
+
+from __future__ import annotations
+
+import math
+import weakref
+from typing import Annotated, Literal
+
+import numpy as np
+from pydantic import Field
+
+from framework.boxes import corridor
+from framework.dynamics import (
+    Motion,
+    RunPiece,
+    duration_bound,
+    duration_for,
+    motion_of,
+    problem_limits,
+)
+from framework.params import Params, check_params
+from framework.problem import Problem
+from framework.status import Status
+from framework.trajectory import Trajectory
+from optimisers.base import Refiner, RefineResult
+from optimisers.casadi_time import motion as mo
+from optimisers.casadi_time.ocp import Scaled, solve
+from optimisers.casadi_time.sequence import box_sequence, regions
+
+#: an input this close to the certified bound (relative) returns at once: nothing to gain
+AT_BOUND = 1e-4
+
+_FIELD: list = []  # (weak reference to a B, its smooth signed distance): the last one
+
+#: index units by which an interval keeps off the faces of its box
+BOX_MARGIN = 1e-3
+
+
+class CasadiTimeRefiner(Refiner):
+    """Minimum-time OCP (multiple shooting, free final time) inside a corridor of boxes or
+    under the smooth clearance of B; never slower than the input, never unsafe.
+
+    Parameters
+    ----------
+    intervals: equal intervals of constant acceleration (jerk with ``jmax``).
+    safety: ``boxes`` (each interval inside one corridor box, linear) or ``clearance``
+        (the smooth signed distance of B at the knots and interval midpoints).
+    max_iter, tol: IPOPT's iteration limit and convergence tolerance.
+    samples: samples per interval of the output trajectory (the exact test runs on them).
+    rounds: most solves; each next one starts from the last motion, with the box of every
+        interval chosen again from it, and the rounds stop when one gains under 1e-6.
+    times: ``one`` time variable (equal intervals, ``dt = T / N``) or ``per_box``: one per run
+        of intervals held in the same box (equal intervals within a run; ``boxes`` only), so
+        the time spent in each box is free.
+    verbose: show IPOPT's output.
+    """
+
+    name = "casadi_time"
+    requires = ("casadi",)
+
+    class Params(Params):
+        intervals: Annotated[int, Field(ge=10, le=5000)] = 300
+        safety: Literal["boxes", "clearance"] = "boxes"
+        max_iter: Annotated[int, Field(ge=1, le=100000)] = 300
+        tol: Annotated[float, Field(gt=0, lt=1, allow_inf_nan=False)] = 1e-8
+        samples: Annotated[int, Field(ge=1, le=64)] = 4
+        rounds: Annotated[int, Field(ge=1, le=20)] = 3
+        times: Literal["one", "per_box"] = "one"
+        verbose: bool = False
+
+    def __init__(self, intervals: int = 300, safety: Literal["boxes", "clearance"] = "boxes",
+                 max_iter: int = 300, tol: float = 1e-8, samples: int = 4, rounds: int = 3,
+                 times: Literal["one", "per_box"] = "one", verbose: bool = False) -> None:
+        p = self.Params(**check_params(self.Params, {"intervals": intervals, "safety": safety,
+                                                     "max_iter": max_iter, "tol": tol, "samples": samples,
+                                                     "rounds": rounds, "times": times, "verbose": verbose}, "casadi_time"))
+        self.intervals, self.safety, self.max_iter, self.tol = p.intervals, p.safety, p.max_iter, p.tol
+        self.samples, self.rounds, self.times, self.verbose = p.samples, p.rounds, p.times, p.verbose
+
+    def ipopt_options(self) -> dict:
+        """IPOPT's options (docs/duration_refiners.md says which ones matter)."""
+        return {"max_iter": self.max_iter, "tol": self.tol, "constr_viol_tol": 1e-9,
+                "acceptable_tol": 1e-6, "linear_solver": "mumps", "mu_strategy": "adaptive",
+                "bound_relax_factor": 0.0, "warm_start_init_point": "yes", "mu_init": 1e-4,
+                "print_level": 5 if self.verbose else 0, "sb": "yes"}
+
+    def refine(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
+        why = _input_problem(problem, trajectory)
+        if why:
+            return RefineResult(trajectory, Status.input_unsafe, f"input returned unchanged: {why}")
+        limits = problem_limits(problem)
+        t_in = duration_for(problem, trajectory)
+        bound = duration_bound(problem.lower_bound, limits)
+        info: dict = {"duration_input": t_in, "duration_bound": bound, "safety": self.safety}
+
+        def unchanged(status: Status, message: str) -> RefineResult:
+            return RefineResult(trajectory, status, f"{message}; input returned unchanged", info=info,
+                                iterations=max(0, info.get("solver_iterations", 0)))
+
+        if limits.amax is None:
+            return unchanged(Status.not_improved, "without an acceleration limit corners cost nothing")
+        if not t_in > bound * (1 + AT_BOUND):
+            return unchanged(Status.not_improved, f"the input ({t_in:.6g} s) is within {AT_BOUND:.0e} of "
+                             f"the certified bound ({bound:.6g} s) already")
+        order = 3 if limits.jmax is not None else 2
+        grid = problem.grid
+        sc = Scaled(self.intervals, grid.m, order, grid.h, grid.lmin, limits, t_in)
+        floor = _floor(problem, trajectory)
+        info["rounds"] = []
+        self._cache: dict = {}  # the solver and the corridor, shared by the rounds
+        best, why, status = self._rounds(problem, trajectory, sc, _warm_start(problem, trajectory, sc), floor, info)
+        # an input timed from its points alone (e.g. resting at its corners): its path too
+        if (best is None or not best.duration < t_in) and trajectory.motion is None:
+            info["warm_path"] = True
+            other, why2, status2 = self._rounds(problem, trajectory, sc, _path_warm(trajectory, sc), floor, info)
+            if other is not None and (best is None or other.duration < best.duration):
+                best, why, status = other, why2, status2
+        info.update({k: v for k, v in info["rounds"][-1].items() if k != "duration"})
+        if best is None:
+            return unchanged(status, why)
+        T = best.duration
+        info["duration"] = T
+        if not T < t_in:
+            return unchanged(Status.not_improved, f"the OCP's motion ({T:.6g} s) is not faster than the "
+                             f"input ({t_in:.6g} s)")
+        if T < bound * (1 - 1e-9):
+            return unchanged(Status.gave_up, f"the OCP's motion ({T:.6g} s) is below the certified "
+                             f"duration bound ({bound:.6g} s): its ends are not those the bound covers")
+        pts = _samples(best, self.samples, trajectory)
+        out = Trajectory(pts, motion=Motion((best,), limits))
+        return RefineResult(out, Status.ok, f"{T:.6g} s (input {t_in:.6g} s, bound {bound:.6g} s), "
+                            f"{len(info['rounds'])} round(s) of IPOPT",
+                            info=info, iterations=sum(r.get("solver_iterations", 0) for r in info["rounds"]))
+
+    def _rounds(self, problem: Problem, trajectory: Trajectory, sc: Scaled, warm: dict, floor, info: dict):
+        """At most ``rounds`` solves, each from the last motion: ``(best piece or None, why,
+        status)``; they stop when a round gains under 1e-6."""
+        best, why, status = None, "", Status.gave_up
+        for _ in range(self.rounds):
+            piece, why, status, rinfo = self._round(problem, trajectory, sc, warm, floor)
+            info["rounds"].append(rinfo)
+            if piece is None or (best is not None and not piece.duration < best.duration * (1 - 1e-6)):
+                break
+            best, warm = piece, _piece_warm(problem, piece, sc)
+        return best, why, status
+
+    def _round(self, problem: Problem, trajectory: Trajectory, sc: Scaled, warm: dict, floor):
+        """One solve from ``warm``: ``(piece, '', ok, info)`` for a safe motion within the
+        limits with the input's ends, else ``(None, why, status, info)``."""
+        info: dict = {}
+        limits = sc.limits
+        safety = self._safety(problem, trajectory, sc, warm, info)
+        if isinstance(safety, str):
+            return None, safety, Status.gave_up, info
+        L = np.asarray(trajectory.lengths, dtype=float)
+        ends = problem.grid.index(L[[0, -1]])
+        sol = solve(sc, ends[0], ends[1], warm, safety, self.ipopt_options(), self._cache)
+        info.update(sol.info)
+        failed = Status.gave_up if sol.info["solver_success"] else Status.solver_failed
+        if sol.U is None:
+            return None, f"IPOPT returned no solution ({sol.info['solver_status']})", Status.solver_failed, info
+        U = mo.exact_ends(L[0], L[-1], sol.U, sol.dt, sc.order)
+        info["end_correction"] = float(np.abs(U - sol.U).max() / sc.umax)
+        piece = mo.within_limits(mo.PolyPiece(L[0], U, sol.dt, sc.order), limits)
+        info.update(duration_solver=sol.T, duration=piece.duration, time_scale=piece.duration / sol.T)
+        bad = _unsafe(problem, floor, _samples(piece, self.samples, trajectory), info)
+        if bad:
+            return None, f"the OCP's motion ({piece.duration:.6g} s, IPOPT: {sol.info['solver_status']}) {bad}", failed, info
+        return piece, "", Status.ok, info
+
+    def _safety(self, problem: Problem, trajectory: Trajectory, sc: Scaled, warm: dict, info: dict):
+        """The NLP's safety data (``ocp.solve``), or why there is none."""
+        if self.safety == "clearance":
+            from optimisers.casadi_relaxation import CasadiRefiner
+
+            need = 0.5 * math.sqrt(sc.m)
+            upper = np.array(problem.free.shape, dtype=float) - 1
+            info["clearance_required_cells"] = need
+            if not (_FIELD and _FIELD[0][0]() is problem.free):  # one field per B (seconds to build)
+                _FIELD[:] = [(weakref.ref(problem.free), CasadiRefiner._grid_field(problem))]
+            return {"clearance": (_FIELD[0][1], need, upper)}
+        if "corridor" not in self._cache:
+            self._cache["corridor"] = corridor(problem.free, trajectory.index_coords(problem.grid))
+        boxes, why = self._cache["corridor"]
+        if boxes is None:
+            return f"no corridor along the input: {why}"
+        seq, misses = box_sequence(boxes, _warm_points(warm, sc), BOX_MARGIN)
+        if seq is None:
+            return "no sequence of overlapping corridor boxes joins the ends"
+        info.update(boxes=len(boxes), boxes_used=int(len(np.unique(seq))), warm_outside=misses)
+        lo, hi = regions(boxes, BOX_MARGIN)
+        if self.times == "per_box":  # one time variable per run of intervals in one box
+            sc.seg = np.concatenate([[0], np.cumsum(seq[1:] != seq[:-1])]).astype(np.int64)
+        return {"boxes": (lo[seq], hi[seq])}
+
+
+def _input_problem(problem: Problem, trajectory: Trajectory) -> str:
+    """Why the input cannot be refined ('' when it can): it must join C0 and CK (the snapped
+    cells or the requested lengths) and be segment-safe."""
+    idx = trajectory.index_coords(problem.grid)
+    if len(idx) < 2 or not problem.joins_endpoints(idx):
+        return "input does not join C0 and CK"
+    pt_ok, seg_ok = problem.space.path_safety(idx)
+    if not (pt_ok.all() and seg_ok.all()):
+        return (f"input is not segment-safe ({int((~pt_ok).sum())} unsafe points, "
+                f"{int((~seg_ok).sum())} unsafe segments)")
+    return ""
+
+
+def _warm_start(problem: Problem, trajectory: Trajectory, sc: Scaled) -> dict:
+    """The input's executable motion sampled at the ``N + 1`` knots, in the NLP's units."""
+    pieces = motion_of(problem, trajectory)
+    t = np.linspace(0.0, sc.T0, sc.N + 1)
+    pos, vel, acc = mo.sample_motion(pieces, t)
+    pos[[0, -1]] = np.asarray(trajectory.lengths, float)[[0, -1]]
+    return _scaled_warm(pos, vel, acc, sc.T0, sc)
+
+
+def _scaled_warm(pos: np.ndarray, vel: np.ndarray, acc: np.ndarray, T: float, sc: Scaled) -> dict:
+    """Knot positions, speeds and accelerations of a motion of duration ``T`` in the NLP's
+    units (at rest at both ends; controls from the differences, clipped to the limits)."""
+    vel, acc = vel.copy(), acc.copy()
+    vel[[0, -1]] = 0.0
+    dt = T / sc.N
+    warm = {"X": (pos - sc.lmin) / sc.h, "V": vel / sc.limits.vmax, "dt": np.full(sc.N, dt)}
+    if sc.order == 2:
+        warm["U"] = np.clip(np.diff(vel, axis=0) / dt / sc.limits.amax, -1, 1)
+    else:
+        acc[[0, -1]] = 0.0
+        warm["A"] = np.clip(acc / sc.limits.amax, -1, 1)
+        warm["U"] = np.clip(np.diff(acc, axis=0) / dt / sc.limits.jmax, -1, 1)
+    return warm
+
+
+def _samples(piece: mo.PolyPiece, per_interval: int, trajectory: Trajectory) -> np.ndarray:
+    """The motion's positions at every knot and ``per_interval - 1`` times inside each
+    interval; the first and last exactly the input's ends."""
+    pts = piece.at(piece.knots(per_interval))[0]
+    L = np.asarray(trajectory.lengths, dtype=float)
+    pts[0], pts[-1] = L[0], L[-1]
+    return pts
+
+
+def _path_warm(trajectory: Trajectory, sc: Scaled) -> dict:
+    """A warm start from the input's path alone: its points run as one straight rest-to-rest
+    profile of Chebyshev arc length (``RunPiece``: trapezoid, double-S with ``jmax``), so the
+    time is spread along the path as a near-optimal motion spreads it (an input that rests
+    at its corners spends most of its time near them)."""
+    L = np.asarray(trajectory.lengths, dtype=float)
+    d = np.diff(L, axis=0)
+    cheb = np.abs(d).max(axis=1)
+    keep = cheb > 0
+    L, d, cheb = np.vstack([L[:1], L[1:][keep]]), d[keep], cheb[keep]
+    arc = np.concatenate([[0.0], np.cumsum(cheb)])
+    run = RunPiece(np.zeros(1), arc[-1:], sc.limits)
+    t = np.linspace(0.0, run.duration, sc.N + 1)
+    sp, sv, sa = (x[:, 0] for x in run.at(t))
+    seg = np.clip(np.searchsorted(arc, sp, side="right") - 1, 0, len(cheb) - 1)
+    pos = L[seg] + ((sp - arc[seg]) / cheb[seg])[:, None] * d[seg]
+    pos[-1] = L[-1]
+    unit = d[seg] / cheb[seg][:, None]
+    vel, acc = unit * sv[:, None], unit * sa[:, None]
+    return _scaled_warm(pos, vel, acc, run.duration, sc)
+
+
+def _piece_warm(problem: Problem, piece: mo.PolyPiece, sc: Scaled) -> dict:
+    """A solved motion's knot states and controls as the next round's warm start."""
+    lim = sc.limits
+    warm = {"X": problem.grid.index(piece.S[:, 0]), "V": piece.S[:, 1] / lim.vmax,
+            "U": piece.U / sc.umax, "dt": piece.dt.copy()}
+    if sc.order == 3:
+        warm["A"] = piece.S[:, 2] / lim.amax
+    return warm
+
+
+def _warm_points(warm: dict, sc: Scaled) -> list[np.ndarray]:
+    """Every interval's Bezier control points of the warm start (index units), knots included."""
+    X, V = warm["X"], warm["V"] * (sc.limits.vmax / sc.h)
+    c = warm["dt"][:, None]  # interval k's length
+    if sc.order == 2:
+        return [X[:-1], X[:-1] + V[:-1] * c / 2, X[1:]]
+    return [X[:-1], X[:-1] + V[:-1] * c / 3, X[1:] - V[1:] * c / 3, X[1:]]
+
+
+def _floor(problem: Problem, trajectory: Trajectory) -> tuple[float, float] | None:
+    """The FK margins the output keeps: ``R`` and ``jmin``, or the input's own smallest values
+    along dense samples where those are lower (B certifies grid points; between them a
+    segment can come a little closer). None without FK."""
+    if not problem.mechanism.has_fk:
+        return None
+    cc = problem.continuous_check(trajectory)
+    return min(problem.clearance, cc["min_clearance"]), min(problem.mechanism.jmin, cc["min_jacobian"])
+
+
+def _unsafe(problem: Problem, floor: tuple[float, float] | None, pts: np.ndarray, info: dict) -> str:
+    """Why the sampled motion ``pts`` is not safe ('' when it is): the exact segment test, the
+    FK margins (``floor``), the certified verdict on certified B."""
+    pt_ok, seg_ok = problem.space.path_safety(problem.grid.index(pts))
+    if not (pt_ok.all() and seg_ok.all()):
+        return f"is not segment-safe ({int((~pt_ok).sum())} points, {int((~seg_ok).sum())} chords)"
+    if floor is not None:
+        clr, jac = problem.space.sample_margins(pts)
+        info.update(min_clearance=float(clr.min()), min_jacobian=float(jac.min()))
+        if clr.min() < floor[0] or jac.min() < floor[1]:
+            return (f"breaks the FK margins (clearance {clr.min():.6g} < {floor[0]:.6g} or aspect*J "
+                    f"{jac.min():.6g} < {floor[1]:.6g})")
+    gr = problem.space.grid_result
+    if gr is not None and gr.safety == "certified":
+        from framework.certified.verdict import certified_path_verdict
+
+        if not certified_path_verdict(problem, pts)["certified_safe"]:
+            return "is not certified on the certified B"
+    return ""
