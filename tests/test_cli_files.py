@@ -69,3 +69,24 @@ def test_read_back_and_range(tmp_path):
     path.write_bytes(b"l1,l2\n\xff\xfe,1\n")
     with pytest.raises(TripodError, match="cannot read"):
         read_csv(path, 2, grid)
+
+
+def test_schedule_with_jerks_bytes_equal_pandas(tmp_path):
+    import yaml
+
+    from framework.cli.plan import schedule_columns
+    from framework.dynamics import schedule_arrays, schedule_for
+    from framework.problem import load_problem
+    from seeders.wave import descend
+
+    from .conftest import DEFAULT
+
+    data = yaml.safe_load(DEFAULT.read_text())
+    data["drives"] = {"vmax": 0.05, "amax": 0.4, "jmax": 3.0}
+    scene = tmp_path / "jerk.yaml"
+    scene.write_text(yaml.safe_dump(data))
+    p = load_problem(scene, L=16)
+    traj = p.trajectory(descend(p, np.random.default_rng(2)))
+    names, cols = schedule_columns(*schedule_arrays(p, traj, 200.0))
+    assert names[-3:] == ["j1", "j2", "j3"]
+    assert format_table(names, cols) == schedule_for(p, traj, 200.0).to_csv(index=False, float_format="%.12g")
