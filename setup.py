@@ -1,4 +1,4 @@
-"""The compiled kernels: one C extension, ``framework.native._lib``, built at ``pip install``
+"""The compiled kernels: one C extension, ``framework.base.native._lib``, built at ``pip install``
 (docs/native.md says why C and not numba). Metadata lives in pyproject.toml."""
 
 import hashlib
@@ -7,12 +7,12 @@ from pathlib import Path
 from setuptools import Extension, setup
 
 HERE = Path(__file__).parent
-SOURCES = sorted((HERE / "framework" / "native").glob("*.c"))
-HEADERS = sorted((HERE / "framework" / "native").glob("*.h"))
+SOURCES = sorted((HERE / "framework" / "base" / "native").glob("*.c"))
+HEADERS = sorted((HERE / "framework" / "base" / "native").glob("*.h"))
 
 
 def source_hash() -> str:
-    """The same digest as ``framework.native.source_hash``: a stale build is detected."""
+    """The same digest as ``framework.base.native.source_hash``: a stale build is detected."""
     h = hashlib.sha256()
     for p in SOURCES + HEADERS:
         h.update(p.name.encode() + b"\0" + p.read_bytes())
@@ -22,7 +22,7 @@ def source_hash() -> str:
 setup(
     ext_modules=[
         Extension(
-            "framework.native._lib",
+            "framework.base.native._lib",
             sources=[str(p.relative_to(HERE)) for p in SOURCES],
             depends=[str(p.relative_to(HERE)) for p in HEADERS],
             define_macros=[("TP_SOURCE_HASH", f'"{source_hash()}"')],

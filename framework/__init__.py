@@ -5,13 +5,13 @@ refiners that use them; ``framework.plan`` and ``framework.load_problem`` are lo
 first use.
 """
 
-from framework.errors import TripodError
+from framework.base.errors import TripodError
 
 __all__ = ["TripodError", "PlanResult", "load_problem", "plan", "refine_trajectory"]
 __version__ = "0.1.0"
 
-_LAZY = {"plan": "framework.pipeline", "PlanResult": "framework.pipeline",
-         "refine_trajectory": "framework.pipeline", "load_problem": "framework.problem"}
+_LAZY = {"plan": "framework.planning.pipeline", "PlanResult": "framework.planning.pipeline",
+         "refine_trajectory": "framework.planning.pipeline", "load_problem": "framework.problem"}
 
 
 def __getattr__(name: str):

@@ -1,1 +1,1 @@
-"""Refiners, one module each, behind ``optimisers.base.Refiner``."""
+"""Refiners, one module each, behind ``framework.planning.refiner.Refiner``."""

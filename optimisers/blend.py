@@ -9,7 +9,7 @@ path by TOPP-RA with per-drive velocity and acceleration limits.
 
 Safety is checked continuously, never only at waypoints: every blend is sampled densely
 (``samples_per_cell`` per grid step along its length), each chord between samples passes the
-exact segment test against B (``framework.safety``), and the samples, with further points on
+exact segment test against B (``framework.space.safety``), and the samples, with further points on
 each chord, pass the problem's forward-kinematics check (workpiece clearance ``>= R`` and
 ``aspect * J >= jmin`` for every pose of the aspect). ``delta`` starts at the largest value
 the geometry allows (at most ``delta_max``, half of a segment between two corners) and is
@@ -26,14 +26,14 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import Field
 
-from framework.dynamics import straight_runs
-from framework.params import Params, check_params
+from framework.base.params import Params, check_params
+from framework.base.status import Status
+from framework.motion.dynamics import straight_runs
+from framework.motion.trajectory import Trajectory
+from framework.planning.duration_common import duration, precheck
+from framework.planning.refiner import Refiner, RefineResult
 from framework.problem import Problem
-from framework.safety import path_safety
-from framework.status import Status
-from framework.trajectory import Trajectory
-from optimisers.base import Refiner, RefineResult
-from optimisers.duration_common import duration, precheck
+from framework.space.safety import path_safety
 
 #: blend shapes; ``auto`` tries each and keeps the fastest safe path
 SHAPES = ("quadratic", "cubic")

@@ -35,13 +35,13 @@ import time
 
 import numpy as np
 
-from framework.errors import TripodError
-from framework.paths import best_shortcut, guided_descent, snap_to_grid
+from framework.base.errors import TripodError
+from framework.base.status import Status
+from framework.motion.trajectory import Trajectory
+from framework.planning.paths import best_shortcut, guided_descent, snap_to_grid
+from framework.planning.polyline import resample
+from framework.planning.refiner import Refiner, RefineResult
 from framework.problem import Problem
-from framework.status import Status
-from framework.trajectory import Trajectory
-from optimisers._common import resample
-from optimisers.base import Refiner, RefineResult
 
 
 def _aspect_pose_near(problem: Problem, lengths: np.ndarray, prev: np.ndarray | None) -> np.ndarray | None:
@@ -87,7 +87,7 @@ class CasadiRefiner(Refiner):
     jacobian_margin: added to jmin in the aspect constraint (None = 0.1 jmin).
     max_iter, tol: IPOPT options. verbose: show IPOPT's output.
     eps: smoothing of the Euclidean term, in grid steps.
-    repair: make an unsafe snapped solution segment-safe (``framework.paths.snap_to_grid``).
+    repair: make an unsafe snapped solution segment-safe (``framework.planning.paths.snap_to_grid``).
     shortcut: replace runs of snapped points by segment-safe chords where that lowers the
         objective (exact DP over the snapped points; removes the jitter of rounding).
     """

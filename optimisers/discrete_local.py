@@ -39,14 +39,14 @@ from typing import Literal
 
 import numpy as np
 
-from framework.errors import TripodError
-from framework.objective import Objective
-from framework.paths import snap_to_grid
+from framework.base.errors import TripodError
+from framework.base.status import Status
+from framework.motion.objective import Objective
+from framework.motion.trajectory import Trajectory
+from framework.planning.paths import snap_to_grid
+from framework.planning.refiner import Refiner, RefineResult
 from framework.problem import Problem
-from framework.safety import path_safety, segments_safe
-from framework.status import Status
-from framework.trajectory import Trajectory
-from optimisers.base import Refiner, RefineResult
+from framework.space.safety import path_safety, segments_safe
 
 Mode = Literal["safe", "faithful"]
 MODES = ("safe", "faithful")
@@ -78,7 +78,7 @@ def _box_points(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
 
 def grid_indices(problem: Problem, trajectory: Trajectory) -> tuple[np.ndarray | None, str]:
     """Grid indices of a trajectory: its own, or (off the grid, e.g. another planner's path)
-    a segment-safe grid path through the cells it passes (``framework.paths.snap_to_grid``).
+    a segment-safe grid path through the cells it passes (``framework.planning.paths.snap_to_grid``).
 
     Returns ``(idx, note)``; ``idx`` is None (with the reason) when the input does not join
     C0 to CK or is not segment-safe itself: the optimiser starts from a safe path and never

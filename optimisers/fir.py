@@ -6,7 +6,7 @@ where a drive reverses too fast for the filter (``chamfer``), corners slid along
 no chord fits (``_slides``), the raw run and the filter, and the repair of the chords that
 fail. That polyline, cut into pieces of at most ``piece_cells`` grid steps, is run raw at the
 cruise speed and each drive's velocity is passed through the same moving averages
-(``framework.fir``): the motion is within ``vmax``, ``amax`` (and ``jmax``) by construction,
+(``framework.motion.fir_filter``): the motion is within ``vmax``, ``amax`` (and ``jmax``) by construction,
 rests at both ends and, on a path as long as the wavefront's bound, takes the certified lower
 bound itself (docs/dynamics.md, section 4b). Paths made for it, away from the walls and
 without grid jitter, come from the seeder ``clear`` (seeders/clear.py).
@@ -19,7 +19,7 @@ input's own smallest values where those are lower). Where a chord fails, the raw
 near it are first moved by local deconvolution (``compensate`` rounds), then the raw speeds
 that shape it are multiplied by ``shrink`` (the curve follows the polyline more closely, by
 the square of the speed), at most ``rounds`` builds. The output is the samples with their
-exact motion attached (``framework.dynamics.Motion``): rows and schedules use that motion.
+exact motion attached (``framework.motion.dynamics.Motion``): rows and schedules use that motion.
 """
 
 from __future__ import annotations
@@ -29,15 +29,15 @@ from typing import Annotated
 import numpy as np
 from pydantic import Field
 
-from framework.dynamics import Motion, duration_bound
-from framework.fir import FirPiece, cruise_speed, fir_motion
-from framework.params import Params, check_params
+from framework.base.params import Params, check_params
+from framework.base.status import Status
+from framework.motion.dynamics import Motion, duration_bound
+from framework.motion.fir_filter import FirPiece, cruise_speed, fir_motion
+from framework.motion.trajectory import Trajectory
+from framework.planning.duration_common import precheck
+from framework.planning.refiner import Refiner, RefineResult
 from framework.problem import Problem
-from framework.safety import segments_safe
-from framework.status import Status
-from framework.trajectory import Trajectory
-from optimisers.base import Refiner, RefineResult
-from optimisers.duration_common import precheck
+from framework.space.safety import segments_safe
 
 
 def subdivide(points: np.ndarray, piece: float) -> np.ndarray:
@@ -181,7 +181,7 @@ class FirRefiner(Refiner):
     What depends on the drive limits is applied to the input's polyline (its repeated points
     dropped): chords at corners where a drive reverses too fast for the filter, with corners
     slid along a side where no chord fits (``chamfer``); the raw run at the cruise speed and
-    the filter (``framework.fir``); and the repair of failing chords, first by local
+    the filter (``framework.motion.fir_filter``); and the repair of failing chords, first by local
     deconvolution (``compensate`` rounds), then by lower raw speeds (``shrink``), at most
     ``rounds`` builds. The path itself is the input's: a staircase stays a staircase (the
     seeder ``clear`` plans paths made for this refiner).

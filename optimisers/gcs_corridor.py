@@ -1,17 +1,17 @@
 """``gcs_corridor``: smooth or shortest paths inside a corridor of boxes along the input.
 
 The corridor is a chain of maximal boxes of allowed cells grown around the cells the input
-passes through (``framework.boxes.corridor``). Inside it:
+passes through (``framework.space.boxes.corridor``). Inside it:
 
 - without an acceleration limit, Drake's convex restriction of GCS over the box sequence
   with one straight segment per box minimises the paper's eq. 3, F = S_inf + alpha S_2
-  (``framework.gcs.solve_restriction``);
+  (``framework.planning.gcs_programs.solve_restriction``);
 - with one (``amax``), order >= 3 Bezier pieces within the velocity and acceleration limits
-  minimise the real duration (``optimisers.bezier_corridor``). The result is the curve
+  minimise the real duration (``framework.planning.bezier_corridor``). The result is the curve
   sampled evenly in time (every join point included), an off-grid trajectory whose chords
   each lie in one box; ``info`` holds the sample times, the duration, the certified bound and the
   curve itself (``info["curve"]``: control points in length units and piece times, for
-  ``optimisers.bezier_corridor.schedule``, the exact executable schedule).
+  ``framework.planning.bezier_corridor.schedule``, the exact executable schedule).
 
 Both are safe by construction; the output is checked with the exact segment test all the
 same. The input comes back unchanged, with the reason, when the corridor cannot be built
@@ -26,25 +26,25 @@ from typing import Literal
 
 import numpy as np
 
-from framework.boxes import Boxes, corridor
-from framework.drives import DriveLimits
-from framework.dynamics import (
+from framework.base.errors import TripodError
+from framework.base.status import Status
+from framework.model.drives import DriveLimits
+from framework.motion.dynamics import (
     SMOOTH_TOL_STEPS,
     Motion,
     duration_bound,
     path_duration,
     problem_limits,
 )
-from framework.errors import TripodError
-from framework.gcs import INSTALL_HINT, MARGIN, Units, solve_restriction
-from framework.objective import PaperObjective
+from framework.motion.objective import PaperObjective
+from framework.motion.trajectory import Trajectory
+from framework.planning import bezier_corridor as bz
+from framework.planning.drake_times import snopt_times
+from framework.planning.gcs_programs import INSTALL_HINT, MARGIN, Units, solve_restriction
+from framework.planning.refiner import Refiner, RefineResult
 from framework.problem import Problem
-from framework.safety import path_safety
-from framework.status import Status
-from framework.trajectory import Trajectory
-from optimisers import bezier_corridor as bz
-from optimisers.base import Refiner, RefineResult
-from optimisers.drake_times import snopt_times
+from framework.space.boxes import Boxes, corridor
+from framework.space.safety import path_safety
 
 
 class GcsCorridorRefiner(Refiner):
@@ -53,7 +53,7 @@ class GcsCorridorRefiner(Refiner):
     Parameters
     ----------
     amax: drive acceleration limit (length units / s^2); None = the problem's
-        (``framework.dynamics.problem_limits``: its objective's, else ``drives.amax``).
+        (``framework.motion.dynamics.problem_limits``: its objective's, else ``drives.amax``).
     mode: ``"auto"``: the real duration when there is an acceleration limit, else the
         paper's F (order-1 segments); ``"paper"``: F whatever the limits; ``"duration"``:
         the real duration (an acceleration limit is then required). "Never worse" is in the
@@ -103,7 +103,7 @@ class GcsCorridorRefiner(Refiner):
         self.time_search, self.snopt_seconds = time_search, float(snopt_seconds)
 
     def _limits(self, problem: Problem) -> DriveLimits:
-        """The problem's drive limits (its objective's, else its scene's; framework/dynamics.py);
+        """The problem's drive limits (its objective's, else its scene's; framework/motion/dynamics.py);
         ``amax`` given here overrides."""
         lim = problem_limits(problem)
         if self.amax is not None:

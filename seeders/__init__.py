@@ -1,1 +1,1 @@
-"""Initial-trajectory generators (seeders), one module each, behind ``seeders.base.Seeder``."""
+"""Initial-trajectory generators (seeders), one module each, behind ``framework.planning.seeder.Seeder``."""

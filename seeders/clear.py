@@ -18,14 +18,14 @@ from typing import Annotated
 import numpy as np
 from pydantic import Field
 
-from framework.params import Params, check_params
-from framework.paths import shortcut
+from framework.base.params import Params, check_params
+from framework.motion.trajectory import Trajectory
+from framework.planning.paths import shortcut
+from framework.planning.seeder import Seeder, SeederSpecs, SeedResult
 from framework.problem import Problem
-from framework.safety import segments_safe
-from framework.trajectory import Trajectory
-from framework.wavefront import padded_layout
-from optimisers.turn_kernels import penalty_astar
-from seeders.base import Seeder, SeederSpecs, SeedResult
+from framework.space.safety import segments_safe
+from framework.space.turn_astar import penalty_astar
+from framework.space.wavefront import padded_layout
 
 
 def wall_margin(free: np.ndarray) -> np.ndarray:
@@ -61,7 +61,7 @@ def clear_path(problem: Problem, weight: float, depth: int, margin: np.ndarray |
 
 
 def straighten(free: np.ndarray, path: np.ndarray, inner: np.ndarray | None = None) -> np.ndarray:
-    """Greedy farthest-visible chords (``framework.paths.shortcut``) that keep a cell off the
+    """Greedy farthest-visible chords (``framework.planning.paths.shortcut``) that keep a cell off the
     walls (segment-safe in the eroded B, ``inner``) where they can, and then chords safe in B
     over what is left: a staircase through a passage too thin for the eroded B becomes one
     line. No chord lengthens the path (triangle inequality)."""

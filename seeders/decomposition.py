@@ -26,9 +26,10 @@ import math
 
 import numpy as np
 
-from framework.errors import TripodError
+from framework.base.errors import TripodError
+from framework.planning.seeder import Seeder, SeederSpecs, SeedResult
 from framework.problem import Problem
-from seeders._common import (
+from seeders.waypoints import (
     Pool,
     connect,
     erase_loops,
@@ -39,7 +40,6 @@ from seeders._common import (
     to_trajectories,
     unit_line,
 )
-from seeders.base import Seeder, SeederSpecs, SeedResult
 
 POSE = "linear/angular"
 PER_DRIVE = "per-drive"

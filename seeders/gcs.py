@@ -1,14 +1,14 @@
 """``gcs``: Drake's Graphs of Convex Sets over a box cover of B, as a peer (docs/gcs.md).
 
-B is covered by disjoint greedy boxes of allowed cells (``framework.boxes.box_cover``); two
+B is covered by disjoint greedy boxes of allowed cells (``framework.space.boxes.box_cover``); two
 boxes are joined when they share a face of positive (m - 1)-dimensional measure (an edge or a
 corner is not a join). ``GcsTrajectoryOptimization.SolvePath`` (convex relaxation, then
 rounding; Clarabel unless MOSEK is licensed) finds one straight segment per box under the
-paper's objective F = S_inf + alpha S_2 (``framework.gcs``). Its path is returned as it
+paper's objective F = S_inf + alpha S_2 (``framework.planning.gcs_programs``). Its path is returned as it
 comes (off the grid), scored like the OMPL peers: same B, objective, exact segment check and
 bound.
 
-Each run is a child process (``framework.isolation``: its own process group, stopped in
+Each run is a child process (``framework.base.isolation``: its own process group, stopped in
 ``finally`` and killed when the parent dies). The cover and the program are built there, and
 the solve gets ``time_limit`` seconds from its start; a child still solving then is stopped
 and the run returns nothing, with the reason. Runs are not deterministic (wall-time budget).
@@ -25,13 +25,13 @@ import time
 
 import numpy as np
 
-from framework import isolation
-from framework.boxes import box_cover, box_joins
-from framework.gcs import INSTALL_HINT, Units, solve_full
+from framework.base import isolation
+from framework.motion.trajectory import Trajectory
+from framework.planning.gcs_programs import INSTALL_HINT, Units, solve_full
+from framework.planning.seeder import Seeder, SeederSpecs, SeedResult
 from framework.problem import Problem
-from framework.safety import path_safety
-from framework.trajectory import Trajectory
-from seeders.base import Seeder, SeederSpecs, SeedResult
+from framework.space.boxes import box_cover, box_joins
+from framework.space.safety import path_safety
 
 
 def _child_main() -> None:

@@ -12,9 +12,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from framework.errors import TripodError
+from framework.base.errors import TripodError
+from framework.planning.seeder import Seeder, SeederSpecs, SeedResult
 from framework.problem import Problem
-from seeders._common import (
+from seeders.wave import descend
+from seeders.waypoints import (
     Pool,
     batch_objective,
     fill,
@@ -26,8 +28,6 @@ from seeders._common import (
     snap,
     to_trajectories,
 )
-from seeders.base import Seeder, SeederSpecs, SeedResult
-from seeders.wave import descend
 
 
 class GeneticSeeder(Seeder):

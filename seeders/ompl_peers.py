@@ -34,12 +34,12 @@ import math
 
 import numpy as np
 
-from framework.errors import TripodError
-from framework.paths import snap_to_grid
+from framework.base.errors import TripodError
+from framework.motion.trajectory import Trajectory
+from framework.planning.paths import snap_to_grid
+from framework.planning.seeder import Seeder, SeederSpecs, SeedResult
 from framework.problem import Problem
-from framework.safety import path_safety
-from framework.trajectory import Trajectory
-from seeders.base import Seeder, SeederSpecs, SeedResult
+from framework.space.safety import path_safety
 from seeders.ompl.jobs import child_seeds, run_jobs
 from seeders.ompl.space import Scene
 

@@ -2,14 +2,14 @@
 
 The roadmap is OMPL's ``og.PRM`` over ``[0, L]^m`` in index units: states are valid when
 point-safe in B, motions are validated exactly against B's cells (a Python
-``ob.MotionValidator`` calling ``framework.safety.segments_safe``). It is grown in a fresh
+``ob.MotionValidator`` calling ``framework.space.safety.segments_safe``). It is grown in a fresh
 subprocess seeded from the Generator passed in, with a budget of milestones (not wall time),
 so the same seed gives the same roadmap and the same trajectories.
 
 The query runs here: Dijkstra on the roadmap under the paper's objective (eq. 3), then
 alternative routes by the penalty method (the weight of every edge already used grows by
 ``1 + penalty``). Each roadmap path is snapped to the grid and made segment-safe
-(``framework.paths.snap_to_grid``: safe segments between the snapped cells are kept, others are
+(``framework.planning.paths.snap_to_grid``: safe segments between the snapped cells are kept, others are
 rasterised into the cells the original segment crosses and repaired through a local
 wavefront of B where needed, then shortcut with the exact check).
 """
@@ -18,14 +18,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from framework.errors import TripodError
-from framework.paths import snap_to_grid
+from framework.base.errors import TripodError
+from framework.planning.paths import snap_to_grid
+from framework.planning.seeder import Seeder, SeederSpecs, SeedResult
 from framework.problem import Problem
-from seeders._common import Pool, shortfall_reason, to_trajectories
-from seeders.base import Seeder, SeederSpecs, SeedResult
 from seeders.ompl.jobs import child_seeds, run_jobs
 from seeders.ompl.roadmap import roadmap_paths
 from seeders.ompl.space import Scene
+from seeders.waypoints import Pool, shortfall_reason, to_trajectories
 
 
 class PRMSeeder(Seeder):

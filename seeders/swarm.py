@@ -11,7 +11,7 @@ A memetic step repairs a few unsafe personal bests each iteration (unsafe segmen
 reconnected through a local wavefront search of B, resampled back to K waypoints) so the
 swarm finds the safe region even without the wave-guided start. The best distinct snapped
 solutions are made safe (unsafe segments reconnected through a
-box-restricted wavefront search of B, see ``seeders._common.repair``), so only safe
+box-restricted wavefront search of B, see ``seeders.waypoints.repair``), so only safe
 trajectories are returned.
 """
 
@@ -19,9 +19,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from framework.errors import TripodError
+from framework.base.errors import TripodError
+from framework.planning.seeder import Seeder, SeederSpecs, SeedResult
 from framework.problem import Problem
-from seeders._common import (
+from seeders.wave import descend
+from seeders.waypoints import (
     Pool,
     batch_objective,
     dedupe,
@@ -34,8 +36,6 @@ from seeders._common import (
     snap,
     to_trajectories,
 )
-from seeders.base import Seeder, SeederSpecs, SeedResult
-from seeders.wave import descend
 
 
 class SwarmSeeder(Seeder):

@@ -26,22 +26,27 @@ from typing import Annotated
 import numpy as np
 from pydantic import Field
 
-from framework.dynamics import duration_bound, polyline_duration, problem_limits, rest_to_rest_time
-from framework.errors import TripodError
-from framework.params import Params, check_params
-from framework.paths import merge_collinear
+from framework.base.errors import TripodError
+from framework.base.params import Params, check_params
+from framework.motion.dynamics import (
+    duration_bound,
+    polyline_duration,
+    problem_limits,
+    rest_to_rest_time,
+)
+from framework.planning.paths import merge_collinear
+from framework.planning.seeder import Seeder, SeederSpecs, SeedResult
 from framework.problem import Problem
-from framework.safety import path_safety
-from framework.wavefront import distance_field, neighbour_steps, padded_layout
-from optimisers.turn_kernels import turn_astar
-from seeders.base import Seeder, SeederSpecs, SeedResult
+from framework.space.safety import path_safety
+from framework.space.turn_astar import turn_astar
+from framework.space.wavefront import distance_field, neighbour_steps, padded_layout
 
 
 def run_increments(limits, h: float, kmax: int = 1 << 16) -> np.ndarray:
     """``inc[0] = t(h)``, ``inc[k] = t((k+1) h) - t(k h)`` for ``k = 1..K``: the cost of a
     run's first step and of each further step, with ``inc[k] = inc[K]`` for every ``k > K``.
 
-    ``t`` is the rest-to-rest time of the drives (``framework.dynamics.rest_to_rest_time``);
+    ``t`` is the rest-to-rest time of the drives (``framework.motion.dynamics.rest_to_rest_time``);
     ``K`` is found by doubling the horizon until its second half has constant increments.
     """
     n = 64

@@ -5,10 +5,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from framework.motion.trajectory import Trajectory
+from framework.planning.seeder import Seeder, SeederSpecs, SeedResult
 from framework.problem import Problem
-from framework.trajectory import Trajectory
-from framework.wavefront import neighbour_steps
-from seeders.base import Seeder, SeederSpecs, SeedResult
+from framework.space.wavefront import neighbour_steps
 
 
 def descend(problem: Problem, rng: np.random.Generator, dist: np.ndarray | None = None,

@@ -5,7 +5,7 @@ For each scene, ``amax`` and seed: a seed path, then refiners. A pipeline is a s
 rest at corners; ``clear``: the wall-avoiding paths, one per wall weight, the fastest
 result kept) and its refiners: ``turn``, ``turn+blend``, ``dl+blend`` (after wave) and
 ``clear+fir``, ``wave+fir``. Reported per row: ``gap_dynamic = duration / duration_bound - 1`` (the blended
-``duration_dynamic`` of the result rows, ``framework.dynamics.dynamics_metrics``), planning seconds (seeding + refiners;
+``duration_dynamic`` of the result rows, ``framework.motion.dynamics.dynamics_metrics``), planning seconds (seeding + refiners;
 B and the wavefront are built before the clock starts), whether the output is segment-safe
 and its smallest clearance and ``aspect * J`` along dense samples. Then the best pipeline per
 scene and ``amax``. Not collected by pytest.
@@ -24,9 +24,9 @@ import pandas as pd
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from framework.dynamics import dynamics_metrics  # noqa: E402
+from framework.base.registry import REFINERS, SEEDERS  # noqa: E402
+from framework.motion.dynamics import dynamics_metrics  # noqa: E402
 from framework.problem import load_problem  # noqa: E402
-from framework.registry import REFINERS, SEEDERS  # noqa: E402
 
 SCENES = {"default": "default.yaml", "narrow": "narrow.yaml", "two_rod": "two_rod.yaml"}
 #: name -> (seeder, trajectories asked, refiners); the fastest result of a seeder's paths is kept

@@ -5,7 +5,7 @@
 2. Drive limits (amax = 0.1 by default) after ``wave`` at L = 64 and 128: the curve's own
    duration against the certified bound (gap_dynamic), the LPs of the time search, seconds,
    and the duration that TOPP-RA re-timing of the dense samples gives
-   (``framework.dynamics.dynamics_metrics``, what a result row reports).
+   (``framework.motion.dynamics.dynamics_metrics``, what a result row reports).
 
 B and the wavefront are built before the clock starts. Not collected by pytest.
 Options: ``--seeds 1 2 3``, ``--amax 0.1``.
@@ -23,9 +23,9 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from framework.dynamics import dynamics_metrics  # noqa: E402
+from framework.base.registry import REFINERS, SEEDERS  # noqa: E402
+from framework.motion.dynamics import dynamics_metrics  # noqa: E402
 from framework.problem import load_problem  # noqa: E402
-from framework.registry import REFINERS, SEEDERS  # noqa: E402
 
 SCENE = ROOT / "experiments" / "scenes" / "default.yaml"
 

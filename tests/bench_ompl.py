@@ -15,8 +15,8 @@ import time
 
 import numpy as np
 
+from framework.base.registry import SEEDERS
 from framework.problem import load_problem
-from framework.registry import SEEDERS
 
 PEERS = ["ompl_rrtstar", "ompl_bitstar", "ompl_aorrtc", "ompl_prmstar"]
 

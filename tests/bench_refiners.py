@@ -24,7 +24,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from framework.problem import load_problem  # noqa: E402
-from framework.wavefront import distance_field  # noqa: E402
+from framework.space.wavefront import distance_field  # noqa: E402
 from optimisers.casadi_relaxation import CasadiRefiner  # noqa: E402
 from optimisers.discrete_local import DiscreteLocalRefiner  # noqa: E402
 from seeders.wave import descend  # noqa: E402

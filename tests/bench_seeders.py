@@ -22,8 +22,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from framework.base.registry import SEEDERS  # noqa: E402
 from framework.problem import load_problem  # noqa: E402
-from framework.registry import SEEDERS  # noqa: E402
 
 
 def bench(names: list[str], Ls: list[int], n: int, seed: int) -> list[dict]:

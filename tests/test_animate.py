@@ -11,10 +11,10 @@ import pytest
 from PIL import Image, ImageSequence
 
 from framework.cli import main
-from framework.drives import DriveLimits
-from framework.dynamics import polyline_schedule
-from framework.trajectory import Trajectory, write_csv
-from framework.viz import animate as A
+from framework.model.drives import DriveLimits
+from framework.motion.dynamics import polyline_schedule
+from framework.motion.trajectory import Trajectory, write_csv
+from framework.report import animate as A
 from tests.conftest import DEFAULT, SCENES
 
 TWO_ROD = SCENES / "two_rod.yaml"
@@ -27,7 +27,7 @@ def _keep_exit(monkeypatch):
 
 
 def _wave(problem) -> Trajectory:
-    from framework.registry import SEEDERS
+    from framework.base.registry import SEEDERS
 
     res = SEEDERS.make("wave")(problem, 1, np.random.default_rng(0))
     return res.trajectories[0]

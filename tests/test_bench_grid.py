@@ -13,10 +13,10 @@ import time
 import numpy as np
 import pytest
 
-from framework.grid import JointGrid, build_free, faithful_free
-from framework.mechanisms import Planar3RPR
-from framework.wavefront import distance_field
-from framework.workpiece import Workpiece, rasterize_shapes
+from framework.model.mechanisms import Planar3RPR
+from framework.model.workpiece import Workpiece, rasterize_shapes
+from framework.space.grid import JointGrid, build_free, faithful_free
+from framework.space.wavefront import distance_field
 
 pytestmark = pytest.mark.benchmark
 

@@ -8,21 +8,21 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from framework.drives import DriveLimits
-from framework.dynamics import (
+from framework.base.errors import TripodError
+from framework.base.registry import REFINERS
+from framework.base.status import Status
+from framework.model.drives import DriveLimits
+from framework.motion.dynamics import (
     duration_bound,
     polyline_schedule,
     problem_limits,
     schedule_for,
     schedule_limits_ratio,
 )
-from framework.errors import TripodError
+from framework.motion.trajectory import Trajectory
 from framework.problem import Problem, build_problem
-from framework.registry import REFINERS
-from framework.safety import path_safety
-from framework.scene import parse_scene
-from framework.status import Status
-from framework.trajectory import Trajectory
+from framework.problem.scene import parse_scene
+from framework.space.safety import path_safety
 from optimisers.casadi_time import motion as mo
 from seeders.wave import descend
 

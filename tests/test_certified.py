@@ -9,14 +9,14 @@ import sys
 import numpy as np
 import pytest
 
-from framework.certified.build import mechanism_args, workpiece_args
-from framework.certified.kernels import test_box as box_test
-from framework.certified.reference import sampled_voxel_free
-from framework.errors import TripodError
+from framework.base.errors import TripodError
+from framework.model.workpiece import Workpiece
 from framework.problem import load_problem
-from framework.scene import load_scene
-from framework.wavefront import distance_field
-from framework.workpiece import Workpiece
+from framework.problem.scene import load_scene
+from framework.space.certified.box_kernels import test_box as box_test
+from framework.space.certified.build import mechanism_args, workpiece_args
+from framework.space.certified.reference import sampled_voxel_free
+from framework.space.wavefront import distance_field
 from tests.conftest import DEFAULT, ROOT, SCENES, TWO_LINK
 
 NARROW = SCENES / "narrow.yaml"
@@ -136,15 +136,15 @@ def test_box_test_encloses_samples(scene):
 
 def test_native_constants_are_numpys():
     """The C kernels' cos and sin of the base angles are numpy's, bit for bit."""
-    from framework.certified.kernels import UX, UY, native_constants
+    from framework.space.certified.box_kernels import UX, UY, native_constants
 
     ux, uy = native_constants()
     assert ux.tobytes() == UX.tobytes() and uy.tobytes() == UY.tobytes()
 
 
 def _random_3rpr_case(rng, L: int):
-    from framework.grid import JointGrid, build_free
-    from framework.mechanisms import Planar3RPR
+    from framework.model.mechanisms import Planar3RPR
+    from framework.space.grid import JointGrid, build_free
 
     lo = rng.uniform(-120, 60)
     mech = Planar3RPR(theta=rng.uniform(0.8, 1.2), r=rng.uniform(0.3, 0.5), jmin=rng.uniform(0.1, 0.6),
@@ -158,7 +158,7 @@ def _random_3rpr_case(rng, L: int):
 def test_certify_grid_threads_tiles_and_voxel_ok_agree():
     """On random scenes: the driver's B is the same on 1 and 2 threads, and with tile = 1 it
     keeps exactly the grid-allowed cells whose voxel passes ``voxel_ok``."""
-    from framework.certified.kernels import certify_grid, voxel_ok
+    from framework.space.certified.box_kernels import certify_grid, voxel_ok
 
     rng = np.random.default_rng(5)
     for _ in range(2):
@@ -184,7 +184,7 @@ def test_certify_grid_threads_tiles_and_voxel_ok_agree():
 
 
 def test_kernels_reject_bad_arguments():
-    from framework.certified.kernels import certify_grid, path_pieces
+    from framework.space.certified.box_kernels import certify_grid, path_pieces
 
     prob = load_problem(DEFAULT, L=8)
     kind, fp, cmin, cmax, on = mechanism_args(prob.mechanism)
@@ -226,8 +226,8 @@ def test_fuzz_grid_mode_finds_violations():
 
 
 def _random_scene_problem(rng, L: int):
-    from framework.grid import build_grid
-    from framework.space import Space
+    from framework.space.config_space import Space
+    from framework.space.grid import build_grid
 
     prob = load_problem(DEFAULT, L=L)
     wp = random_workpiece(rng)
@@ -290,7 +290,7 @@ def test_joint_space_shapes_against_voxels():
     grid_p = load_problem(TWO_LINK, L=40)
     cert = _certified(TWO_LINK, 40)
     assert not np.any(cert.free & ~grid_p.free)
-    from framework.workpiece import shapes_mask
+    from framework.model.workpiece import shapes_mask
 
     shapes = grid_p.spec.forbidden.shapes
     cells = np.argwhere(cert.free)
@@ -340,7 +340,7 @@ def test_certified_disconnection_names_the_cause():
 def test_verdict_bounds_the_dense_samples():
     """On grid-mode paths: the proven margins are below the measured ones, and a path the
     verdict certifies has no violation at 1/20 cell."""
-    from framework.certified.verdict import certified_path_verdict
+    from framework.space.certified.verdict import certified_path_verdict
     from seeders.wave import descend
 
     prob = load_problem(DEFAULT, L=32)
@@ -357,7 +357,7 @@ def test_verdict_bounds_the_dense_samples():
 
 
 def test_verdict_rejects_a_path_through_the_workpiece_and_off_grid_paths():
-    from framework.certified.verdict import certified_path_verdict
+    from framework.space.certified.verdict import certified_path_verdict
 
     prob = load_problem(DEFAULT, L=32)
     straight = np.stack([prob.start_lengths, prob.goal_lengths])
@@ -375,7 +375,7 @@ SEEDERS = ["wave", "genetic:population=12:generations=8", "swarm:particles=8:ite
 def test_certified_mode_trajectories_have_no_violation(seeder):
     """Every trajectory seeders and refiners return in certified mode: 0 violations in dense
     samples at 1/20 of a cell, and the verdict certifies it."""
-    from framework.pipeline import plan
+    from framework.planning.pipeline import plan
 
     prob = _certified(DEFAULT, 24)
     res = plan(prob, seeder, ["discrete_local"], 3, np.random.default_rng(0))
@@ -404,7 +404,7 @@ def test_summary_counts_segment_safe_rows_not_certified():
 def test_verdict_on_the_grid_faces():
     """Cells on the faces l = lmin / lmax: the rod limits hold (the path's ends are inside),
     so a certified cell's point is certified there too."""
-    from framework.certified.verdict import certified_path_verdict
+    from framework.space.certified.verdict import certified_path_verdict
 
     cert = _certified(DEFAULT, 24)
     cells = np.argwhere(cert.free)
@@ -422,8 +422,8 @@ def test_segment_safe_on_certified_b_is_certified():
     """A blended path on the narrow scene's certified B: every segment lies in certified
     voxels, so B's own proof makes it certified_safe (docs/certified.md), whatever the
     piecewise box test can prove; outside the grid's box that rule proves nothing."""
-    from framework.certified.verdict import _safe_on_certified_b, certified_path_verdict
-    from framework.pipeline import plan
+    from framework.planning.pipeline import plan
+    from framework.space.certified.verdict import _safe_on_certified_b, certified_path_verdict
 
     p = load_problem(ROOT / "experiments/scenes/narrow.yaml", L=64,
                      overrides={"safety": "certified", "drives": {"vmax": 0.05, "amax": 0.1}})

@@ -9,20 +9,20 @@ import heapq
 import numpy as np
 import pytest
 
-from framework.dynamics import (
+from framework.base.errors import TripodError
+from framework.base.registry import REFINERS, SEEDERS
+from framework.motion.dynamics import (
     duration_bound,
     duration_for,
     problem_limits,
     schedule_for,
     schedule_limits_ratio,
 )
-from framework.errors import TripodError
-from framework.pipeline import plan
+from framework.motion.trajectory import Trajectory
+from framework.planning.pipeline import plan
 from framework.problem import Problem, build_problem, load_problem
-from framework.registry import REFINERS, SEEDERS
-from framework.scene import parse_scene
-from framework.trajectory import Trajectory
-from framework.wavefront import neighbour_steps
+from framework.problem.scene import parse_scene
+from framework.space.wavefront import neighbour_steps
 from seeders.clear import clear_lengths, clear_path, wall_margin
 from seeders.wave import descend
 

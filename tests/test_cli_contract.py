@@ -13,7 +13,7 @@ import pytest
 import yaml
 
 from framework.cli import main
-from framework.sidecar import meta_path, read_meta
+from framework.problem.sidecar import meta_path, read_meta
 
 from .conftest import DEFAULT, TWO_LINK
 

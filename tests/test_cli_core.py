@@ -59,7 +59,7 @@ def test_grid_json(capsys, tmp_path):
 
 
 def test_check_wave_path(capsys, tmp_path, two_link_problem):
-    from framework.trajectory import write_csv
+    from framework.motion.trajectory import write_csv
     from seeders.wave import descend
 
     p = two_link_problem

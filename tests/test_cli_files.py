@@ -7,9 +7,15 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from framework.errors import TripodError
-from framework.grid import JointGrid
-from framework.trajectory import Trajectory, format_table, read_csv, trajectory_columns, write_csv
+from framework.base.errors import TripodError
+from framework.motion.trajectory import (
+    Trajectory,
+    format_table,
+    read_csv,
+    trajectory_columns,
+    write_csv,
+)
+from framework.space.grid import JointGrid
 
 
 def _pandas_text(names, cols) -> str:
@@ -37,7 +43,7 @@ def test_table_bytes_equal_pandas(seed):
 
 def test_schedule_bytes_equal_pandas(tmp_path, default_problem_24):
     from framework.cli.plan import schedule_columns
-    from framework.dynamics import schedule_arrays, schedule_for
+    from framework.motion.dynamics import schedule_arrays, schedule_for
     from seeders.wave import descend
 
     p = default_problem_24
@@ -75,7 +81,7 @@ def test_schedule_with_jerks_bytes_equal_pandas(tmp_path):
     import yaml
 
     from framework.cli.plan import schedule_columns
-    from framework.dynamics import schedule_arrays, schedule_for
+    from framework.motion.dynamics import schedule_arrays, schedule_for
     from framework.problem import load_problem
     from seeders.wave import descend
 

@@ -91,7 +91,7 @@ def test_clearance_without_a_tree_is_exact(seed):
     beyond the extent, and through the k-d tree path too."""
     import numpy as np
 
-    from framework import workpiece as wp
+    from framework.model import workpiece as wp
 
     rng = np.random.default_rng(seed)
     shape = tuple(int(v) for v in rng.integers(2, 60, size=2))

@@ -8,16 +8,16 @@ import itertools
 import numpy as np
 import pytest
 
-from framework.dynamics import duration_bound, polyline_duration, rest_to_rest_time
-from framework.dynamics import problem_limits as drive_limits
-from framework.errors import TripodError
+from framework.base.errors import TripodError
+from framework.base.registry import REFINERS, SEEDERS
+from framework.base.status import Status
+from framework.motion.dynamics import duration_bound, polyline_duration, rest_to_rest_time
+from framework.motion.dynamics import problem_limits as drive_limits
+from framework.motion.trajectory import Trajectory
 from framework.problem import Problem, build_problem, load_problem
-from framework.registry import REFINERS, SEEDERS
-from framework.safety import path_safety
-from framework.scene import parse_scene
-from framework.status import Status
-from framework.trajectory import Trajectory
-from framework.wavefront import neighbour_steps
+from framework.problem.scene import parse_scene
+from framework.space.safety import path_safety
+from framework.space.wavefront import neighbour_steps
 from optimisers.blend import (
     BlendRefiner,
     blend_points,
@@ -137,7 +137,7 @@ def test_turn_wavefront_paper_model_is_chebyshev_optimal():
 
 
 def test_run_increments_and_corner_penalty():
-    from framework.drives import DriveLimits
+    from framework.model.drives import DriveLimits
 
     lim = DriveLimits(0.05, 0.1)
     inc = run_increments(lim, 1 / 128)

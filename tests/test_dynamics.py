@@ -9,8 +9,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from framework.drives import DriveLimits
-from framework.dynamics import (
+from framework.base.errors import TripodError
+from framework.model.drives import DriveLimits
+from framework.motion.dynamics import (
     DriveObjective,
     double_s_phases,
     duration_bound,
@@ -20,7 +21,6 @@ from framework.dynamics import (
     schedule_limits_ratio,
     straight_runs,
 )
-from framework.errors import TripodError
 
 #: the 5-waypoint test path: four runs with Chebyshev travels 0.1, 0.15, 0.1, 0.15 (sum 0.5)
 FIVE = np.array([[0.0, 0.0], [0.1, 0.05], [0.1, 0.2], [0.0, 0.25], [0.0, 0.4]])
@@ -253,7 +253,7 @@ def _scene(**extra) -> dict:
 
 
 def test_scene_drives_key():
-    from framework.scene import parse_scene
+    from framework.problem.scene import parse_scene
 
     spec = parse_scene(_scene(drives={"amax": 0.1, "jmax": 5}))
     assert spec.drive_limits() == DriveLimits(0.05, 0.1, 5.0)
@@ -279,7 +279,7 @@ def test_scene_drives_key():
     ],
 )
 def test_scene_bad_drives(drives, match):
-    from framework.scene import parse_scene
+    from framework.problem.scene import parse_scene
 
     with pytest.raises(TripodError, match=match) as e:
         parse_scene(_scene(drives=drives), "s.yaml")
@@ -300,7 +300,7 @@ def blended_corner(n: int = 60, delta: float = 0.03) -> np.ndarray:
 
 def test_toppra_straight_line_matches_trapezoid():
     q = np.linspace([0.5, 0.5], [0.9, 0.7], 40)
-    from framework.dynamics import smooth_duration
+    from framework.motion.dynamics import smooth_duration
 
     lim = DriveLimits(0.05, 0.1)
     assert smooth_duration(q, lim) == pytest.approx(polyline_duration(q, lim), rel=1e-3)
@@ -308,7 +308,7 @@ def test_toppra_straight_line_matches_trapezoid():
 
 
 def test_smooth_schedule_within_limits_and_exact_ends():
-    from framework.dynamics import smooth_duration, smooth_schedule
+    from framework.motion.dynamics import smooth_duration, smooth_schedule
 
     q = blended_corner()
     lim = DriveLimits(0.05, 0.1)
@@ -328,8 +328,8 @@ def test_smooth_schedule_within_limits_and_exact_ends():
 def test_toppra_on_a_raw_polyline_cuts_its_corners():
     """Why corners must be blended first: through the waypoints of a polyline the spline leaves
     it by centimetres, and TOPP-RA then 'beats' the exact rest-at-corners time."""
-    from framework.dynamics import smooth_duration
-    from framework.topp import spline_deviation
+    from framework.motion.dynamics import smooth_duration
+    from framework.motion.topp import spline_deviation
 
     lim = DriveLimits(0.1, 0.5)
     assert spline_deviation(FIVE) > 0.02
@@ -337,7 +337,7 @@ def test_toppra_on_a_raw_polyline_cuts_its_corners():
 
 
 def test_path_pieces_and_path_duration():
-    from framework.dynamics import path_duration, path_pieces, path_schedule
+    from framework.motion.dynamics import path_duration, path_pieces, path_schedule
 
     q = blended_corner()
     assert path_pieces(q) == [(0, len(q) - 1)]  # gentle turns only: one smooth piece
@@ -355,7 +355,7 @@ def test_path_pieces_and_path_duration():
 
 
 def test_bad_smooth_samples():
-    from framework.dynamics import smooth_duration
+    from framework.motion.dynamics import smooth_duration
 
     with pytest.raises(TripodError, match="smooth path: need finite samples"):
         smooth_duration(np.array([[0.0, np.nan], [1.0, 1.0]]), DriveLimits(1, 1))
@@ -367,7 +367,7 @@ def test_bad_smooth_samples():
 
 def _joint_problem(start, goal, objective=None):
     from framework.problem import build_problem
-    from framework.scene import parse_scene
+    from framework.problem.scene import parse_scene
 
     spec = parse_scene({
         "mechanism": {"kind": "joint_space", "m": 2, "lmin": 0.0, "lmax": 20.0},
@@ -379,8 +379,8 @@ def _joint_problem(start, goal, objective=None):
 
 
 def test_attach_endpoints_exact_and_checked():
-    from framework.dynamics import schedule_for
-    from framework.endpoints import attach_endpoints
+    from framework.motion.dynamics import schedule_for
+    from framework.problem.endpoints import attach_endpoints
     from seeders.wave import descend
 
     prob = _joint_problem([3.3, 4.2], [16.7, 5.1])
@@ -398,7 +398,7 @@ def test_attach_endpoints_exact_and_checked():
 
 
 def test_attach_endpoints_unsafe_connector_is_an_error():
-    from framework.endpoints import attach_endpoints
+    from framework.problem.endpoints import attach_endpoints
     from seeders.wave import descend
 
     # (10.4, 5) lies in the voxel of the forbidden cell (10, 5); it snaps to (11, 5)
@@ -410,8 +410,8 @@ def test_attach_endpoints_unsafe_connector_is_an_error():
 
 
 def test_drive_objective_on_a_problem_and_row_metrics():
-    from framework.dynamics import dynamics_metrics, problem_limits
-    from framework.objective import Objective
+    from framework.motion.dynamics import dynamics_metrics, problem_limits
+    from framework.motion.objective import Objective
     from seeders.wave import descend
 
     lim = DriveLimits(1.0, 2.0)
@@ -443,7 +443,7 @@ def blend_polyline(V: np.ndarray, frac: float = 0.3, n: int = 25) -> np.ndarray:
 
 
 def test_smooth_schedules_on_random_blended_paths():
-    from framework.dynamics import path_pieces, path_schedule
+    from framework.motion.dynamics import path_pieces, path_schedule
 
     rng = np.random.default_rng(21)
     for _ in range(4):
@@ -460,7 +460,7 @@ def test_smooth_schedules_on_random_blended_paths():
 
 
 def test_plot_schedule(tmp_path):
-    from framework.figures.schedule import plot_schedule
+    from framework.report.figures.schedule import plot_schedule
 
     lim = DriveLimits(0.1, 0.5)
     out = plot_schedule(polyline_schedule(FIVE, lim, rate=100.0), tmp_path / "s.png", lim, "five")

@@ -1,4 +1,4 @@
-"""The dynamics report (framework.figures.dynamics) of a tiny real sweep, checked against its rows."""
+"""The dynamics report (framework.report.figures.dynamics_report) of a tiny real sweep, checked against its rows."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ import pandas as pd
 import pytest
 import yaml
 
-from framework.figures import dynamics as dyn
+from framework.report.figures import dynamics as dyn
 
 from .conftest import DEFAULT
 

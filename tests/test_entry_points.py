@@ -9,12 +9,12 @@ import textwrap
 import numpy as np
 import pytest
 
-from framework.errors import TripodError
-from framework.pipeline import plan
-from framework.registry import Registry
+from framework.base.errors import TripodError
+from framework.base.registry import Registry
+from framework.planning.pipeline import plan
 
 PLUGIN = '''
-from seeders.base import Seeder, SeederSpecs, SeedResult
+from framework.planning.seeder import Seeder, SeederSpecs, SeedResult
 from seeders.wave import descend
 
 

@@ -15,7 +15,7 @@ import pandas as pd
 import pytest
 
 from framework.cli import main
-from framework.viz.export_ompl import export_ompl, planner_name
+from framework.report.export_ompl import export_ompl, planner_name
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -167,7 +167,7 @@ def test_cli_and_missing_table(capsys, tmp_path, monkeypatch, tiny_results):
 
 def test_ompl_stays_out_of_this_process(tmp_path, tiny_results):
     """In a fresh process: the export leaves OMPL's bindings unloaded (the parser runs aside)."""
-    code = ("import sys; from framework.viz.export_ompl import export_ompl; "
+    code = ("import sys; from framework.report.export_ompl import export_ompl; "
             f"export_ompl({str(tiny_results)!r}, {str(tmp_path / 'b.db')!r}); assert 'ompl' not in sys.modules")
     subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT, timeout=300,
                    env={**os.environ, "PYTHONPATH": str(ROOT)})

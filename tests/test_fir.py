@@ -1,4 +1,4 @@
-"""The FIR-filtered motion (framework/fir.py) and the ``fir`` refiner (optimisers/fir.py):
+"""The FIR-filtered motion (framework/motion/fir_filter.py) and the ``fir`` refiner (optimisers/fir.py):
 closed forms against the trapezoid and double-S, exact limits, safety, reproducibility
 (the refiner on the seeder ``clear``'s paths: tests/test_clear.py)."""
 
@@ -7,14 +7,19 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from framework.drives import DriveLimits
-from framework.dynamics import duration_bound, problem_limits, schedule_for, schedule_limits_ratio
-from framework.errors import TripodError
-from framework.fir import FirPiece, box_response, fir_motion, reversal_speeds
-from framework.pipeline import plan
+from framework.base.errors import TripodError
+from framework.base.registry import REFINERS
+from framework.model.drives import DriveLimits
+from framework.motion.dynamics import (
+    duration_bound,
+    problem_limits,
+    schedule_for,
+    schedule_limits_ratio,
+)
+from framework.motion.fir_filter import FirPiece, box_response, fir_motion, reversal_speeds
+from framework.motion.profiles import rest_to_rest_time, trapezoid_at
+from framework.planning.pipeline import plan
 from framework.problem import load_problem
-from framework.profiles import rest_to_rest_time, trapezoid_at
-from framework.registry import REFINERS
 from optimisers.fir import _fast_reversal, chamfer, subdivide
 from seeders.wave import descend
 

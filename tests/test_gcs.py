@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from framework.boxes import Boxes, box_cover, box_joins, corridor, face_connect, path_cells
-from framework.errors import TripodError
+from framework.base.errors import TripodError
+from framework.base.registry import REFINERS, SEEDERS
+from framework.motion.trajectory import Trajectory
 from framework.problem import load_problem
-from framework.registry import REFINERS, SEEDERS
-from framework.safety import path_safety
-from framework.trajectory import Trajectory
+from framework.space.boxes import Boxes, box_cover, box_joins, corridor, face_connect, path_cells
+from framework.space.safety import path_safety
 from seeders.wave import WaveSeeder
 
 SCENE = "experiments/scenes/default.yaml"
@@ -135,8 +135,8 @@ def test_refiner_gives_up_on_an_edge_passage_with_reason():
 @pytest.mark.parametrize("search", ["descent", "snopt"])
 def test_refiner_drive_limits_duration(prob, wave_path, search):
     pytest.importorskip("pydrake")
-    from framework.drives import DriveLimits
-    from framework.dynamics import duration_bound, polyline_duration
+    from framework.model.drives import DriveLimits
+    from framework.motion.dynamics import duration_bound, polyline_duration
 
     res = REFINERS.make("gcs_corridor", amax=0.1, rounds=1, max_lps=80, time_search=search)(prob, wave_path)
     lim = DriveLimits(prob.vmax, 0.1)
@@ -153,7 +153,7 @@ def test_refiner_drive_limits_duration(prob, wave_path, search):
     assert np.isclose(t[-1], T)
     # the exact schedule of the curve: within vmax and amax, at rest at both ends, and its
     # positions are the samples' curve (start and goal included)
-    from optimisers.bezier_corridor import schedule
+    from framework.planning.bezier_corridor import schedule
 
     curve = res.info["curve"]
     df = schedule(curve["control_points"], curve["piece_times"], rate=200.0)
@@ -236,9 +236,9 @@ def test_rows_time_the_curve_itself_under_scene_drives():
     ``Motion``), not a re-timing of its samples, and the written schedule (exact endpoints
     included) stays within the limits."""
     pytest.importorskip("pydrake")
-    from framework.dynamics import schedule_for, schedule_limits_ratio
-    from framework.endpoints import attach_endpoints
-    from framework.pipeline import plan
+    from framework.motion.dynamics import schedule_for, schedule_limits_ratio
+    from framework.planning.pipeline import plan
+    from framework.problem.endpoints import attach_endpoints
 
     p = load_problem(SCENE, L=24, overrides={"drives": {"vmax": 0.05, "amax": 0.1}})
     res = plan(p, "wave", [("gcs_corridor", {"rounds": 1, "max_lps": 80, "time_search": "descent"})], 1, 3)

@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from framework.errors import TripodError
-from framework.grid import JointGrid, build_free, build_grid, faithful_free
-from framework.mechanisms import JointSpace, Planar3RPR
-from framework.workpiece import Workpiece, load_matrix, rasterize_shapes
+from framework.base.errors import TripodError
+from framework.model.mechanisms import JointSpace, Planar3RPR
+from framework.model.workpiece import Workpiece, load_matrix, rasterize_shapes
+from framework.space.grid import JointGrid, build_free, build_grid, faithful_free
 
 EXT = (-0.65, 0.65, -0.65, 0.65)
 
@@ -53,7 +53,7 @@ def test_production_equals_faithful_L24_default():
 
 def test_generic_builder_equals_fused():
     """The mechanism-agnostic batched path (any fk_all) gives the same cells."""
-    from framework.grid import _build_generic
+    from framework.space.grid import _build_generic
 
     mech, wp, R = CASES[1]
     grid = JointGrid(3, mech.lmin, mech.lmax, 14)
@@ -96,7 +96,7 @@ def test_cache_second_build_is_a_load():
 def test_joint_space_shapes():
     mech = JointSpace(2, 0.0, 10.0)
     grid = JointGrid(2, 0.0, 10.0, 10)
-    from framework.workpiece import shapes_mask
+    from framework.model.workpiece import shapes_mask
 
     mask = shapes_mask([{"rect": [2, 4, 3, 3]}, {"disc": [8, 8, 1]}], grid.all_lengths(), "forbidden").reshape(grid.shape)
     free, counts = build_free(mech, grid, None, 0.0, mask)

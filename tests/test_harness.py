@@ -15,13 +15,13 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
+from framework.base.errors import TripodError
+from framework.base.registry import SEEDERS
 from framework.cli import main as cli
-from framework.errors import TripodError
 from framework.experiment import load_sweep
 from framework.experiment.runner import run_sweep
 from framework.experiment.store import timing_columns
-from framework.registry import SEEDERS
-from seeders.base import Seeder, SeedResult
+from framework.planning.seeder import Seeder, SeedResult
 
 from .conftest import DEFAULT, ROOT, TWO_LINK
 
@@ -217,7 +217,7 @@ class SlowWave(WaveSeeder):
 
 RUNNER = '''
 import sys
-from framework.registry import SEEDERS
+from framework.base.registry import SEEDERS
 SEEDERS.register("slow_wave", "slow_mod:SlowWave")
 from framework.cli import main
 sys.exit(main(["run", sys.argv[1], "--no-progress", "--no-figures"] + sys.argv[2:]))

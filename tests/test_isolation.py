@@ -1,4 +1,4 @@
-"""framework.isolation with real processes: no child outlives a stop, a timeout, an exception
+"""framework.base.isolation with real processes: no child outlives a stop, a timeout, an exception
 or a SIGTERM of ``tripod run`` (serial and processes executors, OMPL jobs running).
 
 Every process a test starts carries a marker in its environment (inherited by all its
@@ -22,7 +22,7 @@ from types import SimpleNamespace
 import pandas as pd
 import pytest
 
-from framework import isolation
+from framework.base import isolation
 from framework.experiment.executors import _alarm
 from framework.experiment.jobs import JobTimeout
 
@@ -129,8 +129,8 @@ def test_sigterm_handler_stops_children_then_raises(mark):
 def test_alarm_inside_run_jobs_leaves_no_ompl_child(mark):
     import numpy as np
 
-    from framework.grid import JointGrid
-    from framework.objective import PaperObjective
+    from framework.motion.objective import PaperObjective
+    from framework.space.grid import JointGrid
     from seeders.ompl.jobs import run_jobs
     from seeders.ompl.space import Scene
 

@@ -1,4 +1,4 @@
-"""The C interface of the grid-mode kernels (framework/kernels.py over framework/native/grid.c):
+"""The C interface of the grid-mode kernels (framework/space/grid_kernels.py over framework/base/native/grid.c):
 inputs of any dtype or layout are converted to the one the C code reads and give the same
 answers; shapes that do not fit are a ValueError, never a crash or a silent misread."""
 
@@ -8,13 +8,13 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from framework import kernels
-from framework.grid import _workpiece_args, clearance_blocked
+from framework.model.workpiece import Workpiece, rasterize_shapes
 from framework.problem import build_problem
-from framework.safety import points_safe, segments_safe
-from framework.scene import parse_scene
-from framework.wavefront import distance_field
-from framework.workpiece import Workpiece, rasterize_shapes
+from framework.problem.scene import parse_scene
+from framework.space import grid_kernels as kernels
+from framework.space.grid import _workpiece_args, clearance_blocked
+from framework.space.safety import points_safe, segments_safe
+from framework.space.wavefront import distance_field
 
 EXTENT = [-0.65, 0.65, -0.65, 0.65]
 SHAPES = [{"rect": [-0.1, 0.1, -0.3, 0.3]}]

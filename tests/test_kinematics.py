@@ -7,8 +7,8 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from framework.errors import TripodError
-from framework.mechanisms import Planar3RPR
+from framework.base.errors import TripodError
+from framework.model.mechanisms import Planar3RPR
 
 MECHS = [Planar3RPR(), Planar3RPR(theta=1.5, r=0.3, lmin=0.2, lmax=2.5, jmin=0.0, aspect=-1, phi_range=None)]
 
@@ -85,7 +85,7 @@ def test_bad_mechanism_parameters(kwargs, word):
 
 
 def test_two_rod_fk_is_circle_intersection():
-    from framework.mechanisms import TwoRod
+    from framework.model.mechanisms import TwoRod
 
     mech = TwoRod(d=1.2)
     rng = np.random.default_rng(2)

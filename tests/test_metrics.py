@@ -6,9 +6,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from framework.errors import TripodError
-from framework.grid import JointGrid
-from framework.trajectory import (
+from framework.base.errors import TripodError
+from framework.motion.trajectory import (
     Trajectory,
     chebyshev_length,
     duration,
@@ -19,6 +18,7 @@ from framework.trajectory import (
     reversals,
     write_csv,
 )
+from framework.space.grid import JointGrid
 
 
 def test_hand_computed_values():

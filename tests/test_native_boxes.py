@@ -1,4 +1,4 @@
-"""The C kernels of framework/boxes.py (framework/native/boxes.c): greedy box growth, covers
+"""The C kernels of framework/space/boxes.py (framework/base/native/boxes.c): greedy box growth, covers
 of B and joins, checked by their definitions on random grids and random boxes."""
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
-from framework.boxes import _flat, _joins, _layer_clear, _mark, box_cover, grow_box
+from framework.space.boxes import _flat, _joins, _layer_clear, _mark, box_cover, grow_box
 
 
 def _random_free(rng: np.random.Generator, m: int, L: int) -> np.ndarray:

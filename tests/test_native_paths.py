@@ -1,4 +1,4 @@
-"""The C kernels of framework/paths.py (framework/native/paths.c): the stopped wavefront and
+"""The C kernels of framework/planning/paths.py (framework/base/native/paths.c): the stopped wavefront and
 the random steepest descent, checked against the full distance field on random grids."""
 
 from __future__ import annotations
@@ -8,8 +8,8 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from framework.paths import _bfs_until, _descend, connect
-from framework.wavefront import distance_field, neighbour_steps, padded_layout
+from framework.planning.paths import _bfs_until, _descend, connect
+from framework.space.wavefront import distance_field, neighbour_steps, padded_layout
 
 
 def _blobs(rng: np.random.Generator, m: int, L: int) -> np.ndarray:

@@ -1,4 +1,4 @@
-"""The C kernels of optimisers/turn_kernels.py (framework/native/turn.c): the turn-penalised
+"""The C kernels of framework/space/turn_astar.py (framework/base/native/turn.c): the turn-penalised
 A* and the step-penalty A*, checked against plain Dijkstra searches on random grids."""
 
 from __future__ import annotations
@@ -8,9 +8,9 @@ import heapq
 import numpy as np
 import pytest
 
-from framework.drives import DriveLimits
-from framework.wavefront import distance_field, padded_layout
-from optimisers.turn_kernels import penalty_astar, turn_astar
+from framework.model.drives import DriveLimits
+from framework.space.turn_astar import penalty_astar, turn_astar
+from framework.space.wavefront import distance_field, padded_layout
 from seeders.turn_wavefront import corner_penalty, run_increments
 
 

@@ -1,4 +1,4 @@
-"""The one objective (framework/objective.py): hand-computed values, the vectorised and the
+"""The one objective (framework/motion/objective.py): hand-computed values, the vectorised and the
 scalar paths agree, the bound holds, and no other module computes eq. 3 itself."""
 
 from __future__ import annotations
@@ -10,10 +10,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from framework.objective import Objective, PaperObjective
-from framework.trajectory import metrics
-from seeders._common import batch_objective, objective_of
+from framework.motion.objective import Objective, PaperObjective
+from framework.motion.trajectory import metrics
 from seeders.wave import WaveSeeder
+from seeders.waypoints import batch_objective, objective_of
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -107,7 +107,7 @@ def test_no_module_computes_eq3_outside_objective_py():
                 code = line.split("#", 1)[0]
                 if any(rx.search(code) for rx in EQ3):
                     offenders.append(f"{path.relative_to(ROOT)}:{n}: {line.strip()}")
-    assert not offenders, "eq. 3 computed outside framework/objective.py:\n" + "\n".join(offenders)
+    assert not offenders, "eq. 3 computed outside framework/motion/objective.py:\n" + "\n".join(offenders)
 
 
 def test_the_grep_finds_a_copy(tmp_path):

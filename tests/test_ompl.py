@@ -8,12 +8,12 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from framework.grid import JointGrid
-from framework.objective import PaperObjective
-from framework.paths import segment_cells, snap_to_grid
+from framework.base.registry import SEEDERS
+from framework.motion.objective import PaperObjective
+from framework.planning.paths import segment_cells, snap_to_grid
 from framework.problem import load_problem
-from framework.registry import SEEDERS
-from framework.safety import segments_safe
+from framework.space.grid import JointGrid
+from framework.space.safety import segments_safe
 from seeders.ompl.jobs import run_jobs
 from seeders.ompl.space import Scene
 

@@ -1,4 +1,4 @@
-"""The peers report (framework.figures.peers) on a tiny synthetic results table, checked by hand."""
+"""The peers report (framework.report.figures.peers) on a tiny synthetic results table, checked by hand."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import math
 import pandas as pd
 import pytest
 
-from framework.figures import peers
+from framework.report.figures import peers
 
 
 def _row(seeder, name, pipeline, seed, objective, seeding, refine=0.0, wave=0.09, status="ok", index=0,

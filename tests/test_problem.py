@@ -7,11 +7,11 @@ import dataclasses
 import numpy as np
 import pytest
 
-from framework.errors import TripodError
-from framework.objective import PaperObjective
+from framework.base.errors import TripodError
+from framework.motion.objective import PaperObjective
 from framework.problem import Problem, build_problem
-from framework.scene import parse_scene
-from framework.space import Space
+from framework.problem.scene import parse_scene
+from framework.space.config_space import Space
 
 
 def test_problem_is_frozen_and_keeps_the_requests(default_problem_24):

@@ -16,7 +16,7 @@ def python_blocks(text: str) -> list[str]:
 def test_readme_python_examples_run(capsys):
     blocks = python_blocks((ROOT / "README.md").read_text())
     assert len(blocks) >= 2 and any("framework.plan(" in b for b in blocks)
-    from framework.registry import SEEDERS
+    from framework.base.registry import SEEDERS
 
     here = os.getcwd()
     os.chdir(ROOT)

@@ -5,13 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from framework.paths import best_shortcut, snap_to_grid, unit_line
+from framework.base.status import Status
+from framework.motion.trajectory import Trajectory
+from framework.planning.paths import best_shortcut, snap_to_grid, unit_line
+from framework.planning.refiner import run_pipeline
 from framework.problem import Problem, build_problem, load_problem
-from framework.scene import parse_scene
-from framework.status import Status
-from framework.trajectory import Trajectory
-from framework.wavefront import distance_field
-from optimisers.base import run_pipeline
+from framework.problem.scene import parse_scene
+from framework.space.wavefront import distance_field
 from optimisers.discrete_local import DiscreteLocalRefiner
 from seeders.wave import descend
 
@@ -255,7 +255,7 @@ def test_pipeline_discrete_then_casadi(two_link):
 
 
 def test_casadi_rejects_bad_parameters():
-    from framework.errors import TripodError
+    from framework.base.errors import TripodError
 
     with pytest.raises(TripodError, match="n_points"):
         CasadiRefiner(n_points=2)
@@ -265,8 +265,8 @@ def test_casadi_rejects_bad_parameters():
 
 def test_casadi_works_in_pose_space_of_any_symbolic_mechanism():
     """The relaxation asks the mechanism for its symbolic IK/J (here the two-rod), not the 3-RPR."""
+    from framework.base.registry import REFINERS
     from framework.problem import load_problem
-    from framework.registry import REFINERS
     from tests.conftest import SCENES
 
     p = load_problem(SCENES / "two_rod.yaml", L=32)

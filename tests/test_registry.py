@@ -7,16 +7,16 @@ import textwrap
 import numpy as np
 import pytest
 
-from framework.errors import TripodError
-from framework.registry import REFINERS, SEEDERS, Registry, parse_spec
+from framework.base.errors import TripodError
+from framework.base.registry import REFINERS, SEEDERS, Registry, parse_spec
 
 
 def test_importing_the_framework_imports_neither_ompl_nor_casadi():
     code = textwrap.dedent(
         """
         import sys
-        import framework, framework.cli, framework.problem, framework.registry
-        from framework.registry import SEEDERS, REFINERS
+        import framework, framework.cli, framework.problem, framework.base.registry
+        from framework.base.registry import SEEDERS, REFINERS
         SEEDERS.names(); REFINERS.names()
         SEEDERS.get("wave"); REFINERS.get("discrete_local")
         bad = [m for m in ("ompl", "casadi") if m in sys.modules]
@@ -50,7 +50,7 @@ def test_third_party_entry_points(tmp_path, monkeypatch):
     (tmp_path / "mypkg" / "__init__.py").write_text(
         textwrap.dedent(
             """
-            from seeders.base import Seeder, SeedResult
+            from framework.planning.seeder import Seeder, SeedResult
             from seeders.wave import descend
 
             class Straightish(Seeder):

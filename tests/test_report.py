@@ -11,8 +11,8 @@ import pandas as pd
 import pytest
 
 from framework.cli import main
-from framework.viz import browser
-from framework.viz.report import block_mean, joint_figure, pose_figure, write_report
+from framework.report import browser
+from framework.report.html_report import block_mean, joint_figure, pose_figure, write_report
 from tests.conftest import SCENES
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -50,8 +50,8 @@ def test_page_is_self_contained(page, tiny_results):
 
 
 def test_scene_views_for_two_drive_mechanisms():
+    from framework.base.registry import SEEDERS
     from framework.problem import load_problem
-    from framework.registry import SEEDERS
 
     for scene, L, pose in (("two_rod.yaml", 24, True), ("table1.yaml", 50, False)):
         prob = load_problem(SCENES / scene, L=L)
@@ -176,7 +176,7 @@ def test_experiments_with_the_same_B_share_one_copy(tiny_results, tmp_path):
 
 
 def test_pose_view_draws_the_robot_at_its_start_pose(default_problem_24):
-    from framework.registry import SEEDERS
+    from framework.base.registry import SEEDERS
 
     prob = default_problem_24
     t = SEEDERS.make("wave")(prob, 1, np.random.default_rng(0)).trajectories[0]

@@ -6,8 +6,8 @@ import itertools
 import numpy as np
 import pytest
 
-from framework.safety import path_safety, points_safe, segments_safe
-from framework.wavefront import distance_field, neighbour_steps
+from framework.space.safety import path_safety, points_safe, segments_safe
+from framework.space.wavefront import distance_field, neighbour_steps
 
 
 def test_unit_steps_between_allowed_cells_are_safe():

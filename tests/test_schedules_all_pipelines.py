@@ -9,10 +9,10 @@ import importlib.util
 import numpy as np
 import pytest
 
-from framework.dynamics import schedule_for, schedule_limits_ratio
-from framework.endpoints import attach_endpoints
-from framework.pipeline import plan
+from framework.motion.dynamics import schedule_for, schedule_limits_ratio
+from framework.planning.pipeline import plan
 from framework.problem import load_problem
+from framework.problem.endpoints import attach_endpoints
 
 from .conftest import DEFAULT
 

@@ -14,10 +14,10 @@ import random
 import numpy as np
 import pytest
 
+from framework.base.registry import SEEDERS
 from framework.problem import build_problem
-from framework.registry import SEEDERS
-from framework.safety import path_safety
-from framework.scene import parse_scene
+from framework.problem.scene import parse_scene
+from framework.space.safety import path_safety
 
 SEEDERS_UNDER_TEST = ["wave", "genetic", "swarm", "decomposition"]
 #: the search seeders must not lean on their wave-guided start (a narrow passage still works)
@@ -219,7 +219,7 @@ def test_search_seeders_rank_by_objective(name, default_problem_32):
 
 
 def test_common_helpers(narrow_2d):
-    from seeders._common import connect, erase_loops, merge_collinear, rasterise, unit_line
+    from seeders.waypoints import connect, erase_loops, merge_collinear, rasterise, unit_line
 
     p = narrow_2d
     rng = np.random.default_rng(0)

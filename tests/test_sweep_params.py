@@ -8,13 +8,13 @@ from pathlib import Path
 
 import pytest
 
+from framework.base.errors import TripodError
+from framework.base.registry import REFINERS, SEEDERS, parse_spec
+from framework.base.validation import parse_scalar, yaml_load
 from framework.cli import main as cli
-from framework.errors import TripodError
 from framework.experiment import load_sweep
 from framework.experiment.jobs import expand
 from framework.experiment.runner import run_sweep
-from framework.registry import REFINERS, SEEDERS, parse_spec
-from framework.schema import parse_scalar, yaml_load
 
 from .conftest import TWO_LINK
 
@@ -131,7 +131,7 @@ def test_provenance_in_sweep_json_and_rows(tmp_path):
 
 
 def test_scene_numbers_are_yaml_12(tmp_path):
-    from framework.scene import load_scene
+    from framework.problem.scene import load_scene
 
     text = Path(TWO_LINK).read_text()
     assert "alpha: 0.001" in text

@@ -14,8 +14,8 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
+from framework.base.registry import SEEDERS
 from framework.experiment.runner import run_sweep
-from framework.registry import SEEDERS
 from seeders.wave import WaveSeeder
 
 from .conftest import DEFAULT, write_tiny_sweep
@@ -88,7 +88,7 @@ def test_warmup_limit_is_a_sweep_option(tmp_path):
     assert sw.describe()["warmup_limit"] == 7.5
     bad = tmp_path / "bad.yaml"
     bad.write_text(src.read_text().replace("warmup_limit: 7.5", "warmup_limit: -1"))
-    from framework.errors import TripodError
+    from framework.base.errors import TripodError
 
     with pytest.raises(TripodError, match="warmup_limit"):
         load_sweep(bad)
@@ -113,7 +113,7 @@ class HangingSeeder(WaveSeeder):
 
 RUNNER = """
 import sys
-from framework.registry import SEEDERS
+from framework.base.registry import SEEDERS
 SEEDERS.register("hanging_test", "hang_mod:HangingSeeder")
 from framework.cli import main
 if __name__ == "__main__":

@@ -6,7 +6,7 @@ One module per command group, each with ``add_parser(sub)``:
 - ``framework.cli.plan``: ``plan``, ``refine``;
 - ``framework.cli.run``: ``run``, ``figures``, ``list``;
 - ``framework.cli.bench``: ``bench``;
-- ``framework.viz.animate``, ``framework.viz.report``, ``framework.viz.export_ompl``:
+- ``framework.report.animate``, ``framework.report.html_report``, ``framework.report.export_ompl``:
   ``animate``, ``report``, ``export-ompl``.
 
 A new command group is a module with ``add_parser(sub)``, listed in ``GROUPS``. Only the
@@ -24,11 +24,11 @@ import math
 import os
 import sys
 
-from framework.errors import TripodError
+from framework.base.errors import TripodError
 
 #: the modules whose ``add_parser(sub)`` add the commands, in help order
 GROUPS = ("framework.cli.grid", "framework.cli.plan", "framework.cli.run", "framework.cli.bench",
-          "framework.viz.animate", "framework.viz.report", "framework.viz.export_ompl")
+          "framework.report.animate", "framework.report.html_report", "framework.report.export_ompl")
 
 #: command -> (its group, its help line): ``tripod --help`` without importing the groups
 #: (tests/test_cli_startup.py checks these against what the groups in ``GROUPS`` register)
@@ -43,10 +43,10 @@ COMMANDS = {
     "program": ("framework.cli.program", "a machining job: the best order of its stages, every move planned"),
     "bench": ("framework.cli.bench",
               "the performance report: B, faithful reference, wavefront, seeders, refiners"),
-    "animate": ("framework.viz.animate",
+    "animate": ("framework.report.animate",
                 "the mechanism moving along a trajectory (GIF, MP4 or a PNG frame strip)"),
-    "report": ("framework.viz.report", "one self-contained interactive HTML page of a results folder"),
-    "export-ompl": ("framework.viz.export_ompl",
+    "report": ("framework.report.html_report", "one self-contained interactive HTML page of a results folder"),
+    "export-ompl": ("framework.report.export_ompl",
                     "a sweep as an OMPL benchmark log and database (Planner Arena)"),
 }
 
@@ -103,15 +103,15 @@ def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
 
 def sidecar_warnings(args) -> list[str]:
     """A command run on a trajectory CSV (``scene`` and ``traj`` arguments: check, refine,
-    animate) on another L, scene or safety than its sidecar records (``framework.sidecar``)."""
+    animate) on another L, scene or safety than its sidecar records (``framework.problem.sidecar``)."""
     scene, traj = getattr(args, "scene", None), getattr(args, "traj", None)
     if not scene or not traj:
         return []
-    from framework.sidecar import mismatches, read_meta, scene_meta
+    from framework.problem.sidecar import mismatches, read_meta, scene_meta
 
     if read_meta(traj) is None:  # no sidecar: no warning, and no scene to read here
         return []
-    from framework.scene import load_scene
+    from framework.problem.scene import load_scene
 
     try:
         spec, _ = load_scene(scene)

@@ -1,4 +1,4 @@
-"""``tripod bench``: the performance report (``framework.bench``)."""
+"""``tripod bench``: the performance report (``framework.experiment.bench_report``)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,12 @@ from pathlib import Path
 
 
 def cmd_bench(args) -> int:
-    from framework.bench import format_goals, format_header, format_table, run_bench
+    from framework.experiment.bench_report import (
+        format_goals,
+        format_header,
+        format_table,
+        run_bench,
+    )
 
     print(f"tripod bench on {args.scene}{' (quick)' if args.quick else ''}", flush=True)
     rows, info = run_bench(args.scene, quick=args.quick, repeats=args.repeats, methods=not args.no_methods,
@@ -23,7 +28,7 @@ def cmd_bench(args) -> int:
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
-    from framework.bench import DEFAULT_SCENE
+    from framework.experiment.bench_report import DEFAULT_SCENE
 
     b = sub.add_parser("bench", help="the performance report: B, faithful reference, wavefront, seeders, refiners")
     b.add_argument("--quick", action="store_true", help="L <= 256, 3 repeats, no OMPL peers")

@@ -9,8 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
+from framework.base.errors import TripodError
 from framework.cli import emit, jsonable
-from framework.errors import TripodError
 
 
 def cmd_grid(args) -> int:
@@ -90,8 +90,8 @@ def verdict(prob, ev: dict) -> tuple[list[str], list[str]]:
 def cmd_check(args) -> int:
     """Exit 0 when the trajectory passes, 1 when a required key fails, 2 for a file that is
     not a trajectory of this scene (README.md, "Command line")."""
+    from framework.motion.trajectory import read_csv
     from framework.problem import load_problem
-    from framework.trajectory import read_csv
 
     prob = load_problem(args.scene, L=args.L)
     traj = read_csv(args.traj, prob.m, prob.grid)

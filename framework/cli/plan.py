@@ -6,14 +6,14 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from framework.base.errors import TripodError
 from framework.cli import emit
 from framework.cli.grid import format_report
-from framework.errors import TripodError
 
 
 def _refine_specs(text: str | None) -> list[tuple[str, dict]]:
     """``NAME[:k=v...][,NAME...]`` -> [(name, params)]."""
-    from framework.registry import parse_spec
+    from framework.base.registry import parse_spec
 
     if not text:
         return []
@@ -21,14 +21,14 @@ def _refine_specs(text: str | None) -> list[tuple[str, dict]]:
 
 
 def _make_refiners(text: str | None) -> list:
-    from framework.registry import REFINERS
+    from framework.base.registry import REFINERS
 
     return [REFINERS.make(name, **params) for name, params in _refine_specs(text)]
 
 
 def schedule_columns(t, pos, vel, acc, jrk=None) -> tuple[list[str], list]:
     """The schedule's columns ``t, l1..lm, v1..vm, a1..am`` and ``j1..jm`` with jerks
-    (``framework.dynamics.schedule_frame``)."""
+    (``framework.motion.dynamics.schedule_frame``)."""
     m = pos.shape[1]
     names, cols = ["t"], [t]
     for key, arr in (("l", pos), ("v", vel), ("a", acc)) + ((("j", jrk),) if jrk is not None else ()):
@@ -41,9 +41,9 @@ def _write(prob, traj, out: str, rate: float) -> tuple[Path, Path]:
     """The trajectory CSV (with its sidecar ``.meta.json``) and its executable schedule
     (``t, l1..lm, v1..vm, a1..am`` at ``rate`` Hz under the scene's drive limits), both
     computed before either is written; a path that cannot be written is one line."""
-    from framework.dynamics import schedule_arrays
+    from framework.motion.dynamics import schedule_arrays
+    from framework.motion.trajectory import write_table
     from framework.problem import write_trajectory
-    from framework.trajectory import write_table
 
     sched_cols = schedule_columns(*schedule_arrays(prob, traj, rate))
     path = Path(out)
@@ -67,10 +67,10 @@ def _stage_lines(stages: list[dict]) -> list[str]:
 
 
 def cmd_plan(args) -> int:
-    from framework.dynamics import check_rate
-    from framework.pipeline import plan, require_trajectory
+    from framework.base.registry import SEEDERS, parse_spec
+    from framework.motion.dynamics import check_rate
+    from framework.planning.pipeline import plan, require_trajectory
     from framework.problem import load_problem
-    from framework.registry import SEEDERS, parse_spec
 
     check_rate(args.rate)
     name, params = parse_spec(args.seeder)
@@ -85,10 +85,10 @@ def cmd_plan(args) -> int:
 
 
 def cmd_refine(args) -> int:
-    from framework.dynamics import check_rate
-    from framework.pipeline import refine_trajectory
+    from framework.motion.dynamics import check_rate
+    from framework.motion.trajectory import read_csv
+    from framework.planning.pipeline import refine_trajectory
     from framework.problem import load_problem
-    from framework.trajectory import read_csv
 
     check_rate(args.rate)
     refiners = _make_refiners(args.refine)
@@ -110,7 +110,7 @@ def _report(prob, traj, res, args, header: str) -> int:
     """Write the trajectory, from the requested start to the requested goal (exact
     endpoints), and its schedule; print what ``check`` prints, and the seconds."""
     from framework.cli.grid import check_report, record_verdict
-    from framework.endpoints import attach_endpoints
+    from framework.problem.endpoints import attach_endpoints
 
     traj = attach_endpoints(prob, traj)
     path, sched = _write(prob, traj, args.out, args.rate)

@@ -7,8 +7,8 @@ import json
 import sys
 from pathlib import Path
 
+from framework.base.errors import TripodError
 from framework.cli import emit
-from framework.errors import TripodError
 
 
 def cmd_run(args) -> int:
@@ -32,7 +32,7 @@ def cmd_run(args) -> int:
 def cmd_figures(args) -> int:
     import pandas as pd
 
-    from framework.figures.sweep import sweep_figures
+    from framework.report.figures.sweep import sweep_figures
 
     folder = Path(args.results)
     table = folder / "results.parquet"
@@ -40,7 +40,7 @@ def cmd_figures(args) -> int:
         raise TripodError(f"{folder}: no results.parquet (run the sweep first: tripod run SWEEP.yaml)")
     df = pd.read_parquet(table)
     made = sweep_figures(df, folder / "figures")
-    from framework.figures.dynamics import has_drive_limits, write_dynamics_report
+    from framework.report.figures.dynamics_report import has_drive_limits, write_dynamics_report
 
     if has_drive_limits(df):  # a sweep over drive limits: the dynamics report
         made += write_dynamics_report(folder, log=lambda m: print(m, file=sys.stderr))
@@ -78,7 +78,7 @@ def _describe(reg, name: str) -> tuple[dict, str]:
 
 
 def cmd_list(args) -> int:
-    from framework.registry import REFINERS, SEEDERS
+    from framework.base.registry import REFINERS, SEEDERS
 
     result: dict = {}
     lines: list[str] = []

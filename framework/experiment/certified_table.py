@@ -25,7 +25,7 @@ N = 3
 
 
 def _plan_rows(prob, seed: int) -> list[dict]:
-    from framework.pipeline import plan
+    from framework.planning.pipeline import plan
 
     rows = []
     for s in SEEDERS:
@@ -36,7 +36,7 @@ def _plan_rows(prob, seed: int) -> list[dict]:
 
 def scene_rows(scene_path: Path, L: int, seed: int = 0) -> list[dict]:
     """Both modes of one scene at one L."""
-    from framework.certified.bench import measure
+    from framework.experiment.bench_certified import measure
     from framework.problem import load_problem
 
     out = []
@@ -62,9 +62,9 @@ def scene_rows(scene_path: Path, L: int, seed: int = 0) -> list[dict]:
 def sampled_row(scene_path: Path, L: int) -> dict:
     """The sampled voxel test (9 points per axis; not rigorous, an upper limit on any exact
     test) for comparison: allowed fraction, bound, and whether the certified B is inside it."""
-    from framework.certified.reference import sampled_voxel_free
     from framework.problem import load_problem
-    from framework.wavefront import distance_field
+    from framework.space.certified.reference import sampled_voxel_free
+    from framework.space.wavefront import distance_field
 
     g = load_problem(scene_path, L=L)
     c = load_problem(scene_path, L=L, overrides={"safety": "certified"})

@@ -10,7 +10,7 @@ hangs or runs past the time limit gives failed rows; the sweep goes on.
   process may already run OpenMP threads (the C kernels'), and GNU OpenMP does not survive a
   fork); the child gets the problem built here (B is built once per scene) and a
   process-global RNG such as OMPL's is per job. Each child leads its own process group
-  (``framework.isolation``); a child that passes the time limit is stopped with its group
+  (``framework.base.isolation``); a child that passes the time limit is stopped with its group
   (SIGTERM, so it stops its own children, then SIGKILL), and so are all children when this
   process gets SIGTERM or the sweep ends early.
   Seeders and refiners registered at run time (``SEEDERS.register``) are passed on to the
@@ -33,7 +33,7 @@ import traceback
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 
-from framework import isolation
+from framework.base import isolation
 from framework.experiment.jobs import Job, JobOutput, JobTimeout, execute_job, failed_rows
 from framework.problem import Problem
 
@@ -94,7 +94,7 @@ def warm_up(job: Job) -> float:
               for k, v in job.seeder_params.items()}
     dry = dataclasses.replace(job, n=1, swept={**job.swept, "grid.L": WARM_L}, seeder_params=params)
     try:
-        from framework.paths import warm_up as warm_paths
+        from framework.planning.paths import warm_up as warm_paths
 
         with _alarm(job.warmup_limit):
             warm_paths()
@@ -149,13 +149,13 @@ def run_serial(jobs: list[Job], problem_for: ProblemFor) -> Iterator[JobOutput]:
 
 def _registrations() -> dict:
     """The registries' entries, for children that did not see run-time registrations."""
-    from framework.registry import REFINERS, SEEDERS
+    from framework.base.registry import REFINERS, SEEDERS
 
     return {"seeders": dict(SEEDERS._entries), "refiners": dict(REFINERS._entries)}
 
 
 def _adopt(entries: dict) -> None:
-    from framework.registry import REFINERS, SEEDERS
+    from framework.base.registry import REFINERS, SEEDERS
 
     for reg, key in ((SEEDERS, "seeders"), (REFINERS, "refiners")):
         for name, target in entries.get(key, {}).items():
@@ -188,7 +188,7 @@ def _child(job: Job, problem: Problem | None, conn, entries: dict | None = None,
         conn.close()
 
 
-_PRELOAD = ["framework.experiment.jobs", "framework.problem", "seeders.base", "optimisers.base",
+_PRELOAD = ["framework.experiment.jobs", "framework.problem", "framework.planning.seeder", "framework.planning.refiner",
             "numpy", "pandas", "scipy.spatial"]
 
 

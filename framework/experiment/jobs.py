@@ -18,12 +18,12 @@ from typing import Any
 
 import numpy as np
 
+from framework.base.registry import SEEDERS
 from framework.experiment.schema import Stage, Sweep, pipeline_label, plugin_overrides
-from framework.pipeline import METRICS, STATUSES, plan
+from framework.motion.trajectory import Trajectory
+from framework.planning.pipeline import METRICS, STATUSES, plan
 from framework.problem import Problem, build_problem
-from framework.registry import SEEDERS
-from framework.scene import apply_overrides, parse_scene
-from framework.trajectory import Trajectory
+from framework.problem.scene import apply_overrides, parse_scene
 
 __all__ = ["METRICS", "STATUSES", "Job", "JobOutput", "JobTimeout", "execute_job", "expand", "failed_rows"]
 
@@ -236,7 +236,7 @@ def execute_job(job: Job, problem: Problem | None = None) -> JobOutput:
 
 def write_job_trajectories(out: JobOutput, folder: Path) -> None:
     """One CSV per row in the core's trajectory format, named by the row id."""
-    from framework.trajectory import write_csv
+    from framework.motion.trajectory import write_csv
 
     folder.mkdir(parents=True, exist_ok=True)
     for rid, t in out.trajectories.items():

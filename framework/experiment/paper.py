@@ -60,7 +60,7 @@ def _table1(sw: Sweep, folder: Path, figures: bool, out: dict) -> None:
     out["notes"] += res.notes
     out["lines"].append("Table 1:\n" + md)
     if figures:
-        from framework.figures.paper import fig9_family, fig10_routes
+        from framework.report.figures.paper import fig9_family, fig10_routes
 
         figs = folder / "figures"
         out["files"] += [str(p.relative_to(folder)) for p in (fig9_family(res, figs / "fig9_family.png"),
@@ -68,14 +68,14 @@ def _table1(sw: Sweep, folder: Path, figures: bool, out: dict) -> None:
 
 
 def _figures(sw: Sweep, folder: Path, out: dict) -> None:
-    from framework.figures.paper import (
+    from framework.problem import load_problem
+    from framework.report.figures.paper import (
         fig2_workspace,
         fig3_joint_workspace,
         fig4_workpiece,
         fig5_equal_duration,
         fig6_equal_length,
     )
-    from framework.problem import load_problem
 
     pp = sw.paper
     figs = folder / "figures"

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from framework.errors import TripodError
+from framework.base.errors import TripodError
 from framework.experiment.executors import run_dask, run_processes, run_serial
 from framework.experiment.jobs import Job, expand
 from framework.experiment.provenance import collect
@@ -139,11 +139,11 @@ def _bar(total: int, initial: int, enabled: bool):
 
 def write_scene_views(folder: Path, df: pd.DataFrame, meta: dict, jobs: list[Job],
                       problems: ProblemCache | None = None) -> None:
-    """Keep each experiment's scene and B summary in the folder (``framework.viz.views``), so
+    """Keep each experiment's scene and B summary in the folder (``framework.report.views``), so
     that ``tripod report`` of a copied folder still draws its scenes."""
-    from framework.scene import apply_overrides
-    from framework.viz.results import Results, experiment_jobs
-    from framework.viz.views import write_views
+    from framework.problem.scene import apply_overrides
+    from framework.report.results import Results, experiment_jobs
+    from framework.report.views import write_views
 
     problems = problems or ProblemCache()
     chosen = experiment_jobs(Results(folder, df, meta), jobs)
@@ -175,10 +175,10 @@ def finish(sw: Sweep, store: ResultStore, jobs: list[Job], log=print, figures: b
     write_summary(df, store.folder, f"Sweep '{sw.name}'", notes)
     files = ["results.parquet", "results.csv", "summary.md"]
     if figures and not df.empty:
-        from framework.figures.sweep import sweep_figures
+        from framework.report.figures.sweep import sweep_figures
 
         files += [str(p.relative_to(store.folder)) for p in sweep_figures(df, store.figures)]
-    from framework.figures.dynamics import has_drive_limits, write_dynamics_report
+    from framework.report.figures.dynamics_report import has_drive_limits, write_dynamics_report
 
     if not df.empty and has_drive_limits(df):  # a sweep over drive limits: the dynamics report
         files += [str(p.relative_to(store.folder)) for p in write_dynamics_report(store.folder, figures, log)]

@@ -1,7 +1,7 @@
 """The sweep file (``experiments/*.yaml``): schema and whole-file validation.
 
 Everything is checked before anything runs: the keys and values of the file (pydantic, via
-``framework.schema``), every scene file it names (with every swept value applied), every
+``framework.base.validation``), every scene file it names (with every swept value applied), every
 seeder and refiner name and each of their parameter names. Each error names the sweep file,
 the key path and the bad value, with a close-match suggestion where one exists.
 """
@@ -16,10 +16,10 @@ from typing import Any, Literal
 
 from pydantic import Field, field_validator, model_validator
 
-from framework.errors import TripodError, did_you_mean
-from framework.registry import REFINERS, SEEDERS, Registry, parse_spec
-from framework.scene import SceneSpec, apply_overrides, parse_scene
-from framework.schema import Strict, load_yaml, validate
+from framework.base.errors import TripodError, did_you_mean
+from framework.base.registry import REFINERS, SEEDERS, Registry, parse_spec
+from framework.base.validation import Strict, load_yaml, validate
+from framework.problem.scene import SceneSpec, apply_overrides, parse_scene
 
 
 class SeederEntry(Strict):

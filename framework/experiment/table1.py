@@ -17,11 +17,11 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from framework.errors import TripodError
-from framework.pipeline import plan, refine_trajectory
+from framework.base.errors import TripodError
+from framework.base.registry import REFINERS, SEEDERS
+from framework.motion.trajectory import Trajectory
+from framework.planning.pipeline import plan, refine_trajectory
 from framework.problem import Problem
-from framework.registry import REFINERS, SEEDERS
-from framework.trajectory import Trajectory
 
 #: the paper's Table 1 (alpha = 0.001)
 PAPER = {

@@ -13,7 +13,7 @@ After IPOPT the motion is rebuilt from its controls with exact ends and scaled i
 the limits hold exactly (``motion``); it is sampled (every knot and ``samples`` points per
 interval) and must pass the exact segment test, the FK margins (``R`` and ``jmin``, or the
 input's own smallest values where those are lower) and, on certified B, the certified
-verdict (framework/certified/verdict.py). It must also be faster than the input and not
+verdict (framework/space/certified/verdict.py). It must also be faster than the input and not
 below the certified duration bound; otherwise the input comes back with the reason. The
 output carries its exact ``Motion``: rows and schedules use it.
 """
@@ -27,8 +27,9 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import Field
 
-from framework.boxes import corridor
-from framework.dynamics import (
+from framework.base.params import Params, check_params
+from framework.base.status import Status
+from framework.motion.dynamics import (
     Motion,
     RunPiece,
     duration_bound,
@@ -36,11 +37,10 @@ from framework.dynamics import (
     motion_of,
     problem_limits,
 )
-from framework.params import Params, check_params
+from framework.motion.trajectory import Trajectory
+from framework.planning.refiner import Refiner, RefineResult
 from framework.problem import Problem
-from framework.status import Status
-from framework.trajectory import Trajectory
-from optimisers.base import Refiner, RefineResult
+from framework.space.boxes import corridor
 from optimisers.casadi_time import motion as mo
 from optimisers.casadi_time.ocp import Scaled, solve
 from optimisers.casadi_time.sequence import box_sequence, regions
@@ -324,7 +324,7 @@ def _unsafe(problem: Problem, floor: tuple[float, float] | None, pts: np.ndarray
                     f"{jac.min():.6g} < {floor[1]:.6g})")
     gr = problem.space.grid_result
     if gr is not None and gr.safety == "certified":
-        from framework.certified.verdict import certified_path_verdict
+        from framework.space.certified.verdict import certified_path_verdict
 
         if not certified_path_verdict(problem, pts)["certified_safe"]:
             return "is not certified on the certified B"

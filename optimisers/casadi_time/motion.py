@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from framework.drives import DriveLimits
+from framework.model.drives import DriveLimits
 
 
 def transition(dt: float, order: int) -> tuple[np.ndarray, np.ndarray]:
@@ -31,7 +31,7 @@ class PolyPiece:
     """``N`` intervals of lengths ``dt`` (one number or one per interval), a constant
     ``order``-th derivative ``U[k]`` on each:
     ``duration`` and ``at(t) -> (pos, vel, acc)`` (jerks too with ``jerk=True``), the
-    ``Motion`` piece of ``casadi_time`` (framework/dynamics.py)."""
+    ``Motion`` piece of ``casadi_time`` (framework/motion/dynamics.py)."""
 
     def __init__(self, start: np.ndarray, U: np.ndarray, dt, order: int) -> None:
         self.start, self.U = np.asarray(start, dtype=float), np.asarray(U, dtype=float)

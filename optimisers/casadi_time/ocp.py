@@ -11,7 +11,7 @@ simple bounds at the knots (exact for the double integrator, whose speed is line
 knots; the triple integrator's speed is checked and scaled afterwards, ``motion``).
 
 Safety ``boxes``: interval ``k`` stays inside one box ``b(k)`` of a corridor of allowed cells
-along the input (framework/boxes.py): the Bezier control points of its polynomial (convex
+along the input (framework/space/boxes.py): the Bezier control points of its polynomial (convex
 hull property: the whole curve is inside) are bounded by the box. The knot between two
 intervals lies in the intersection of their boxes (simple bounds), the inner control points
 are linear constraints. Safety ``clearance``: the knots and the interval midpoints keep the
@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from framework.drives import DriveLimits
+from framework.model.drives import DriveLimits
 
 
 @dataclass

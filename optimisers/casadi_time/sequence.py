@@ -1,7 +1,7 @@
 """Which corridor box holds each interval of ``casadi_time`` (docs/duration_refiners.md).
 
 The corridor is a chain of maximal boxes of allowed cells grown around the input path
-(``framework.boxes.corridor``; consecutive boxes overlap in volume). With equal intervals the
+(``framework.space.boxes.corridor``; consecutive boxes overlap in volume). With equal intervals the
 box sequence fixes how much of the time is spent in each box, so it is chosen from the warm
 start: a monotone sequence ``b(0) <= ... <= b(N-1)`` in which consecutive boxes overlap (the
 knot between two intervals must lie in both), the first box holds the start, the last the
@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from framework.boxes import Boxes
+from framework.space.boxes import Boxes
 
 #: weight of the depth tie-break: below one miss over any number of intervals
 TIE = 1e-6

@@ -6,9 +6,9 @@
 - ``seeders.ompl.roadmap``: a roadmap planner's graph and its queries (Dijkstra, alternative
   routes by the penalty method), with numpy / scipy.
 - ``seeders.ompl.jobs``: the planning jobs (roadmap, peer, motions), each in a fresh child
-  process started by ``framework.isolation``, and the child's entry point.
+  process started by ``framework.base.isolation``, and the child's entry point.
 
-Snapping off-grid paths to segment-safe grid paths (``framework.paths.snap_to_grid``) runs in
+Snapping off-grid paths to segment-safe grid paths (``framework.planning.paths.snap_to_grid``) runs in
 the parent. OMPL itself is imported only inside a child.
 
 Facts about the OMPL 2.x Python bindings (PyPI ``ompl`` 2.0.1) this package relies on:

@@ -13,7 +13,7 @@ OMPL ``seed``:
 Each job runs in a fresh ``python`` process: OMPL's RNG is process-global
 (``ompl.util.RNG.setSeed`` must precede any planning), so one process per (planner, seed)
 makes results independent of whatever the caller ran before. The children are started and
-stopped by ``framework.isolation`` (own process group, stopped in ``finally`` and on SIGTERM;
+stopped by ``framework.base.isolation`` (own process group, stopped in ``finally`` and on SIGTERM;
 a child also dies with its parent). A child ends with ``os._exit`` after writing its result,
 so nanobind's leak report at interpreter exit never reaches the user; OMPL's own log goes to
 a file that is shown only on failure.
@@ -31,7 +31,7 @@ import time
 
 import numpy as np
 
-from framework import isolation
+from framework.base import isolation
 from seeders.ompl.roadmap import connected, edge_weights, planner_graph, shortest_path
 from seeders.ompl.space import (
     Scene,
@@ -270,7 +270,7 @@ CHILD = "import seeders.ompl.jobs as m; m._child_main()"
 
 def run_jobs(jobs: list[dict], workers: int = 1, timeout: float | None = None) -> list[dict]:
     """Run ``jobs`` (payload dicts for ``run_job``), at most ``workers`` at a time, each in a
-    fresh ``python`` process (``framework.isolation``: its own process group, stopped on a
+    fresh ``python`` process (``framework.base.isolation``: its own process group, stopped on a
     timeout, on any exception here and on SIGTERM). Returns one result dict per job, in order;
     a failed child gives ``{"error": ...}`` with the tail of its log."""
     workers = max(1, int(workers))

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from framework.objective import Objective
+from framework.motion.objective import Objective
 
 
 def planner_graph(planner, si, m: int) -> tuple[np.ndarray, np.ndarray, int, int]:

@@ -6,9 +6,9 @@
   drive, so a state's coordinates are fractional grid indices and B's voxels are the open unit
   cubes around integer points; a validity checker and the exact motion validator.
 - ``make_validity_checker``: a state is valid iff it is point-safe (the cell whose voxel holds
-  it is allowed), the semantics of ``framework.safety.points_safe`` (docs/method.md#safety).
+  it is allowed), the semantics of ``framework.space.safety.points_safe`` (docs/method.md#safety).
 - ``ExactMotionValidator``: an ``ob.MotionValidator`` subclass that checks a motion exactly
-  against B's cells with ``framework.safety.segments_safe``. OMPL's discrete checker samples
+  against B's cells with ``framework.space.safety.segments_safe``. OMPL's discrete checker samples
   at a resolution that is a fraction of the space's extent and, even at h/2, lets a segment
   clip a forbidden cell's corner.
 - ``make_objective``: the problem's ``Objective`` (eq. 3 by default) in its units as an
@@ -27,8 +27,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from framework.objective import Objective
-from framework.safety import TOL, points_safe, segments_safe
+from framework.motion.objective import Objective
+from framework.space.safety import TOL, points_safe, segments_safe
 
 # --- the payload sent to a child ---------------------------------------------------------
 

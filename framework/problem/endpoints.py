@@ -1,0 +1,73 @@
+"""Exact endpoints: a grid trajectory extended to the joint lengths the scene asked for.
+
+The scene's start and goal (a pose through IK, or lengths) are snapped to grid cells for
+planning; the executed trajectory starts and ends at the requested lengths. The connecting
+segments, from the request to the snapped cell, pass the same exact segment test as every
+other segment (framework/space/safety.py); an unsafe one is an error (docs/dynamics.md).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from framework.base.errors import TripodError
+from framework.motion.trajectory import Trajectory
+from framework.space.safety import segments_safe
+
+
+def requested_lengths(problem) -> tuple[np.ndarray, np.ndarray]:
+    """``(start, goal)`` joint lengths the scene asked for; a cell's own lengths for an
+    endpoint given by grid index."""
+    out = []
+    for req, cell in ((problem.start_request, problem.start), (problem.goal_request, problem.goal)):
+        out.append(np.asarray(req, dtype=float) if req is not None else problem.grid.lengths(np.array(cell)))
+    return out[0], out[1]
+
+
+def _fmt(v: np.ndarray) -> str:
+    return "[" + ", ".join(f"{x:.6g}" for x in v) + "]"
+
+
+def attach_endpoints(problem, traj: Trajectory) -> Trajectory:
+    """``traj`` with the requested start prepended and the requested goal appended (where they
+    differ from its first and last points); the result is off the grid (``idx`` None).
+
+    Raises ``TripodError`` when a connecting segment is not segment-safe. When the requested
+    start is the requested goal, the move is that one point (duration 0, gap 0).
+    """
+    L = np.asarray(traj.lengths, dtype=float)
+    rs, rg = requested_lengths(problem)
+    grid = problem.grid
+    tol = 1e-9 * grid.h
+    if np.abs(rs - rg).max() <= tol:
+        on_grid = np.abs(grid.lengths(np.array(problem.start)) - rs).max() <= tol
+        return Trajectory(rs[None], np.array(problem.start)[None] if on_grid else None)
+    pts = [L]
+    for end, req, near in (("start", rs, L[0]), ("goal", rg, L[-1])):
+        if np.abs(req - near).max() <= tol:
+            continue
+        ok = segments_safe(problem.free, grid.index(req)[None], grid.index(near)[None])[0]
+        if not ok:
+            raise TripodError(
+                f"{end}: the segment from the requested lengths {_fmt(req)} to the trajectory's "
+                f"{'first' if end == 'start' else 'last'} point {_fmt(near)} passes through a "
+                f"forbidden cell of B (not segment-safe)"
+            )
+        pts.insert(0 if end == "start" else len(pts), req[None])
+    if len(pts) == 1:
+        return traj
+    return Trajectory(np.vstack(pts), None, motion=_extended_motion(traj.motion, pts))
+
+
+def _extended_motion(motion, pts: list[np.ndarray]):
+    """A trajectory's own ``Motion`` with a rest-to-rest run on each connecting segment."""
+    from framework.motion.dynamics import Motion, RunPiece
+
+    if not isinstance(motion, Motion):
+        return None
+    pieces = list(motion.pieces)
+    if len(pts[0]) == 1:  # a requested start was prepended
+        pieces.insert(0, RunPiece(pts[0][0], pts[1][0], motion.limits))
+    if len(pts[-1]) == 1:
+        pieces.append(RunPiece(pts[-2][-1], pts[-1][0], motion.limits))
+    return Motion(tuple(pieces), motion.limits)
