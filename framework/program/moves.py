@@ -1,0 +1,92 @@
+"""Planning the positioning moves of a tour with a seeder and refiners (docs/program.md).
+
+Each move is one ``Problem`` on the job's space: C0 and CK the cells of the exit and entry
+approach poses, ``start_request``/``goal_request`` their exact lengths, the wavefront of the
+entry target reused from the bounds (``Costs.fields``, never computed twice). It is planned by
+``framework.pipeline.plan`` and extended to the exact poses by ``attach_endpoints``; its
+duration is that of ``schedule_for``'s motion (framework/dynamics.py).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from framework.endpoints import attach_endpoints
+from framework.pipeline import plan, require_trajectory
+from framework.problem import Problem, objective_of_scene
+from framework.program.costs import Costs
+from framework.program.spec import Job, Target
+from framework.trajectory import Trajectory
+
+
+@dataclass
+class Move:
+    """One planned move: its ends, trajectory (exact ends), duration and bound (seconds)."""
+
+    a: Target
+    b: Target
+    traj: Trajectory
+    duration: float
+    bound: float
+    seconds: float
+    problem: Problem
+
+    @property
+    def gap(self) -> float:
+        if self.bound > 0:
+            return self.duration / self.bound - 1.0
+        return 0.0 if self.duration == 0 else math.inf
+
+
+def move_problem(job: Job, costs: Costs, a: Target, b: Target) -> Problem:
+    """The single-move ``Problem`` from ``a`` to ``b``, with ``b``'s wavefront attached."""
+    prob = Problem(name=f"{job.name}: {a.name} -> {b.name}", space=job.space, start=a.cell,
+                   goal=b.cell, objective=objective_of_scene(job.spec), vmax=job.spec.vmax,
+                   start_request=a.lengths, goal_request=b.lengths, spec=job.spec)
+    prob.__dict__["_wavefront"] = (costs.fields[b.cell], 0.0)  # the cached_property's slot
+    return prob
+
+
+class Planner:
+    """Plans moves with one seeder and refiners; the same pair of targets is planned once."""
+
+    def __init__(self, job: Job, costs: Costs, seeder, refiners, seed: int = 0) -> None:
+        self.job, self.costs, self.seeder, self.refiners, self.seed = job, costs, seeder, refiners, seed
+        self.cache: dict[tuple[str, str], Move] = {}
+        self.plans = 0
+
+    def move(self, a: Target, b: Target) -> Move:
+        k = (a.name, b.name)
+        if k not in self.cache:
+            self.cache[k] = self._plan(a, b)
+        return self.cache[k]
+
+    def _plan(self, a: Target, b: Target) -> Move:
+        from framework.dynamics import duration_for
+
+        t0 = time.perf_counter()
+        prob = move_problem(self.job, self.costs, a, b)
+        if a.cell == b.cell:  # no grid path to plan: the exact ends through the common cell
+            traj = Trajectory(self.job.space.grid.lengths(np.array(a.cell))[None], None)
+        else:
+            self.plans += 1
+            res = plan(prob, self.seeder, self.refiners, 1, self.seed, continuous=False)
+            traj = require_trajectory(res, f"{a.name} -> {b.name}: the seeder")
+        traj = _drop_repeats(attach_endpoints(prob, traj))
+        T = duration_for(prob, traj) if len(traj.lengths) > 1 else 0.0
+        return Move(a, b, traj, T, self.costs.of(a, b), time.perf_counter() - t0, prob)
+
+
+def _drop_repeats(traj: Trajectory) -> Trajectory:
+    """A one-cell move whose exact ends coincide with each other: one point."""
+    L = np.asarray(traj.lengths, dtype=float)
+    if len(L) > 1 and np.abs(np.diff(L, axis=0)).max() == 0:
+        return Trajectory(L[:1], None)
+    return traj
+
+
+__all__ = ["Move", "Planner", "move_problem"]

@@ -1,0 +1,116 @@
+"""``program.json``, ``moves/move_K.csv``, ``schedule.csv`` and the order figure of a job
+(docs/program.md, the interface). Everything is computed before the folder is written."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from framework.program.run import ProgramResult
+from framework.program.schedule import check_schedule, job_schedule, move_frame, stage_frame
+
+
+def _label(t) -> str:
+    return "home" if t.name == "home" else t.name.split(".")[0]
+
+
+def _ratio(a: float, b: float) -> float:
+    if b > 0:
+        return a / b - 1.0
+    return 0.0 if a == 0 else math.inf
+
+
+def whole_schedule(res: ProgramResult, rate: float) -> tuple[pd.DataFrame, dict]:
+    """The job's schedule (segments in execution order) and its checks."""
+    job = res.job
+    segs, ends = [], {}
+    moves = iter(enumerate(res.moves))
+    if job.home is not None:
+        k, mv = next(moves)
+        segs.append((f"move {k}", move_frame(mv, rate)))
+    for n, (i, r) in enumerate(res.tour.steps):
+        st = job.stages[i]
+        a, b = st.entry(r).lengths, st.exit(r).lengths
+        segs.append((f"stage {i}", stage_frame(a, b, st.duration, job.limits, rate)))
+        ends[f"stage {i}"] = (a, b)
+        if n < len(res.tour.steps) - 1 or job.home is not None:
+            k, mv = next(moves)
+            segs.append((f"move {k}", move_frame(mv, rate)))
+    df = job_schedule(segs)
+    checks = check_schedule(df, job.limits, ends)
+    checks.update(safety_of(res, df))
+    return df, checks
+
+
+def safety_of(res: ProgramResult, df: pd.DataFrame) -> dict:
+    """Smallest clearance and aspect*J along the moves' samples (grid mode: reported), and on
+    certified B the certified verdict of every move (framework.certified.verdict)."""
+    space = res.job.space
+    out: dict = {"safety": res.job.spec.safety}
+    moving = df["segment"].str.startswith("move").to_numpy()
+    m = space.m
+    if space.mechanism.has_fk and moving.any():
+        clr, jac = space.sample_margins(df.loc[moving, [f"l{j + 1}" for j in range(m)]].to_numpy())
+        out.update(min_clearance=float(clr.min()), min_jacobian=float(jac.min()),
+                   clearance_ok=bool(clr.min() >= space.clearance))
+    segs = [bool(mv.problem.evaluate(mv.traj, continuous=False)["segment_safe"]) for mv in res.moves]
+    out["moves_segment_safe"] = all(segs)
+    if res.job.spec.safety == "certified":
+        from framework.certified.verdict import certified_path_verdict
+
+        out["certified_safe"] = all(bool(certified_path_verdict(mv.problem, mv.traj.lengths).get(
+            "certified_safe", False)) for mv in res.moves)
+    return out
+
+
+def program_json(res: ProgramResult, checks: dict, total_t: float) -> dict:
+    """The keys of program.json (docs/program.md)."""
+    pos, work = res.positioning_seconds, res.working_seconds
+    chosen = res.tour.cost
+    given = sum(m.duration for m in res.given) if res.given else math.nan
+    per_plan = [m.seconds for m in res.planner.cache.values()] if res.planner else []
+    return {
+        "job": res.job.name, "order_rule": res.job.order, "stages": res.job.n,
+        "order": [{"stage": int(i), "reversed": bool(r)} for i, r in res.tour.steps],
+        "moves": [{"from": _label(m.a), "to": _label(m.b), "duration": m.duration, "bound": m.bound,
+                   "gap_dynamic": m.gap} for m in res.moves],
+        "positioning_seconds": pos, "working_seconds": work, "total_seconds": total_t,
+        "positioning_bound": res.positioning_bound, "total_bound": res.positioning_bound + work,
+        "bound_kind": res.bound_kind, "order_bound_sum": chosen,
+        "program_gap": _ratio(pos, res.positioning_bound), "order_gap": _ratio(chosen, res.positioning_bound),
+        "motion_gap": _ratio(pos, chosen), "given_order_seconds": given,
+        "seconds": dict(res.seconds), "wavefronts": res.costs.wavefronts,
+        "plans": res.planner.plans if res.planner else 0,
+        "seconds_per_stage": sum(res.seconds.values()) / max(res.job.n, 1),
+        "seconds_per_plan": float(np.mean(per_plan)) if per_plan else 0.0,
+        "checks": checks,
+    }
+
+
+def write_program(res: ProgramResult, out: str | Path, rate: float) -> dict:
+    """Compute the schedule, the JSON and the figure, then write the folder; the JSON dict."""
+    import time
+
+    from framework.cli import jsonable
+    from framework.problem import write_trajectory
+    from framework.program.figure import order_figure
+
+    t0 = time.perf_counter()
+    df, checks = whole_schedule(res, rate)
+    data = program_json(res, checks, float(df["t"].iloc[-1]))
+    data["schedule_seconds"] = time.perf_counter() - t0
+    out = Path(out)
+    (out / "moves").mkdir(parents=True, exist_ok=True)
+    for k, mv in enumerate(res.moves):
+        write_trajectory(mv.problem, mv.traj, out / "moves" / f"move_{k}.csv")
+    df.to_csv(out / "schedule.csv", index=False, float_format="%.12g")
+    order_figure(res, out / "order.png")
+    (out / "program.json").write_text(json.dumps(jsonable(data), indent=1) + "\n")
+    return data
+
+
+__all__ = ["program_json", "whole_schedule", "write_program"]
