@@ -15,10 +15,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from framework.endpoints import attach_endpoints
 from framework.pipeline import plan, require_trajectory
 from framework.problem import Problem, objective_of_scene
 from framework.program.costs import Costs
+from framework.program.ends import exact_ends
 from framework.program.spec import Job, Target
 from framework.trajectory import Trajectory
 
@@ -66,27 +66,16 @@ class Planner:
         return self.cache[k]
 
     def _plan(self, a: Target, b: Target) -> Move:
-        from framework.dynamics import duration_for
-
         t0 = time.perf_counter()
         prob = move_problem(self.job, self.costs, a, b)
         if a.cell == b.cell:  # no grid path to plan: the exact ends through the common cell
-            traj = Trajectory(self.job.space.grid.lengths(np.array(a.cell))[None], None)
+            traj = Trajectory.from_indices(np.array(a.cell)[None], self.job.space.grid)
         else:
             self.plans += 1
             res = plan(prob, self.seeder, self.refiners, 1, self.seed, continuous=False)
             traj = require_trajectory(res, f"{a.name} -> {b.name}: the seeder")
-        traj = _drop_repeats(attach_endpoints(prob, traj))
-        T = duration_for(prob, traj) if len(traj.lengths) > 1 else 0.0
+        traj, T = exact_ends(prob, traj)
         return Move(a, b, traj, T, self.costs.of(a, b), time.perf_counter() - t0, prob)
-
-
-def _drop_repeats(traj: Trajectory) -> Trajectory:
-    """A one-cell move whose exact ends coincide with each other: one point."""
-    L = np.asarray(traj.lengths, dtype=float)
-    if len(L) > 1 and np.abs(np.diff(L, axis=0)).max() == 0:
-        return Trajectory(L[:1], None)
-    return traj
 
 
 __all__ = ["Move", "Planner", "move_problem"]

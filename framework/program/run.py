@@ -14,8 +14,15 @@ import numpy as np
 
 from framework.program.costs import Costs, move_costs
 from framework.program.moves import Move, Planner
-from framework.program.order import (Arcs, Tour, assignment_bound, fixed_directions, held_karp,
-                                     job_arcs, routing)
+from framework.program.order import (
+    Arcs,
+    Tour,
+    assignment_bound,
+    fixed_directions,
+    held_karp,
+    job_arcs,
+    routing,
+)
 from framework.program.spec import Job, Target
 
 #: programs up to this many stages are ordered and bounded exactly (Held-Karp)

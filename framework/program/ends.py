@@ -1,0 +1,69 @@
+"""A planned move brought to its exact approach poses (docs/program.md, "exact ends").
+
+``attach_endpoints`` (framework/endpoints.py) adds a rest-to-rest connector at each end, which
+under an acceleration limit costs ``2 sqrt(d / amax)`` for a connector of length ``d``, however
+short (0.5 s for a quarter of a cell at L = 64, amax = 0.1). Here the candidates are, and the
+fastest segment-safe one is kept:
+
+- the straight line between the exact poses, when it is segment-safe;
+- the planned path *bent* onto the exact poses: each point moves by the end offsets weighted
+  with a cosine ramp over the first and last ``RAMP_CELLS`` cells of arc length (a point at
+  most half a cell away, spread smoothly), timed by ``framework.dynamics.path_motion``;
+- the planned path with the connectors (``attach_endpoints``), which is always there.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from framework.dynamics import SMOOTH_TOL_STEPS, duration_for, path_motion, problem_limits
+from framework.endpoints import attach_endpoints
+from framework.trajectory import Trajectory
+
+#: the bend onto an exact end is spread over this many cells of the path's Chebyshev length
+RAMP_CELLS = 6.0
+
+
+def _safe(problem, lengths: np.ndarray) -> bool:
+    pt, seg = problem.space.path_safety(problem.grid.index(lengths))
+    return bool(pt.all() and seg.all())
+
+
+def bent(P: np.ndarray, rs: np.ndarray, rg: np.ndarray, ramp: float) -> np.ndarray:
+    """``P`` with its first point moved to ``rs`` and its last to ``rg``, the offsets fading
+    out with ``(1 + cos(pi s / ramp)) / 2`` of the arc length ``s`` from each end."""
+    s = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(P, axis=0)).max(axis=1))])
+    ramp = max(min(ramp, s[-1] / 2), 1e-300)
+    w0 = np.where(s < ramp, (1 + np.cos(np.pi * s / ramp)) / 2, 0.0)
+    w1 = np.where(s[-1] - s < ramp, (1 + np.cos(np.pi * (s[-1] - s) / ramp)) / 2, 0.0)
+    out = P + w0[:, None] * (rs - P[0]) + w1[:, None] * (rg - P[-1])
+    out[0], out[-1] = rs, rg
+    return out
+
+
+def _timed(problem, lengths: np.ndarray) -> tuple[Trajectory, float]:
+    limits = problem_limits(problem)
+    pieces = path_motion(lengths, limits, smooth_tol=SMOOTH_TOL_STEPS * problem.grid.h)
+    return Trajectory(lengths, None), float(sum(p.duration for p in pieces))
+
+
+def exact_ends(problem, traj: Trajectory) -> tuple[Trajectory, float]:
+    """The fastest segment-safe motion among the candidates above, and its duration."""
+    rs, rg = np.asarray(problem.start_request, float), np.asarray(problem.goal_request, float)
+    att = attach_endpoints(problem, traj)
+    best = (att, duration_for(problem, att) if len(att.lengths) > 1 else 0.0)
+    if np.array_equal(rs, rg):
+        return Trajectory(rs[None], None), 0.0
+    cands = [np.vstack([rs, rg])]
+    P = np.asarray(traj.lengths, dtype=float)
+    if len(P) >= 2:
+        cands.append(bent(P, rs, rg, RAMP_CELLS * problem.grid.h))
+    for L in cands:
+        if _safe(problem, L):
+            t, T = _timed(problem, L)
+            if T < best[1]:
+                best = (t, T)
+    return best
+
+
+__all__ = ["RAMP_CELLS", "bent", "exact_ends"]
