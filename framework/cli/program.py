@@ -21,7 +21,7 @@ def cmd_program(args) -> int:
     seeder = SEEDERS.make(name, **params)
     refiners = _make_refiners(args.refine)
     job = load_job(args.job, L=args.L)
-    res = solve(job, seeder, refiners, seed=args.seed)
+    res = solve(job, seeder, refiners, seed=args.seed, rate=args.rate)
     data = write_program(res, args.out, args.rate)
     s = data["seconds"]
     lines = [
@@ -31,7 +31,8 @@ def cmd_program(args) -> int:
         f"program_gap {100 * data['program_gap']:.2f} %, order_gap {100 * data['order_gap']:.2f} %, "
         f"motion_gap {100 * data['motion_gap']:.2f} %; given order {data['given_order_seconds']:.4f} s",
         f"seconds: bounds {s['bounds']:.3f}, order {s['order']:.3f}, planning {s['planning']:.3f}, "
-        f"schedule {data['schedule_seconds']:.3f} ({data['seconds_per_stage']:.3f} per stage)",
+        f"schedule {data['schedule_seconds']:.3f} ({data['seconds_per_stage']:.3f} per stage); "
+        f"the given order's own moves {data['given_planning_seconds']:.3f}",
         f"wrote {args.out}/program.json, schedule.csv, order.png and {len(data['moves'])} moves",
     ]
     emit(data, args.json, lines)

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from framework.dynamics import SMOOTH_TOL_STEPS, duration_for, path_motion, problem_limits
+from framework.dynamics import SMOOTH_TOL_STEPS, Motion, duration_for, path_motion, problem_limits
 from framework.endpoints import attach_endpoints
 from framework.trajectory import Trajectory
 
@@ -41,14 +41,21 @@ def bent(P: np.ndarray, rs: np.ndarray, rg: np.ndarray, ramp: float) -> np.ndarr
     return out
 
 
+#: TOPP-RA's grid points along a bent path (fewer than its default 1000: the bent paths are
+#: short and many; the schedule's sample-by-sample re-check keeps the limits)
+N_GRID = 300
+
+
 def _timed(problem, lengths: np.ndarray) -> tuple[Trajectory, float]:
+    """The path with its own ``Motion`` (``path_motion``) and that motion's duration."""
     limits = problem_limits(problem)
-    pieces = path_motion(lengths, limits, smooth_tol=SMOOTH_TOL_STEPS * problem.grid.h)
-    return Trajectory(lengths, None), float(sum(p.duration for p in pieces))
+    pieces = path_motion(lengths, limits, smooth_tol=SMOOTH_TOL_STEPS * problem.grid.h, n_grid=N_GRID)
+    return Trajectory(lengths, None, motion=Motion(tuple(pieces), limits)), float(sum(p.duration for p in pieces))
 
 
-def exact_ends(problem, traj: Trajectory) -> tuple[Trajectory, float]:
-    """The fastest segment-safe motion among the candidates above, and its duration."""
+def exact_ends(problem, traj: Trajectory, bound: float = 0.0) -> tuple[Trajectory, float]:
+    """The fastest segment-safe motion among the candidates above, and its duration; a
+    candidate within 1e-9 of ``bound`` (the move's certified bound) ends the search."""
     rs, rg = np.asarray(problem.start_request, float), np.asarray(problem.goal_request, float)
     att = attach_endpoints(problem, traj)
     best = (att, duration_for(problem, att) if len(att.lengths) > 1 else 0.0)
@@ -59,6 +66,8 @@ def exact_ends(problem, traj: Trajectory) -> tuple[Trajectory, float]:
     if len(P) >= 2:
         cands.append(bent(P, rs, rg, RAMP_CELLS * problem.grid.h))
     for L in cands:
+        if best[1] <= bound * (1 + 1e-9):
+            break
         if _safe(problem, L):
             t, T = _timed(problem, L)
             if T < best[1]:

@@ -3,8 +3,9 @@
 Each move is one ``Problem`` on the job's space: C0 and CK the cells of the exit and entry
 approach poses, ``start_request``/``goal_request`` their exact lengths, the wavefront of the
 entry target reused from the bounds (``Costs.fields``, never computed twice). It is planned by
-``framework.pipeline.plan`` and extended to the exact poses by ``attach_endpoints``; its
-duration is that of ``schedule_for``'s motion (framework/dynamics.py).
+``framework.pipeline.plan``; its
+exact ends come from ``framework.program.ends`` and its duration is the last ``t`` of its
+``schedule_for`` schedule (framework/dynamics.py).
 """
 
 from __future__ import annotations
@@ -14,7 +15,9 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+import pandas as pd
 
+from framework.dynamics import schedule_for
 from framework.pipeline import plan, require_trajectory
 from framework.problem import Problem, objective_of_scene
 from framework.program.costs import Costs
@@ -25,11 +28,13 @@ from framework.trajectory import Trajectory
 
 @dataclass
 class Move:
-    """One planned move: its ends, trajectory (exact ends), duration and bound (seconds)."""
+    """One planned move: its ends, trajectory (exact ends), schedule (``schedule_for`` at the
+    planner's rate), duration (the schedule's last ``t``) and bound (seconds)."""
 
     a: Target
     b: Target
     traj: Trajectory
+    frame: pd.DataFrame
     duration: float
     bound: float
     seconds: float
@@ -54,8 +59,10 @@ def move_problem(job: Job, costs: Costs, a: Target, b: Target) -> Problem:
 class Planner:
     """Plans moves with one seeder and refiners; the same pair of targets is planned once."""
 
-    def __init__(self, job: Job, costs: Costs, seeder, refiners, seed: int = 0) -> None:
+    def __init__(self, job: Job, costs: Costs, seeder, refiners, seed: int = 0,
+                 rate: float = 1000.0) -> None:
         self.job, self.costs, self.seeder, self.refiners, self.seed = job, costs, seeder, refiners, seed
+        self.rate = rate
         self.cache: dict[tuple[str, str], Move] = {}
         self.plans = 0
 
@@ -74,8 +81,11 @@ class Planner:
             self.plans += 1
             res = plan(prob, self.seeder, self.refiners, 1, self.seed, continuous=False)
             traj = require_trajectory(res, f"{a.name} -> {b.name}: the seeder")
-        traj, T = exact_ends(prob, traj)
-        return Move(a, b, traj, T, self.costs.of(a, b), time.perf_counter() - t0, prob)
+        bound = self.costs.of(a, b)
+        traj, _ = exact_ends(prob, traj, bound)
+        frame = schedule_for(prob, traj, self.rate)
+        T = float(frame["t"].iloc[-1])
+        return Move(a, b, traj, frame, T, bound, time.perf_counter() - t0, prob)
 
 
 __all__ = ["Move", "Planner", "move_problem"]

@@ -11,7 +11,11 @@ import numpy as np
 import pandas as pd
 
 from framework.program.run import ProgramResult
-from framework.program.schedule import check_schedule, job_schedule, move_frame, stage_frame
+from framework.program.schedule import check_schedule, job_schedule, stage_frame
+
+
+def move_frame(move, rate: float) -> pd.DataFrame:
+    return move.frame
 
 
 def _label(t) -> str:
@@ -82,7 +86,8 @@ def program_json(res: ProgramResult, checks: dict, total_t: float) -> dict:
         "positioning_bound": res.positioning_bound, "total_bound": res.positioning_bound + work,
         "bound_kind": res.bound_kind, "order_bound_sum": chosen,
         "program_gap": _ratio(pos, res.positioning_bound), "order_gap": _ratio(chosen, res.positioning_bound),
-        "motion_gap": _ratio(pos, chosen), "given_order_seconds": given,
+        "motion_gap": _ratio(pos, chosen),
+        "given_order_seconds": given, "given_planning_seconds": res.given_seconds,
         "seconds": dict(res.seconds), "wavefronts": res.costs.wavefronts,
         "plans": res.planner.plans if res.planner else 0,
         "seconds_per_stage": sum(res.seconds.values()) / max(res.job.n, 1),

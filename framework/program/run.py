@@ -41,6 +41,8 @@ class ProgramResult:
     given: list[Move] = field(default_factory=list)
     seconds: dict[str, float] = field(default_factory=dict)
     planner: Planner | None = None
+    #: seconds spent planning the file's order (its moves not already in the chosen tour)
+    given_seconds: float = 0.0
 
     @property
     def positioning_seconds(self) -> float:
@@ -126,7 +128,7 @@ def _tool_points(job: Job) -> dict[str, np.ndarray]:
 
 
 def solve(job: Job, seeder, refiners, seed: int = 0, given: bool = True,
-          solver_seconds: float | None = None) -> ProgramResult:
+          solver_seconds: float | None = None, rate: float = 1000.0) -> ProgramResult:
     """Bounds (one wavefront per distinct target), the order, its planned moves and, with
     ``given``, the file's order planned the same way (moves in common are planned once)."""
     t0 = time.perf_counter()
@@ -135,12 +137,14 @@ def solve(job: Job, seeder, refiners, seed: int = 0, given: bool = True,
     t1 = time.perf_counter()
     tour, bound, kind = choose_order(job, arcs, solver_seconds)
     t2 = time.perf_counter()
-    planner = Planner(job, costs, seeder, refiners, seed)
+    planner = Planner(job, costs, seeder, refiners, seed, rate)
     moves = plan_tour(planner, tour)
-    given_moves = plan_tour(planner, file_tour(arcs, job.n)) if given else []
     t3 = time.perf_counter()
-    return ProgramResult(job, costs, arcs, tour, moves, bound, kind, given_moves,
-                         {"bounds": t1 - t0, "order": t2 - t1, "planning": t3 - t2}, planner)
+    given_moves = plan_tour(planner, file_tour(arcs, job.n)) if given else []
+    res = ProgramResult(job, costs, arcs, tour, moves, bound, kind, given_moves,
+                        {"bounds": t1 - t0, "order": t2 - t1, "planning": t3 - t2}, planner)
+    res.given_seconds = time.perf_counter() - t3
+    return res
 
 
 def file_tour(arcs: Arcs, n: int) -> Tour:

@@ -15,7 +15,7 @@ import numpy as np
 import pandas as pd
 
 from framework.drives import DriveLimits
-from framework.dynamics import assemble, schedule_for, schedule_limits_ratio
+from framework.dynamics import assemble, schedule_limits_ratio
 from framework.errors import TripodError
 from framework.profiles import trapezoid_at
 
@@ -83,10 +83,6 @@ def job_schedule(segments: list[tuple[str, pd.DataFrame]]) -> pd.DataFrame:
     return pd.concat(parts, ignore_index=True)
 
 
-def move_frame(move, rate: float) -> pd.DataFrame:
-    return schedule_for(move.problem, move.traj, rate)
-
-
 def check_schedule(df: pd.DataFrame, limits: DriveLimits, stage_ends: dict[str, tuple]) -> dict:
     """The checks of a single move on the whole job: speeds and accelerations within the
     limits (``v``, ``a`` ratios), rest and the exact approach pose where each stage begins,
@@ -110,4 +106,4 @@ def check_schedule(df: pd.DataFrame, limits: DriveLimits, stage_ends: dict[str, 
             "within_limits": bool(ratio["v"] <= 1 + 1e-9 and ratio["a"] <= 1 + 1e-9)}
 
 
-__all__ = ["StagePiece", "check_schedule", "cruise_speed", "job_schedule", "move_frame", "stage_frame"]
+__all__ = ["StagePiece", "check_schedule", "cruise_speed", "job_schedule", "stage_frame"]
