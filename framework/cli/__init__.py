@@ -26,8 +26,8 @@ import numpy as np
 from framework.errors import TripodError
 
 #: the modules whose ``add_parser(sub)`` add the commands, in help order
-GROUPS = ("framework.cli.grid", "framework.cli.plan", "framework.cli.run", "framework.cli.bench", "framework.cli.program",
-          "framework.viz.animate", "framework.viz.report", "framework.viz.export_ompl")
+GROUPS = ("framework.cli.grid", "framework.cli.plan", "framework.cli.run", "framework.cli.bench",
+          "framework.cli.program", "framework.viz.animate", "framework.viz.report", "framework.viz.export_ompl")
 
 
 def jsonable(obj):

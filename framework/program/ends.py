@@ -8,7 +8,9 @@ fastest segment-safe one is kept:
 - the straight line between the exact poses, when it is segment-safe;
 - the planned path *bent* onto the exact poses: each point moves by the end offsets weighted
   with a cosine ramp over the first and last ``RAMP_CELLS`` cells of arc length (a point at
-  most half a cell away, spread smoothly), timed by ``framework.dynamics.path_motion``;
+  most half a cell away, spread smoothly), timed by ``framework.dynamics.path_motion`` and,
+  when the spline through its points stays within the smoothing tolerance, by one TOPP-RA
+  piece over the whole path (no rest where consecutive samples turn by more than 10 degrees);
 - the planned path with the connectors (``attach_endpoints``), which is always there.
 """
 
@@ -18,6 +20,7 @@ import numpy as np
 
 from framework.dynamics import SMOOTH_TOL_STEPS, Motion, duration_for, path_motion, problem_limits
 from framework.endpoints import attach_endpoints
+from framework.topp import SmoothPiece, spline_deviation
 from framework.trajectory import Trajectory
 
 #: the bend onto an exact end is spread over this many cells of the path's Chebyshev length
@@ -46,11 +49,17 @@ def bent(P: np.ndarray, rs: np.ndarray, rg: np.ndarray, ramp: float) -> np.ndarr
 N_GRID = 300
 
 
-def _timed(problem, lengths: np.ndarray) -> tuple[Trajectory, float]:
-    """The path with its own ``Motion`` (``path_motion``) and that motion's duration."""
+def _timed(problem, lengths: np.ndarray) -> list[tuple[Trajectory, float]]:
+    """The path with its own ``Motion`` and that motion's duration: ``path_motion`` (rest at
+    sharp corners) and, when the spline through the points stays within the smoothing
+    tolerance of them and there is no jerk limit, one TOPP-RA piece over the whole path."""
     limits = problem_limits(problem)
-    pieces = path_motion(lengths, limits, smooth_tol=SMOOTH_TOL_STEPS * problem.grid.h, n_grid=N_GRID)
-    return Trajectory(lengths, None, motion=Motion(tuple(pieces), limits)), float(sum(p.duration for p in pieces))
+    tol = SMOOTH_TOL_STEPS * problem.grid.h
+    options = [tuple(path_motion(lengths, limits, smooth_tol=tol, n_grid=N_GRID))]
+    if limits.amax is not None and limits.jmax is None and len(lengths) > 2 and spline_deviation(lengths) <= tol:
+        options.append((SmoothPiece(lengths, limits, N_GRID),))
+    return [(Trajectory(lengths, None, motion=Motion(pcs, limits)), float(sum(p.duration for p in pcs)))
+            for pcs in options]
 
 
 def exact_ends(problem, traj: Trajectory, bound: float = 0.0) -> tuple[Trajectory, float]:
@@ -69,9 +78,7 @@ def exact_ends(problem, traj: Trajectory, bound: float = 0.0) -> tuple[Trajector
         if best[1] <= bound * (1 + 1e-9):
             break
         if _safe(problem, L):
-            t, T = _timed(problem, L)
-            if T < best[1]:
-                best = (t, T)
+            best = min([best, *_timed(problem, L)], key=lambda c: c[1])
     return best
 
 
