@@ -27,7 +27,7 @@ from framework.errors import TripodError
 
 #: the modules whose ``add_parser(sub)`` add the commands, in help order
 GROUPS = ("framework.cli.grid", "framework.cli.plan", "framework.cli.run", "framework.cli.bench",
-          "framework.cli.program", "framework.viz.animate", "framework.viz.report", "framework.viz.export_ompl")
+          "framework.viz.animate", "framework.viz.report", "framework.viz.export_ompl", "framework.cli.program")
 
 
 def jsonable(obj):
