@@ -163,3 +163,17 @@ def test_cli_writes_the_interface(tmp_path, capsys):
     seg = pd.read_csv(out / "schedule.csv")["segment"]
     assert set(seg) == {f"stage {i}" for i in range(4)} | {f"move {k}" for k in range(3)}
     assert data["total_bound"] == pytest.approx(data["positioning_bound"] + data["working_seconds"])
+
+
+def test_animate_plays_a_whole_job(tmp_path, capsys):
+    rng = np.random.default_rng(31)
+    path = write_job(random_job(rng, 3), tmp_path / "job.yaml")
+    out = tmp_path / "out"
+    assert main(["program", str(path), "--out", str(out), "--rate", "50", "--refine", ""]) == 0
+    data = json.loads((out / "program.json").read_text())
+    capsys.readouterr()
+    assert main(["animate", str(path), str(out / "schedule.csv"), "--out", str(tmp_path / "job.png"),
+                 "--frames", "4", "--fps", "2"]) == 0
+    line = capsys.readouterr().out
+    assert f"job {data['total_seconds']:.3f} s" in line
+    assert (tmp_path / "job.png").stat().st_size > 1000

@@ -427,6 +427,10 @@ def motion_strip(folder: str | Path, out: str | Path | None = None, count: int =
 
 def cmd_animate(args) -> int:
     from framework.problem import load_problem
+    from framework.program.animate import animate_job, is_job
+
+    if is_job(args.scene):  # a whole job and its schedule.csv (docs/program.md)
+        return animate_job(args)
 
     prob = load_problem(args.scene, L=args.L)
     traj = check_trajectory(prob, args.traj)
