@@ -11,7 +11,7 @@ import pytest
 from framework.bounds import exact_ends_duration_bound, exact_ends_length_bound
 from framework.drives import DriveLimits
 from framework.profiles import duration_bound
-from framework.program.order import (Arcs, assignment_bound, fixed_directions, held_karp, routing)
+from framework.program.order import Arcs, assignment_bound, fixed_directions, held_karp, routing
 
 
 def random_arcs(rng: np.random.Generator, n: int, home: bool = True) -> Arcs:
