@@ -27,6 +27,8 @@ from framework.registry import REFINERS, SEEDERS
 HERE = Path(__file__).parent
 OUT = HERE.parent / "results" / "programs"
 JOBS = ("drill30", "pocket")
+#: schedule rates of the written results (Hz; tripod program defaults to 1000)
+RATE, RATE_LARGE = 100.0, 10.0
 
 
 def _row(name: str, res, moves, bound_sum: float) -> dict:
@@ -41,7 +43,7 @@ def run_job(path: Path, long_seconds: float) -> dict:
     seeder, refiners = SEEDERS.make("wave"), [REFINERS.make("fir")]
     w0, c0 = time.perf_counter(), time.process_time()
     res = solve(job, seeder, refiners, given=False)
-    data = write_program(res, OUT / job.name, 1000.0)
+    data = write_program(res, OUT / job.name, RATE)
     wall, cpu = time.perf_counter() - w0, time.process_time() - c0
     from framework.program.run import file_tour
 
@@ -93,7 +95,7 @@ def run_large(n: int) -> dict:
     job = load_job(path)
     w0, c0 = time.perf_counter(), time.process_time()
     res = solve(job, SEEDERS.make("wave"), [REFINERS.make("fir")], given=False)
-    data = write_program(res, path.parent, 1000.0)
+    data = write_program(res, path.parent, RATE_LARGE)
     wall, cpu = time.perf_counter() - w0, time.process_time() - c0
     return {"job": job.name, "n": n, "wall_s": wall, "cpu_s": cpu, "per_stage_s": wall / n,
             "seconds": data["seconds"], "plans": data["plans"], "wavefronts": data["wavefronts"],

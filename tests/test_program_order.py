@@ -92,3 +92,19 @@ def test_exact_ends_length_bound_numbers():
     many = exact_ends_duration_bound(np.array([[10, 4]]), 0.5, rs, c0, rg, ck, lim)
     assert many.shape == (1, 2)
     assert many[0, 1] == pytest.approx(duration_bound(3.5, lim))
+
+
+def test_wavefronts_on_an_executor_equal_the_serial_ones(tmp_path):
+    from concurrent.futures import ThreadPoolExecutor
+
+    from framework.program.costs import move_costs
+    from framework.program.spec import load_job
+    from tests.program_jobs import random_job, write_job
+
+    job = load_job(write_job(random_job(np.random.default_rng(3), 5, L=16), tmp_path / "job.yaml"))
+    serial = move_costs(job)
+    with ThreadPoolExecutor(2) as ex:
+        mapped = move_costs(job, ex)
+    assert mapped.wavefronts == serial.wavefronts
+    assert np.array_equal(mapped.bound, serial.bound, equal_nan=True)
+    assert all(np.array_equal(mapped.fields[c], serial.fields[c]) for c in serial.fields)

@@ -10,6 +10,7 @@ gives the bounds both ways.
 from __future__ import annotations
 
 import time
+from concurrent.futures import Executor
 from dataclasses import dataclass
 
 import numpy as np
@@ -57,19 +58,26 @@ def dedupe(targets: list[Target]) -> tuple[list[Target], dict[str, int]]:
     return uniq, key
 
 
-def wavefronts(free: np.ndarray, cells: list[tuple[int, ...]]) -> dict[tuple[int, ...], np.ndarray]:
-    """One distance field per distinct cell (``framework.wavefront.distance_field``)."""
-    warm_wavefront()
-    return {c: distance_field(free, c) for c in dict.fromkeys(cells)}
+def wavefronts(free: np.ndarray, cells: list[tuple[int, ...]],
+               executor: Executor | None = None) -> dict[tuple[int, ...], np.ndarray]:
+    """One distance field per distinct cell (``framework.wavefront.distance_field``), in this
+    process or mapped over a ``concurrent.futures.Executor`` (a process pool, or Dask's
+    ``Client.get_executor()`` so a large program runs on a cluster)."""
+    uniq = list(dict.fromkeys(cells))
+    if executor is None:
+        warm_wavefront()
+        return {c: distance_field(free, c) for c in uniq}
+    return dict(zip(uniq, executor.map(distance_field, [free] * len(uniq), uniq), strict=True))
 
 
-def move_costs(job: Job) -> Costs:
-    """Bounds between every pair of the job's targets (seconds, NaN = unreachable)."""
+def move_costs(job: Job, executor: Executor | None = None) -> Costs:
+    """Bounds between every pair of the job's targets (seconds, NaN = unreachable); the
+    wavefronts on ``executor`` when given (``wavefronts``)."""
     targets, key = dedupe(job_targets(job))
     for s in job.stages:  # a dwell's end is its start
         key.setdefault(s.end.name, key[s.start.name])
     t0 = time.perf_counter()
-    fields = wavefronts(job.space.free, [t.cell for t in targets])
+    fields = wavefronts(job.space.free, [t.cell for t in targets], executor)
     secs = time.perf_counter() - t0
     grid = job.space.grid
     n = len(targets)

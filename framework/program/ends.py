@@ -8,9 +8,9 @@ fastest segment-safe one is kept:
 - the straight line between the exact poses, when it is segment-safe;
 - the planned path *bent* onto the exact poses: each point moves by the end offsets weighted
   with a cosine ramp over the first and last ``RAMP_CELLS`` cells of arc length (a point at
-  most half a cell away, spread smoothly), timed by ``framework.dynamics.path_motion`` and,
-  when the spline through its points stays within the smoothing tolerance, by one TOPP-RA
-  piece over the whole path (no rest where consecutive samples turn by more than 10 degrees);
+  most half a cell away, spread smoothly), timed by one TOPP-RA piece over the whole path
+  when the spline through its points stays within the smoothing tolerance (no rest where
+  consecutive samples turn by more than 10 degrees), else by ``framework.dynamics.path_motion``;
 - the planned path with the connectors (``attach_endpoints``), which is always there.
 """
 
@@ -50,14 +50,15 @@ N_GRID = 300
 
 
 def _timed(problem, lengths: np.ndarray) -> list[tuple[Trajectory, float]]:
-    """The path with its own ``Motion`` and that motion's duration: ``path_motion`` (rest at
-    sharp corners) and, when the spline through the points stays within the smoothing
-    tolerance of them and there is no jerk limit, one TOPP-RA piece over the whole path."""
+    """The path with its own ``Motion`` and that motion's duration: one TOPP-RA piece over the
+    whole path when the spline through the points stays within the smoothing tolerance of
+    them and there is no jerk limit, else ``path_motion`` (rest at sharp corners)."""
     limits = problem_limits(problem)
     tol = SMOOTH_TOL_STEPS * problem.grid.h
-    options = [tuple(path_motion(lengths, limits, smooth_tol=tol, n_grid=N_GRID))]
     if limits.amax is not None and limits.jmax is None and len(lengths) > 2 and spline_deviation(lengths) <= tol:
-        options.append((SmoothPiece(lengths, limits, N_GRID),))
+        options = [(SmoothPiece(lengths, limits, N_GRID),)]
+    else:
+        options = [tuple(path_motion(lengths, limits, smooth_tol=tol, n_grid=N_GRID))]
     return [(Trajectory(lengths, None, motion=Motion(pcs, limits)), float(sum(p.duration for p in pcs)))
             for pcs in options]
 

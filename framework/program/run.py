@@ -8,6 +8,7 @@ tour the same way (the file's order, a nearest-neighbour order) for comparisons.
 from __future__ import annotations
 
 import time
+from concurrent.futures import Executor
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -128,11 +129,13 @@ def _tool_points(job: Job) -> dict[str, np.ndarray]:
 
 
 def solve(job: Job, seeder, refiners, seed: int = 0, given: bool = True,
-          solver_seconds: float | None = None, rate: float = 1000.0) -> ProgramResult:
-    """Bounds (one wavefront per distinct target), the order, its planned moves and, with
-    ``given``, the file's order planned the same way (moves in common are planned once)."""
+          solver_seconds: float | None = None, rate: float = 1000.0,
+          executor: Executor | None = None) -> ProgramResult:
+    """Bounds (one wavefront per distinct target, on ``executor`` when given), the order, its
+    planned moves and, with ``given``, the file's order planned the same way (moves in common
+    are planned once)."""
     t0 = time.perf_counter()
-    costs = move_costs(job)
+    costs = move_costs(job, executor)
     arcs = job_arcs(job, costs)
     t1 = time.perf_counter()
     tour, bound, kind = choose_order(job, arcs, solver_seconds)
