@@ -13,7 +13,7 @@ from framework.cli import main
 from framework.program import costs as costs_mod
 from framework.program import moves as moves_mod
 from framework.program.output import write_program
-from framework.program.run import solve
+from framework.program.run import nearest_neighbour, solve
 from framework.program.spec import load_job
 from tests.program_jobs import random_job, write_job
 
@@ -76,6 +76,8 @@ def test_fixed_order_keeps_the_file_order(tmp_path):
     # best directions: no direction choice of the reversible stages gives a lower bound sum
     import itertools
 
+    nn = nearest_neighbour(job, res.arcs, task_space=True)
+    assert [i for i, _ in nn.steps] == list(range(5)) and nn.cost >= res.tour.cost * (1 - 1e-12)
     revs = [s.index for s in job.stages if s.reversible]
     for flips in itertools.product((False, True), repeat=len(revs)):
         steps = [(i, dict(zip(revs, flips, strict=True)).get(i, False)) for i in range(5)]

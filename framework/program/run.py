@@ -87,8 +87,9 @@ def choose_order(job: Job, arcs: Arcs, solver_seconds: float | None = None) -> t
 
 
 def nearest_neighbour(job: Job, arcs: Arcs, task_space: bool = False) -> Tour:
-    """Greedy: from home (or stage 0) always to the nearest unvisited stage entry; by the move
-    bounds, or by the tool's task-space distance (what a CAM system does) with ``task_space``."""
+    """Greedy: from home (or stage 0) always to the nearest unvisited stage entry (for a fixed
+    order: the next stage's nearer entry); by the move bounds, or by the tool's task-space
+    distance (what a CAM system does) with ``task_space``."""
     pts = _tool_points(job) if task_space else None
     ix = {v: k for k, v in enumerate(arcs.variants)}
 
@@ -98,6 +99,8 @@ def nearest_neighbour(job: Job, arcs: Arcs, task_space: bool = False) -> Tour:
         a = pts["home"] if u is None else pts[_exit_name(job, arcs.variants[u])]
         return float(np.linalg.norm(pts[_entry_name(job, arcs.variants[w])] - a))
 
+    if job.order == "fixed":  # the file's order; only the directions are greedy
+        return _greedy_directions(job, arcs, dist)
     left = set(range(job.n))
     cur: int | None = None if job.home is not None else ix[(0, False)]
     steps = []
@@ -109,6 +112,17 @@ def nearest_neighbour(job: Job, arcs: Arcs, task_space: bool = False) -> Tour:
         w = min(cands, key=lambda k: dist(cur, k))
         steps.append(arcs.variants[w])
         left.discard(arcs.variants[w][0])
+        cur = w
+    return Tour(tuple(steps), arcs.cost(steps))
+
+
+def _greedy_directions(job: Job, arcs: Arcs, dist) -> Tour:
+    cur: int | None = None
+    steps = []
+    for i in range(job.n):
+        cands = arcs.of_stage(i)
+        w = cands[0] if cur is None and job.home is None else min(cands, key=lambda k: dist(cur, k))
+        steps.append(arcs.variants[w])
         cur = w
     return Tour(tuple(steps), arcs.cost(steps))
 
