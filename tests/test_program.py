@@ -29,7 +29,7 @@ def test_random_jobs_gap_and_schedule(seed, tmp_path):
     n = int(rng.integers(3, 8))
     home = seed != 1
     path = write_job(random_job(rng, n, home=home), tmp_path / "job.yaml")
-    job, res = _solve(path)
+    job, res = _solve(path, rate=200.0)
     data = write_program(res, tmp_path / "out", 200.0)
     assert data["bound_kind"] == "Held-Karp (exact)"
     assert len(data["moves"]) == (n + 1 if home else n - 1)
@@ -42,7 +42,15 @@ def test_random_jobs_gap_and_schedule(seed, tmp_path):
     assert list(df.columns) == ["t", "l1", "l2", "v1", "v2", "a1", "a2", "segment"]
     assert df["t"].iloc[-1] == pytest.approx(data["total_seconds"], abs=1e-9)
     assert data["total_seconds"] == pytest.approx(data["positioning_seconds"] + data["working_seconds"], rel=1e-9)
-    assert np.all(np.diff(df["t"]) > 0)
+    dt = np.diff(df["t"])
+    assert np.all(dt > 0)
+    # uniform at the rate inside a segment, except its last step (to a boundary or the end)
+    seg = df["segment"].to_numpy()
+    for label in set(seg):
+        rows = np.flatnonzero(seg == label)
+        steps = np.diff(df["t"].to_numpy()[rows])
+        assert np.allclose(steps[:-1], 1 / 200.0, atol=1e-9) and np.all(steps <= 1 / 200.0 + 1e-9)
+    assert np.all(dt <= 1 / 200.0 + 1e-9)
     ch = data["checks"]
     assert ch["within_limits"] and ch["rest_at_stage_starts"] and ch["moves_segment_safe"]
     assert ch["stage_start_error"] == 0 and ch["stage_end_error"] == 0

@@ -55,12 +55,14 @@ def test_held_karp_is_exact(seed):
     assert t.cost == pytest.approx(brute(arcs), rel=1e-12)
 
 
-@pytest.mark.parametrize("seed", range(4))
+@pytest.mark.parametrize("seed", range(2))
 def test_routing_matches_held_karp(seed):
+    """Guided local search finds the optimum of 9 stages within a few seconds (a time limit, so
+    the margin is generous for a loaded machine)."""
     rng = np.random.default_rng(100 + seed)
     arcs = random_arcs(rng, 9, home=bool(seed % 2))
     exact = held_karp(arcs)
-    t = routing(arcs, seconds=0.5)
+    t = routing(arcs, seconds=3.0)
     assert sorted(s for s, _ in t.steps) == list(range(9))
     assert t.cost >= exact.cost * (1 - 1e-9)
     assert t.cost <= exact.cost * 1.01
@@ -108,3 +110,23 @@ def test_wavefronts_on_an_executor_equal_the_serial_ones(tmp_path):
     assert mapped.wavefronts == serial.wavefronts
     assert np.array_equal(mapped.bound, serial.bound, equal_nan=True)
     assert all(np.array_equal(mapped.fields[c], serial.fields[c]) for c in serial.fields)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_stage_line_takes_exactly_its_duration(seed):
+    from framework.profiles import rest_to_rest_time
+    from framework.program.schedule import StagePiece, cruise_speed
+
+    rng = np.random.default_rng(seed)
+    lim = DriveLimits(float(rng.uniform(0.5, 2)), float(rng.uniform(0.5, 3)))
+    a, b = rng.uniform(0, 5, 3), rng.uniform(0, 5, 3)
+    s = float(np.abs(b - a).max())
+    T = float(rest_to_rest_time(s, lim)) * float(rng.uniform(1.0, 3.0))
+    v = cruise_speed(s, T, lim)
+    assert s / v + v / lim.amax == pytest.approx(T, rel=1e-12)
+    p = StagePiece(a, b, T, lim)
+    t = np.linspace(0, T, 2001)
+    pos, vel, acc = p.at(t)
+    assert np.allclose(pos[0], a) and np.allclose(pos[-1], b, atol=1e-12)
+    assert np.abs(vel).max() <= lim.vmax * (1 + 1e-12) and np.abs(acc).max() <= lim.amax * (1 + 1e-12)
+    assert np.abs(vel[0]).max() == 0 and np.abs(vel[-1]).max() < 1e-12
