@@ -3,9 +3,8 @@
 Each move is one ``Problem`` on the job's space: C0 and CK the cells of the exit and entry
 approach poses, ``start_request``/``goal_request`` their exact lengths, the wavefront of the
 entry target reused from the bounds (``Costs.fields``, never computed twice). It is planned by
-``framework.pipeline.plan``; its
-exact ends come from ``framework.program.ends`` and its duration is the last ``t`` of its
-``schedule_for`` schedule (framework/dynamics.py).
+``framework.pipeline.plan``; its exact ends come from ``framework.program.ends`` and its
+duration is the last ``t`` of its ``schedule_for`` schedule (framework/dynamics.py).
 """
 
 from __future__ import annotations
