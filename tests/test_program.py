@@ -20,7 +20,7 @@ from tests.program_jobs import random_job, write_job
 
 def _solve(path, **kw):
     job = load_job(path)
-    return job, solve(job, "wave", ["fir"], **kw)
+    return job, solve(job, "clear", ["fir"], **kw)
 
 
 @pytest.mark.parametrize("seed", range(3))

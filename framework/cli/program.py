@@ -21,7 +21,7 @@ def cmd_program(args) -> int:
     seeder = SEEDERS.make(name, **params)
     refiners = _make_refiners(args.refine)
     job = load_job(args.job, L=args.L)
-    res = solve(job, seeder, refiners, seed=args.seed, rate=args.rate)
+    res = solve(job, seeder, refiners, seed=args.seed, rate=args.rate, n=args.n)
     data = write_program(res, args.out, args.rate)
     s = data["seconds"]
     lines = [
@@ -42,9 +42,10 @@ def cmd_program(args) -> int:
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("program", help="a machining job: the best order of its stages, every move planned")
     p.add_argument("job", help="job file: a scene without start/goal, with program: {stages, home, order}")
-    p.add_argument("--seeder", default="wave", help="NAME[:key=value...] (default wave)")
+    p.add_argument("--seeder", default="clear", help="NAME[:key=value...] (default clear)")
     p.add_argument("--refine", default="fir", help="NAME[:key=value...][,NAME...] (default fir)")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--n", type=int, default=1, help="trajectories per move, the fastest kept (default 1)")
     p.add_argument("--L", type=int, default=None, help="grid resolution (overrides the job's grid.L)")
     p.add_argument("--rate", type=float, default=1000.0, help="schedule sample rate in Hz (default 1000)")
     p.add_argument("--out", required=True, help="output folder")

@@ -56,12 +56,13 @@ def move_problem(job: Job, costs: Costs, a: Target, b: Target) -> Problem:
 
 
 class Planner:
-    """Plans moves with one seeder and refiners; the same pair of targets is planned once."""
+    """Plans moves with one seeder and refiners (``n`` trajectories per move, the fastest ok
+    one kept); the same pair of targets is planned once."""
 
     def __init__(self, job: Job, costs: Costs, seeder, refiners, seed: int = 0,
-                 rate: float = 1000.0) -> None:
+                 rate: float = 1000.0, n: int = 1) -> None:
         self.job, self.costs, self.seeder, self.refiners, self.seed = job, costs, seeder, refiners, seed
-        self.rate = rate
+        self.rate, self.n = rate, int(n)
         self.cache: dict[tuple[str, str], Move] = {}
         self.plans = 0
 
@@ -78,8 +79,9 @@ class Planner:
             traj = Trajectory.from_indices(np.array(a.cell)[None], self.job.space.grid)
         else:
             self.plans += 1
-            res = plan(prob, self.seeder, self.refiners, 1, self.seed, continuous=False)
-            traj = require_trajectory(res, f"{a.name} -> {b.name}: the seeder")
+            res = plan(prob, self.seeder, self.refiners, self.n, self.seed, continuous=False)
+            best = res.best()  # the fastest ok row of the n trajectories
+            traj = best[1] if best is not None else require_trajectory(res, f"{a.name} -> {b.name}: the seeder")
         bound = self.costs.of(a, b)
         traj, _ = exact_ends(prob, traj, bound)
         frame = schedule_for(prob, traj, self.rate)

@@ -144,7 +144,7 @@ def _tool_points(job: Job) -> dict[str, np.ndarray]:
 
 def solve(job: Job, seeder, refiners, seed: int = 0, given: bool = True,
           solver_seconds: float | None = None, rate: float = 1000.0,
-          executor: Executor | None = None) -> ProgramResult:
+          executor: Executor | None = None, n: int = 1) -> ProgramResult:
     """Bounds (one wavefront per distinct target, on ``executor`` when given), the order, its
     planned moves and, with ``given``, the file's order planned the same way (moves in common
     are planned once)."""
@@ -154,7 +154,7 @@ def solve(job: Job, seeder, refiners, seed: int = 0, given: bool = True,
     t1 = time.perf_counter()
     tour, bound, kind = choose_order(job, arcs, solver_seconds)
     t2 = time.perf_counter()
-    planner = Planner(job, costs, seeder, refiners, seed, rate)
+    planner = Planner(job, costs, seeder, refiners, seed, rate, n)
     moves = plan_tour(planner, tour)
     t3 = time.perf_counter()
     given_moves = plan_tour(planner, file_tour(arcs, job.n)) if given else []
