@@ -45,7 +45,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seeder", default="clear", help="NAME[:key=value...] (default clear)")
     p.add_argument("--refine", default="fir", help="NAME[:key=value...][,NAME...] (default fir)")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--n", type=int, default=1, help="trajectories per move, the fastest kept (default 1)")
+    p.add_argument("--n", type=int, default=3,
+                   help="trajectories per move, the fastest kept (default 3: clear's three wall weights)")
     p.add_argument("--L", type=int, default=None, help="grid resolution (overrides the job's grid.L)")
     p.add_argument("--rate", type=float, default=1000.0, help="schedule sample rate in Hz (default 1000)")
     p.add_argument("--out", required=True, help="output folder")
