@@ -28,7 +28,8 @@ from framework.base.errors import TripodError
 
 #: the modules whose ``add_parser(sub)`` add the commands, in help order
 GROUPS = ("framework.cli.grid", "framework.cli.plan", "framework.cli.run", "framework.cli.bench",
-          "framework.report.animate", "framework.report.html_report", "framework.report.export_ompl")
+          "framework.report.animate", "framework.report.html_report", "framework.report.export_ompl",
+          "framework.cli.program")
 
 #: command -> (its group, its help line): ``tripod --help`` without importing the groups
 #: (tests/test_cli_startup.py checks these against what the groups in ``GROUPS`` register)
