@@ -67,7 +67,7 @@ def tiny_results(tmp_path_factory) -> Path:
     """A results folder of a real sweep (one scene at L = 16, seeders wave and ompl_rrtstar,
     one seed, pipelines none and discrete_local) run once per test session: the tests of the
     readers of results folders use it, never the committed ``results/``."""
-    from framework.experiment.runner import run_sweep
+    from framework.report.sweep_outputs import run_sweep
 
     src = write_tiny_sweep(tmp_path_factory.mktemp("tiny"))
     rep = run_sweep(src, progress=False, log=lambda m: None)

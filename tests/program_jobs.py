@@ -8,8 +8,8 @@ import numpy as np
 import yaml
 
 from framework.motion.profiles import rest_to_rest_time
+from framework.problem.build import build_space
 from framework.problem.scene import parse_scene
-from framework.space.config_space import build_space
 
 
 def random_scene(rng: np.random.Generator, L: int | None = None) -> dict:

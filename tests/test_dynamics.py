@@ -424,7 +424,7 @@ def test_drive_objective_on_a_problem_and_row_metrics():
         traj = prob.trajectory(descend(prob, rng))
         row = dynamics_metrics(prob, traj)
         assert row["duration_dynamic"] == pytest.approx(polyline_duration(traj.lengths, lim))
-        assert row["duration_bound"] == prob.objective.bound(prob) == duration_bound(prob.lower_bound, lim)
+        assert row["duration_bound"] == prob.objective_bound == duration_bound(prob.lower_bound, lim)
         assert 0 <= row["gap_dynamic"] == pytest.approx(row["duration_dynamic"] / row["duration_bound"] - 1)
         ev = prob.evaluate(traj)
         assert ev["objective"] == pytest.approx(row["duration_dynamic"], rel=1e-12)

@@ -38,7 +38,7 @@ time_limit: 300
 @pytest.fixture(scope="module")
 def swept(tmp_path_factory) -> Path:
     """Run the sweep once (``tripod run`` writes the report: the rows carry ``drives.amax``)."""
-    from framework.experiment.runner import run_sweep
+    from framework.report.sweep_outputs import run_sweep
 
     tmp = tmp_path_factory.mktemp("dynrep")
     src = tmp / "dynrep.yaml"

@@ -78,7 +78,8 @@ def test_default_scene_fraction(default_problem_32):
     assert st["poses_0"] + st["poses_1"] + st["poses_2plus"] == st["cells"]
 
 
-def test_cache_second_build_is_a_load():
+def test_cache_second_build_is_a_load(tmp_path, monkeypatch):
+    monkeypatch.setenv("TRIPOD_CACHE", str(tmp_path))  # an empty cache: other tests fill theirs
     mech = Planar3RPR()
     wp = _rect_workpiece()
     a = build_grid(mech, 12, wp, 0.03)

@@ -19,9 +19,9 @@ from framework.base.errors import TripodError
 from framework.base.registry import SEEDERS
 from framework.cli import main as cli
 from framework.experiment import load_sweep
-from framework.experiment.runner import run_sweep
 from framework.experiment.store import timing_columns
 from framework.planning.seeder import Seeder, SeedResult
+from framework.report.sweep_outputs import run_sweep
 
 from .conftest import DEFAULT, ROOT, TWO_LINK
 

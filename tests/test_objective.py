@@ -53,7 +53,7 @@ def test_bound_holds_and_seeders_use_the_objective(default_problem_24):
     res = WaveSeeder()(p, 3, np.random.default_rng(0))
     for t in res.trajectories:
         F = p.evaluate(t, continuous=False)["objective"]
-        assert F >= p.objective.bound(p) - 1e-12
+        assert F >= p.objective_bound - 1e-12
         assert objective_of(p, t.idx) == pytest.approx(F, rel=1e-12)
     F, bad = batch_objective(p, [t.idx for t in res.trajectories], penalty=1.0)
     assert (bad == 0).all()

@@ -14,7 +14,7 @@ from framework.base.validation import parse_scalar, yaml_load
 from framework.cli import main as cli
 from framework.experiment import load_sweep
 from framework.experiment.jobs import expand
-from framework.experiment.runner import run_sweep
+from framework.report.sweep_outputs import run_sweep
 
 from .conftest import TWO_LINK
 

@@ -15,7 +15,7 @@ import pandas as pd
 import pytest
 
 from framework.base.registry import SEEDERS
-from framework.experiment.runner import run_sweep
+from framework.report.sweep_outputs import run_sweep
 from seeders.wave import WaveSeeder
 
 from .conftest import DEFAULT, write_tiny_sweep

@@ -20,15 +20,15 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
-import math
 import os
 import sys
 
 from framework.base.errors import TripodError
+from framework.base.jsonable import jsonable  # noqa: F401  (re-exported for the commands)
 
 #: the modules whose ``add_parser(sub)`` add the commands, in help order
 GROUPS = ("framework.cli.grid", "framework.cli.plan", "framework.cli.run", "framework.cli.bench",
-          "framework.report.animate", "framework.report.html_report", "framework.report.export_ompl",
+          "framework.cli.animate", "framework.report.html_report", "framework.report.export_ompl",
           "framework.cli.program")
 
 #: command -> (its group, its help line): ``tripod --help`` without importing the groups
@@ -44,32 +44,12 @@ COMMANDS = {
     "program": ("framework.cli.program", "a machining job: the best order of its stages, every move planned"),
     "bench": ("framework.cli.bench",
               "the performance report: B, faithful reference, wavefront, seeders, refiners"),
-    "animate": ("framework.report.animate",
+    "animate": ("framework.cli.animate",
                 "the mechanism moving along a trajectory (GIF, MP4 or a PNG frame strip)"),
     "report": ("framework.report.html_report", "one self-contained interactive HTML page of a results folder"),
     "export-ompl": ("framework.report.export_ompl",
                     "a sweep as an OMPL benchmark log and database (Planner Arena)"),
 }
-
-
-def jsonable(obj):
-    """Numbers, arrays and non-finite floats as JSON (NaN and inf become null)."""
-    import numpy as np  # start-up cost: `tripod --help` does not need numpy
-
-    if isinstance(obj, dict):
-        return {k: jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return jsonable(obj.tolist())
-    if isinstance(obj, (np.bool_, bool)):
-        return bool(obj)
-    if isinstance(obj, (np.integer,)):
-        return int(obj)
-    if isinstance(obj, (float, np.floating)):
-        f = float(obj)
-        return f if math.isfinite(f) else None
-    return obj
 
 
 def emit(result: dict, as_json: bool, lines: list[str] | None = None) -> None:

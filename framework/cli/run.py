@@ -12,7 +12,7 @@ from framework.cli import emit
 
 
 def cmd_run(args) -> int:
-    from framework.experiment.runner import run_sweep
+    from framework.report.sweep_outputs import run_sweep
 
     rep = run_sweep(args.sweep, fresh=args.fresh, workers=args.workers, executor=args.executor,
                     progress=not args.no_progress, figures=not args.no_figures)

@@ -1,9 +1,9 @@
 """The paper's extras of a sweep with a ``paper:`` block (``experiments/paper.yaml``):
-Table 1 (CSV + Markdown), the comparison table, and Figs. 2-6, 9, 10."""
+Table 1 (CSV + Markdown) and the comparison table; its figures (Figs. 2-6, 9, 10) are drawn by
+``framework.report.sweep_outputs``."""
 
 from __future__ import annotations
 
-import json
 import time
 from pathlib import Path
 
@@ -13,20 +13,17 @@ from framework.experiment.schema import Sweep
 from framework.experiment.summary import markdown_table, summarise
 
 
-def make_paper(sw: Sweep, folder: Path, df: pd.DataFrame, log=print, figures: bool = True) -> dict:
-    """Write everything the paper block asks for into ``folder``; returns files, notes, lines."""
+def make_paper(sw: Sweep, folder: Path, df: pd.DataFrame, log=print) -> dict:
+    """Write the paper block's tables into ``folder``; returns files, notes, lines, timings and
+    the Table 1 result (``table1``, for its figures)."""
     pp = sw.paper
     assert pp is not None
     folder = Path(folder)
     out: dict = {"files": [], "notes": [], "lines": [], "timings": {}}
     if pp.table1:
         t0 = time.perf_counter()
-        _table1(sw, folder, figures, out)
+        _table1(sw, folder, out)
         out["timings"]["table1"] = time.perf_counter() - t0
-    if figures and pp.scene:
-        t0 = time.perf_counter()
-        _figures(sw, folder, out)
-        out["timings"]["figures"] = time.perf_counter() - t0
     if not df.empty:
         s = summarise(df)
         s.to_csv(folder / "comparison.csv", index=False, float_format="%.6g")
@@ -38,7 +35,7 @@ def make_paper(sw: Sweep, folder: Path, df: pd.DataFrame, log=print, figures: bo
     return out
 
 
-def _table1(sw: Sweep, folder: Path, figures: bool, out: dict) -> None:
+def _table1(sw: Sweep, folder: Path, out: dict) -> None:
     from framework.experiment.table1 import table1, table1_markdown
     from framework.problem import load_problem, write_trajectory
 
@@ -59,33 +56,4 @@ def _table1(sw: Sweep, folder: Path, figures: bool, out: dict) -> None:
     out["files"] += ["table1.csv", "table1.md"]
     out["notes"] += res.notes
     out["lines"].append("Table 1:\n" + md)
-    if figures:
-        from framework.report.figures.paper import fig9_family, fig10_routes
-
-        figs = folder / "figures"
-        out["files"] += [str(p.relative_to(folder)) for p in (fig9_family(res, figs / "fig9_family.png"),
-                                                                fig10_routes(res, figs / "fig10_routes.png"))]
-
-
-def _figures(sw: Sweep, folder: Path, out: dict) -> None:
-    from framework.problem import load_problem
-    from framework.report.figures.paper import (
-        fig2_workspace,
-        fig3_joint_workspace,
-        fig4_workpiece,
-        fig5_equal_duration,
-        fig6_equal_length,
-    )
-
-    pp = sw.paper
-    figs = folder / "figures"
-    prob3 = load_problem(sw.resolve(pp.scene), L=pp.L)
-    made = [fig2_workspace(prob3, figs / "fig2_workspace_xyphi.png"),
-            fig3_joint_workspace(prob3, figs / "fig3_workspace_l123.png"),
-            fig4_workpiece(prob3, figs / "fig4_workpiece.png")]
-    p5, rows5 = fig5_equal_duration(figs / "fig5_equal_duration.png")
-    p6, info6 = fig6_equal_length(figs / "fig6_equal_length.png")
-    made += [p5, p6]
-    pd.DataFrame(rows5).to_csv(folder / "fig5_paths.csv", index=False, float_format="%.6g")
-    (folder / "fig6_numbers.json").write_text(json.dumps(info6, indent=2) + "\n")
-    out["files"] += [str(p.relative_to(folder)) for p in made] + ["fig5_paths.csv", "fig6_numbers.json"]
+    out["table1"] = res

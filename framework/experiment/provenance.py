@@ -13,7 +13,7 @@ from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
 #: the packages whose versions are recorded (distribution names)
-PACKAGES = ("numpy", "numba", "ompl", "casadi", "scipy", "pandas", "pydantic")
+PACKAGES = ("numpy", "ompl", "casadi", "scipy", "pandas", "pydantic")
 
 ROOT = Path(__file__).resolve().parents[2]
 

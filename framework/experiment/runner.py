@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -17,6 +18,9 @@ from framework.experiment.schema import Sweep, load_sweep
 from framework.experiment.store import ResultStore
 from framework.experiment.summary import write_summary
 from framework.problem import Problem
+
+#: what a sweep's tables are handed to: (sweep, folder, table, paper extras, figures, log) -> files
+Outputs = Callable[[Sweep, Path, pd.DataFrame, dict, bool, Callable], list[str]]
 
 
 @dataclass
@@ -62,8 +66,11 @@ def run_sweep(
     progress: bool = True,
     figures: bool = True,
     log=None,
+    outputs: Outputs | None = None,
 ) -> RunReport:
-    """Run every job of a sweep that has no finished part yet, then write the outputs."""
+    """Run every job of a sweep that has no finished part yet, then write the tables and hand
+    them to ``outputs`` (figures and reports: ``framework.report.sweep_outputs.run_sweep``
+    passes them; this layer draws nothing)."""
     t0 = time.perf_counter()
     sw = sweep if isinstance(sweep, Sweep) else load_sweep(sweep)
     sw.provenance = collect()
@@ -102,7 +109,7 @@ def run_sweep(
         if bar is not None:
             bar.close()
         holder.pop("bar", None)
-    report = finish(sw, store, jobs, log=log, figures=figures, problems=problems)
+    report = finish(sw, store, jobs, log=log, figures=figures, problems=problems, outputs=outputs)
     report.skipped, report.ran, report.failed_rows = skipped, len(todo), failed
     report.seconds = time.perf_counter() - t0
     return report
@@ -139,11 +146,11 @@ def _bar(total: int, initial: int, enabled: bool):
 
 def write_scene_views(folder: Path, df: pd.DataFrame, meta: dict, jobs: list[Job],
                       problems: ProblemCache | None = None) -> None:
-    """Keep each experiment's scene and B summary in the folder (``framework.report.views``), so
+    """Keep each experiment's scene and B summary in the folder (``framework.experiment.views``), so
     that ``tripod report`` of a copied folder still draws its scenes."""
+    from framework.experiment.results import Results, experiment_jobs
+    from framework.experiment.views import write_views
     from framework.problem.scene import apply_overrides
-    from framework.report.results import Results, experiment_jobs
-    from framework.report.views import write_views
 
     problems = problems or ProblemCache()
     chosen = experiment_jobs(Results(folder, df, meta), jobs)
@@ -159,8 +166,9 @@ def write_scene_views(folder: Path, df: pd.DataFrame, meta: dict, jobs: list[Job
 
 
 def finish(sw: Sweep, store: ResultStore, jobs: list[Job], log=print, figures: bool = True,
-           problems: ProblemCache | None = None) -> RunReport:
-    """Consolidate the parts, write summary.md, the scene views, the figures and the paper's extras."""
+           problems: ProblemCache | None = None, outputs: Outputs | None = None) -> RunReport:
+    """Consolidate the parts, write summary.md, the scene views and the paper's tables, then
+    the ``outputs`` (figures, reports)."""
     meta = sw.describe()
     df = store.consolidate(jobs, meta=meta)
     if not df.empty:
@@ -170,17 +178,11 @@ def finish(sw: Sweep, store: ResultStore, jobs: list[Job], log=print, figures: b
     if sw.paper is not None:
         from framework.experiment.paper import make_paper
 
-        extras = make_paper(sw, store.folder, df, log=log, figures=figures)
+        extras = make_paper(sw, store.folder, df, log=log)
         notes += extras.get("notes", [])
     write_summary(df, store.folder, f"Sweep '{sw.name}'", notes)
     files = ["results.parquet", "results.csv", "summary.md"]
-    if figures and not df.empty:
-        from framework.report.figures.sweep import sweep_figures
-
-        files += [str(p.relative_to(store.folder)) for p in sweep_figures(df, store.figures)]
-    from framework.report.figures.dynamics_report import has_drive_limits, write_dynamics_report
-
-    if not df.empty and has_drive_limits(df):  # a sweep over drive limits: the dynamics report
-        files += [str(p.relative_to(store.folder)) for p in write_dynamics_report(store.folder, figures, log)]
+    if outputs is not None:
+        files += outputs(sw, store.folder, df, extras, figures, log)
     return RunReport(sw, df, len(jobs), 0, 0, int((df["status"] != "ok").sum()) if len(df) else 0, 0.0,
                      files, extras)

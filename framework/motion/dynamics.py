@@ -462,8 +462,9 @@ class DriveObjective(Objective):
         """``path_cost`` of a grid path: its runs and travels from the integer steps."""
         return polyline_duration(np.asarray(idx, dtype=np.int64) * float(h), self.limits)
 
-    def bound(self, problem) -> float:
-        return duration_bound(problem.lower_bound, self.limits)
+    def bound(self, s_min: float, chord: float) -> float:
+        """Theorems 1-2: the shortest rest-to-rest duration of any path at least ``s_min`` long."""
+        return duration_bound(s_min, self.limits)
 
     def describe(self) -> dict:
         return {"objective": self.name, "objective_units": self.units, **self.limits.describe()}

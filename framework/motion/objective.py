@@ -15,12 +15,8 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
-from typing import TYPE_CHECKING
 
 import numpy as np
-
-if TYPE_CHECKING:
-    from framework.problem import Problem
 
 
 def sums(lengths: np.ndarray) -> tuple[float, float]:
@@ -51,8 +47,9 @@ class Objective(ABC):
 
     ``segment_costs`` is the vectorised cost of joint-length differences ``d (K, m)``;
     for an ``additive`` objective ``path_cost(L) == segment_costs(diff(L)).sum()``.
-    ``bound(problem)`` is a certified lower bound on ``path_cost`` of every segment-safe
-    grid trajectory from C0 to CK of the problem.
+    ``bound(s_min, chord)`` is a certified lower bound on ``path_cost`` of every safe
+    trajectory whose Chebyshev length is at least ``s_min`` and whose ends are ``chord`` apart
+    (Euclidean): the problem passes its exact-ends bound (docs/method.md).
     """
 
     name: str = "abstract"
@@ -68,8 +65,9 @@ class Objective(ABC):
         """Cost of each segment with joint-length differences ``d (K, m)``, shape ``(K,)``."""
 
     @abstractmethod
-    def bound(self, problem: Problem) -> float:
-        """Certified lower bound on ``path_cost`` over the problem's trajectories (NaN if none)."""
+    def bound(self, s_min: float, chord: float) -> float:
+        """Certified lower bound on ``path_cost`` given a bound ``s_min`` on the Chebyshev length
+        and the Euclidean distance ``chord`` between the ends (NaN if ``s_min`` is NaN)."""
 
     def path_cost(self, lengths: np.ndarray) -> float:
         """Cost of the polyline through joint lengths ``lengths (K+1, m)``."""
@@ -168,12 +166,10 @@ class PaperObjective(Objective):
         cheb, eucl = _step_parts(d)
         return float(int(cheb.sum()) * h + self.alpha * float(eucl.sum()) * h)
 
-    def bound(self, problem: Problem) -> float:
-        """``d h + alpha ||L_K - L_0||_2``: the wavefront bound on ``S_inf`` (``d`` steps) plus
-        the straight line's ``S_2`` (docs/method.md#the-lower-bound)."""
-        lb = problem.lower_bound
-        chord = float(np.linalg.norm(problem.goal_lengths - problem.start_lengths))
-        return float(self.combine(lb, chord))
+    def bound(self, s_min: float, chord: float) -> float:
+        """``s_min + alpha chord``: the bound on ``S_inf`` plus the straight line's ``S_2``
+        (docs/method.md#the-lower-bound)."""
+        return float(self.combine(s_min, chord))
 
     def describe(self) -> dict:
         return {**super().describe(), "alpha": self.alpha, "vmax": self.vmax}

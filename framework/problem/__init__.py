@@ -1,9 +1,7 @@
-"""The planning problem: scene files, the frozen Problem, building one, exact ends."""
+"""The planning problem: scene files (``scene``), the frozen ``Problem`` (``definition``),
+building one from a scene (``build``), exact ends (``endpoints``, ``bounds``)."""
 
-from framework.problem.definition import (  # noqa: F401
-    Problem,
-    build_problem,
-    load_problem,
-    nearest_free_cell,
-    write_trajectory,
-)
+from framework.problem.build import build_problem, load_problem, nearest_free_cell
+from framework.problem.definition import Problem, write_trajectory
+
+__all__ = ["Problem", "build_problem", "load_problem", "nearest_free_cell", "write_trajectory"]

@@ -19,7 +19,8 @@ import pandas as pd
 from framework.motion.dynamics import schedule_for
 from framework.motion.trajectory import Trajectory
 from framework.planning.pipeline import plan, require_trajectory
-from framework.problem.definition import Problem, objective_of_scene
+from framework.problem.build import objective_of_scene
+from framework.problem.definition import Problem
 from framework.program.costs import Costs
 from framework.program.ends import exact_ends
 from framework.program.spec import Job, Target

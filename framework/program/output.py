@@ -100,7 +100,7 @@ def write_program(res: ProgramResult, out: str | Path, rate: float) -> dict:
     """Compute the schedule, the JSON and the figure, then write the folder; the JSON dict."""
     import time
 
-    from framework.cli import jsonable
+    from framework.base.jsonable import jsonable
     from framework.problem import write_trajectory
     from framework.program.figure import order_figure
 

@@ -22,9 +22,9 @@ from framework.base.errors import TripodError
 from framework.base.validation import Strict, load_yaml, validate
 from framework.model.drives import DriveLimits
 from framework.motion.profiles import rest_to_rest_time
-from framework.problem.definition import resolve_endpoint
+from framework.problem.build import build_space, resolve_endpoint
 from framework.problem.scene import EndpointSpec, SceneSpec, apply_overrides, parse_scene
-from framework.space.config_space import Space, build_space
+from framework.space.config_space import Space
 from framework.space.grid import clearance_blocked
 from framework.space.safety import segments_safe
 

@@ -13,7 +13,6 @@ and a last frame at ``t = T`` (the goal), so a motion of ``T`` seconds has
 
 from __future__ import annotations
 
-import argparse
 import math
 import re
 import shutil
@@ -26,6 +25,7 @@ import numpy as np
 import pandas as pd
 
 from framework.base.errors import TripodError
+from framework.model.mechanisms.linkage import linkage
 from framework.motion.trajectory import Trajectory, read_csv
 
 #: the tool marker's colour (nothing else is drawn in it: tests find the tool by it)
@@ -138,16 +138,6 @@ def frames_of(problem, traj: Trajectory, fps: float) -> Frames:
     return Frames(sched["t"].to_numpy(), L, V, poses, tool, clear, violated)
 
 
-def _geometry(mech, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
-    """Base joints ``(m, 2)``, the rods' moving ends ``(m, 2)`` and the platform polygon."""
-    if mech.kind == "planar_3rpr":
-        plat = mech.platform_points(pose)
-        return mech.base_points(), plat, plat
-    if mech.kind == "two_rod":
-        return mech.pivots(), np.repeat(np.asarray(pose)[None, :2], 2, axis=0), None
-    raise TripodError(f"animate: no drawing for mechanism '{mech.kind}'")
-
-
 # --- drawing ----------------------------------------------------------------------------------
 
 
@@ -193,7 +183,7 @@ class Renderer:
             x0, x1, y0, y1 = wp.extent
             ax.imshow(wp.A.T, origin="lower", cmap="Greys", vmin=0, vmax=1.4, interpolation="nearest",
                       extent=(x0 - dx / 2, x1 + dx / 2, y0 - dy / 2, y1 + dy / 2), zorder=0)
-        base, _, _ = _geometry(mech, fr.poses[0])
+        base, _, _ = linkage(mech, fr.poses[0])
         ax.plot(base[:, 0], base[:, 1], "k^", ms=9, zorder=3, label="base joints")
         ax.plot(fr.tool[:, 0], fr.tool[:, 1], color="0.6", lw=0.8, ls="--", zorder=1, label="planned path")
         self.rods = [ax.plot([], [], color="0.15", lw=2.2, zorder=4)[0] for _ in range(len(base))]
@@ -207,7 +197,7 @@ class Renderer:
         self.tool = ax.plot([], [], "o", color=np.array(TOOL_RGB) / 255, ms=5, zorder=8)[0]
         pts = [base, fr.tool]
         for k in np.linspace(0, len(fr) - 1, min(len(fr), 40)).astype(int):
-            pts.append(_geometry(mech, fr.poses[k])[1])
+            pts.append(linkage(mech, fr.poses[k])[1])
         if wp is not None:
             pts.append(np.array(wp.extent).reshape(2, 2).T)
         _fit(ax, np.vstack(pts))
@@ -262,7 +252,7 @@ class Renderer:
             pt, trail = fr.lengths[k, :2], fr.lengths[: k + 1, :2]
         else:
             pt, trail = fr.tool[k], fr.tool[: k + 1]
-            base, ends, plat = _geometry(prob.mechanism, fr.poses[k])
+            base, ends, plat = linkage(prob.mechanism, fr.poses[k])
             for rod, a, b in zip(self.rods, base, ends, strict=True):
                 rod.set_data([a[0], b[0]], [a[1], b[1]])
             if plat is not None:
@@ -448,7 +438,7 @@ def motion_strip(folder: str | Path, out: str | Path | None = None, count: int =
                  dpi: int = 60) -> dict:
     """The frame strip of a results folder's best trajectory (lowest objective among the ok
     rows of its first scene), by default ``RESULTS_DIR/figures/motion_strip.png``."""
-    from framework.report.results import best_rows, load_results, scene_problems
+    from framework.experiment.results import best_rows, load_results, scene_problems
 
     res = load_results(folder)
     name, _, _ = res.experiments()[0]
@@ -468,32 +458,3 @@ def motion_strip(folder: str | Path, out: str | Path | None = None, count: int =
 
 
 # --- command line -----------------------------------------------------------------------------
-
-
-def cmd_animate(args) -> int:
-    from framework.problem import load_problem
-    from framework.program.animate import animate_job, is_job
-
-    if is_job(args.scene):  # a whole job and its schedule.csv (docs/program.md)
-        return animate_job(args)
-
-    prob = load_problem(args.scene, L=args.L)
-    traj = check_trajectory(prob, args.traj)
-    res = animate(prob, traj, args.out, fps=args.fps, strip=args.frames)
-    what = "frames" if not res["out"].endswith(".png") else "frames in the strip"
-    line = f"wrote {res['out']}: {res['frames']} {what}, motion {res['duration']:.3f} s at {args.fps:g} fps"
-    if res["clearance_violated_frames"]:
-        line += f"; clearance below R in {res['clearance_violated_frames']} frames (min {res['min_clearance']:.4g})"
-    print(line)
-    return 0
-
-
-def add_parser(sub: argparse._SubParsersAction) -> None:
-    a = sub.add_parser("animate", help="the mechanism moving along a trajectory (GIF, MP4 or a PNG frame strip)")
-    a.add_argument("scene")
-    a.add_argument("traj", help="trajectory CSV (l1..lm) from C0 to CK of the scene")
-    a.add_argument("--L", type=int, default=None, help="grid resolution (overrides the scene's grid.L)")
-    a.add_argument("--fps", type=float, default=10.0, help="frames per second of motion (default 10)")
-    a.add_argument("--frames", type=int, default=6, help="frames in a .png strip (default 6)")
-    a.add_argument("--out", required=True, help="motion.gif, motion.mp4 (needs ffmpeg) or strip.png")
-    a.set_defaults(func=cmd_animate)

@@ -27,8 +27,8 @@ import numpy as np
 import pandas as pd
 
 from framework.base.errors import TripodError
+from framework.experiment.results import Results, load_results
 from framework.experiment.rows import flag_value
-from framework.report.results import Results, load_results
 
 #: (OMPL property name with its type, column of results.parquet or a function of the rows)
 RUN_PROPERTIES = [

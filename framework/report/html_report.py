@@ -20,8 +20,8 @@ import numpy as np
 import pandas as pd
 
 from framework.base.errors import TripodError
-from framework.report.results import Results, best_rows, load_results, scene_views
-from framework.report.views import VOLUME_POINTS, block_mean, view_of
+from framework.experiment.results import Results, best_rows, load_results, scene_views
+from framework.experiment.views import VOLUME_POINTS, block_mean, view_of
 
 __all__ = ["VOLUME_POINTS", "block_mean", "joint_figure", "pose_figure", "write_report"]
 

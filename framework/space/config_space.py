@@ -11,14 +11,12 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
 from framework.model.mechanisms import Mechanism
 from framework.model.workpiece import Workpiece
-from framework.problem.scene import SceneSpec, build_workpiece, joint_forbidden_mask
-from framework.space.grid import GridResult, JointGrid, build_grid
+from framework.space.grid import GridResult, JointGrid
 from framework.space.safety import path_safety
 
 
@@ -103,17 +101,4 @@ class Space:
         return {"min_clearance": float(clr.min()), "min_jacobian": float(jac.min())}
 
 
-def build_space(spec: SceneSpec, base: Path | str = ".", L: int | None = None, use_cache: bool = True) -> Space:
-    """Scene spec -> Space: the mechanism, the workpiece and B (built or loaded from the cache)."""
-    base = Path(base)
-    mech = spec.mechanism.build()
-    L = int(spec.grid.L if L is None else L)  # --L 0 is an error, not "the scene's L"
-    workpiece = build_workpiece(spec.workpiece, base) if spec.workpiece is not None else None
-    forbidden = joint_forbidden_mask(spec.forbidden, mech, L, base) if mech.kind == "joint_space" else None
-    shapes = spec.forbidden.shapes if spec.forbidden is not None else None
-    gr = build_grid(mech, L, workpiece, spec.clearance, forbidden, use_cache=use_cache, safety=spec.safety,
-                    joint_shapes=shapes)
-    return Space(mech, gr.grid, gr.free, workpiece, spec.clearance, gr)
-
-
-__all__ = ["Space", "build_space"]
+__all__ = ["Space"]

@@ -470,7 +470,7 @@ def report_markdown(name: str, folder: Path, rows: pd.DataFrame, methods: pd.Dat
 def write_dynamics_report(results_dir: str | Path, figures: bool = True, log=None) -> list[Path]:
     """Write ``dynamics.md``, ``dynamics_methods.csv`` and (with ``figures``) the three
     ``figures/dynamics_*.png`` of a results folder; return the files written."""
-    from framework.report.results import load_results
+    from framework.experiment.results import load_results
 
     res = load_results(results_dir)
     folder = res.folder

@@ -102,7 +102,8 @@ def animate_job(args) -> int:
 
 def move_problem_free(job, target):
     """A ``Problem`` on the job's space (the renderer reads its mechanism, workpiece, B)."""
-    from framework.problem.definition import Problem, objective_of_scene
+    from framework.problem.build import objective_of_scene
+    from framework.problem.definition import Problem
 
     return Problem(name=job.name, space=job.space, start=target.cell, goal=target.cell,
                    objective=objective_of_scene(job.spec), vmax=job.spec.vmax, spec=job.spec)

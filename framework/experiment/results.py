@@ -121,13 +121,13 @@ def _sweep_problems(res: Results, log=None) -> dict[str, object]:
 
 def scene_problems(res: Results, log=None) -> dict[str, object]:
     """The Problem of every experiment (by its name): from the scene kept in the folder
-    (``scenes/``, ``framework.report.views``), else rebuilt from the sweep file recorded in
+    (``scenes/``, ``framework.experiment.views``), else rebuilt from the sweep file recorded in
     ``sweep.json``; {} when neither is there (a note goes to ``log``)."""
     import yaml
 
+    from framework.experiment.views import stored_index
     from framework.problem import build_problem
     from framework.problem.scene import parse_scene
-    from framework.report.views import stored_index
 
     index = stored_index(res.folder)
     out: dict[str, object] = {}
@@ -142,9 +142,9 @@ def scene_problems(res: Results, log=None) -> dict[str, object]:
 
 
 def scene_views(res: Results, log=None) -> dict[str, object]:
-    """What the report draws of every experiment (``framework.report.views.SceneView``): the
+    """What the report draws of every experiment (``framework.experiment.views.SceneView``): the
     views kept in the folder, else rebuilt from the sweep file (old folders)."""
-    from framework.report.views import load_views, view_of
+    from framework.experiment.views import load_views, view_of
 
     out = load_views(res.folder)
     if len(out) < len(res.experiments()):

@@ -84,14 +84,14 @@ def view_of(prob) -> SceneView:
 
 
 def _robot(prob) -> dict | None:
-    from framework.report.animate import _geometry
+    from framework.model.mechanisms.linkage import linkage
 
     mech = prob.mechanism
     if not mech.has_fk:
         return None
     try:
         pose = prob.path_poses(np.asarray(prob.start_lengths, float)[None, :])[0]
-        base, ends, plat = _geometry(mech, pose)
+        base, ends, plat = linkage(mech, pose)
         tool = np.asarray(mech.tool_xy(pose), float)
     except Exception:  # a mechanism without a drawing: the view has no robot
         return None
