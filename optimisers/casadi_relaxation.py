@@ -66,9 +66,6 @@ def _warm_poses(problem: Problem, L0: np.ndarray) -> np.ndarray:
     return poses0
 
 
-_FIELD_CACHE: dict = {}
-
-
 class CasadiRefiner(Refiner):
     """CasADi + IPOPT continuous relaxation of a trajectory (see the module docstring).
 
@@ -136,10 +133,10 @@ class CasadiRefiner(Refiner):
 
     @staticmethod
     def _workpiece_field(problem: Problem, cap: float):
-        key = (problem.workpiece.digest(), round(cap, 12))
-        if key not in _FIELD_CACHE:  # building a bspline over ~1e5 pixels takes seconds
-            _FIELD_CACHE[key] = CasadiRefiner._build_workpiece_field(problem, cap)
-        return _FIELD_CACHE[key]
+        key, store = ("casadi_workpiece_field", round(cap, 12)), problem.workpiece.cache
+        if key not in store:  # building a bspline over ~1e5 pixels takes seconds
+            store[key] = CasadiRefiner._build_workpiece_field(problem, cap)
+        return store[key]
 
     @staticmethod
     def _build_workpiece_field(problem: Problem, cap: float):

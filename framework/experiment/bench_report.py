@@ -70,9 +70,9 @@ def _child(scene: str, L: int, repeats: int, what: str) -> dict:
     lo, hi = mech.joint_limits()
     grid = G.JointGrid(mech.m, float(lo.min()), float(hi.max()), L)
     if what in ("build", "faithful"):
-        best, times, (free, pc) = _best(lambda: G.build_free(mech, grid, wp, R), repeats)
+        best, times, (free, pc, info) = _best(lambda: G.build_cells(mech, grid, wp, R), repeats)
         out.update(build_s=best, build_all=times, cells=int(free.size), allowed_fraction=float(free.mean()),
-                   pose_counts=list(pc) if pc else None, ref_cells=int(G.LAST_BUILD.get("reference_cells", 0)),
+                   pose_counts=list(pc) if pc else None, ref_cells=int(info["reference_cells"]),
                    rss_build_mib=_rss_mib())
         if what == "faithful":
             t1 = time.perf_counter()

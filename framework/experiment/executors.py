@@ -30,6 +30,7 @@ import signal
 import threading
 import time
 import traceback
+from collections import OrderedDict
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 
@@ -269,7 +270,21 @@ def _joiner(proc):
 
 # --- dask ----------------------------------------------------------------------------------
 
-_WORKER_PROBLEMS: dict[str, Problem] = {}
+#: problems a Dask worker keeps built (the most recently used; each holds B and its wavefront)
+WORKER_PROBLEMS = 4
+_WORKER_PROBLEMS: OrderedDict[str, Problem] = OrderedDict()
+
+
+def _worker_problem(job: Job) -> Problem:
+    """The job's problem, built on this worker once while among its ``WORKER_PROBLEMS``."""
+    prob = _WORKER_PROBLEMS.pop(job.problem_key, None)
+    if prob is None:
+        prob = job.build_problem()
+        _ = prob.dist
+    _WORKER_PROBLEMS[job.problem_key] = prob  # now the most recent
+    while len(_WORKER_PROBLEMS) > WORKER_PROBLEMS:
+        _WORKER_PROBLEMS.popitem(last=False)
+    return prob
 
 
 def _dask_task(job: Job, entries: dict | None = None) -> JobOutput:
@@ -277,11 +292,7 @@ def _dask_task(job: Job, entries: dict | None = None) -> JobOutput:
     try:
         _adopt(entries or {})
         t0 = time.perf_counter()
-        prob = _WORKER_PROBLEMS.get(job.problem_key)
-        if prob is None:
-            prob = job.build_problem()
-            _ = prob.dist
-            _WORKER_PROBLEMS[job.problem_key] = prob
+        prob = _worker_problem(job)
         secs = time.perf_counter() - t0
     except Exception as e:
         return JobOutput(job.job_id, failed_rows(job, "error", f"scene: {type(e).__name__}: {e}"))

@@ -16,11 +16,14 @@ forbid every pixel point inside them, boundary included.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import math
+from collections.abc import Hashable
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -68,6 +71,16 @@ class Workpiece:
         h = hashlib.sha256(np.packbits(self.A).tobytes())
         h.update(repr((self.A.shape, self.extent)).encode())
         return h.hexdigest()[:16]
+
+    @cached_property
+    def cache(self) -> dict[Hashable, Any]:
+        """Values computed from this workpiece once, by key (distance transforms, pixel tables,
+        a refiner's interpolant; docs/architecture.md, state): the key names the value and
+        every parameter it depends on besides A and the extent. Workpieces with equal pixels
+        and extent share one such dict while their digest is among the last
+        ``SHARED_DIGESTS`` (problems built from one scene at several L each hold their own
+        ``Workpiece``)."""
+        return _shared_store(self.digest())
 
     def clearance(self, xy: np.ndarray) -> np.ndarray:
         """Exact distance from each point ``(..., 2)`` to the nearest forbidden pixel (inf if none).
@@ -146,6 +159,17 @@ class Workpiece:
         outside = distance_transform_edt(~self.A, sampling=(dx, dy))
         inside = distance_transform_edt(self.A, sampling=(dx, dy))
         return np.where(self.A, -inside, outside)
+
+
+#: workpiece digests whose derived values are shared by every workpiece of that digest
+SHARED_DIGESTS = 4
+
+
+@functools.lru_cache(maxsize=SHARED_DIGESTS)
+def _shared_store(digest: str) -> dict[Hashable, Any]:
+    """The store of derived values of the workpieces with this digest (bounded: a workpiece
+    keeps its store after its digest leaves the cache, for as long as it lives)."""
+    return {}
 
 
 #: point-pixel pairs up to which ``clearance`` compares directly (above: a k-d tree), and per chunk

@@ -10,7 +10,10 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Hashable
 from dataclasses import dataclass
+from functools import cached_property
+from typing import Any
 
 import numpy as np
 
@@ -35,6 +38,13 @@ class Space:
     @property
     def m(self) -> int:
         return self.grid.m
+
+    @cached_property
+    def cache(self) -> dict[Hashable, Any]:
+        """Values computed from this space once, by key (a refiner's smooth distance field of
+        B): they live as long as the space (docs/architecture.md, state); ``with_free`` gives a
+        space with an empty one."""
+        return {}
 
     def with_free(self, free: np.ndarray) -> Space:
         """The same space with other allowed cells (e.g. a region closed off)."""

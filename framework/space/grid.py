@@ -11,7 +11,6 @@ import json
 import math
 import os
 import time
-import weakref
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -26,9 +25,6 @@ from framework.model.workpiece import Workpiece
 MAX_CELLS = 2**31 - 1
 
 BUILDER_VERSION = 5
-
-#: what the last ``build_free`` call of this process did (for reports and benchmarks)
-LAST_BUILD: dict = {}
 
 
 @dataclass(frozen=True)
@@ -133,11 +129,24 @@ def build_free(
     joint_forbidden: np.ndarray | None = None,
 ) -> tuple[np.ndarray, tuple[int, int, int] | None]:
     """The production builder: vectorised / compiled, same cells as ``faithful_free``."""
+    free, pc, _ = build_cells(mech, grid, workpiece, clearance, joint_forbidden)
+    return free, pc
+
+
+def build_cells(
+    mech: Mechanism,
+    grid: JointGrid,
+    workpiece: Workpiece | None,
+    clearance: float,
+    joint_forbidden: np.ndarray | None = None,
+) -> tuple[np.ndarray, tuple[int, int, int] | None, dict]:
+    """``build_free`` with what the build did: ``(free, pose_counts, info)``, ``info`` naming
+    the builder, the cells and the cells the reference decided (``GridResult.meta["build"]``)."""
     if isinstance(mech, JointSpace):
         free = np.ones(grid.shape, dtype=bool)
         if joint_forbidden is not None:
             free &= ~joint_forbidden
-        return free, None
+        return free, None, {"builder": "joint_space", "cells": int(free.size), "reference_cells": 0}
     if isinstance(mech, Planar3RPR):
         from framework.space import grid_kernels as kernels
 
@@ -148,8 +157,7 @@ def build_free(
             float(mech.jmin), float(mech.aspect), float(lo), float(hi), A, *ext, R, D, pad,
         )
         pc = [int(c) for c in counts[:3]]
-        LAST_BUILD.clear()
-        LAST_BUILD.update(builder="build_3rpr", cells=int(state.size), reference_cells=int(counts[3]))
+        info = {"builder": "build_3rpr", "cells": int(state.size), "reference_cells": int(counts[3])}
         if counts[3]:
             # cells too close to a threshold to certify (e.g. on the surface l_a = l_b + l_c,
             # where the FK discriminant is 0 up to rounding) are decided by the reference
@@ -158,24 +166,27 @@ def build_free(
             n_aspect, ok = _faithful_cells(mech, grid, workpiece, clearance, cells)
             flat[cells] = n_aspect.astype(bool) & ok
             pc = [c + int(v) for c, v in zip(pc, np.bincount(np.minimum(n_aspect, 2), minlength=3), strict=True)]
-        return state.view(bool), (pc[0], pc[1], pc[2])
-    return _build_generic(mech, grid, workpiece, clearance)
+        return state.view(bool), (pc[0], pc[1], pc[2]), info
+    free, pc = _build_generic(mech, grid, workpiece, clearance)
+    return free, pc, {"builder": "generic", "cells": int(free.size), "reference_cells": 0}
 
 
-#: padded distance transforms per (workpiece, clearance): builds at several L reuse them
-_EDT_CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+def _edt_key(clearance: float) -> tuple[str, float]:
+    """The key of the padded distance transform in ``Workpiece.cache``."""
+    return ("padded_distance", float(clearance))
 
 
 def _workpiece_args(workpiece: Workpiece | None, clearance: float):
     """The kernels' workpiece arguments: C-contiguous bool ``A``, float64 padded distance
-    transform ``D`` (cached per workpiece and clearance), float extent and clearance, int pad."""
+    transform ``D`` (computed once per workpiece and clearance and kept on the workpiece:
+    builds at several L reuse it), float extent and clearance, int pad."""
     if workpiece is None or clearance <= 0 or not workpiece.A.any():
         return np.zeros((2, 2), dtype=np.bool_), (0.0, 1.0, 0.0, 1.0), 0.0, np.zeros((1, 1)), 0
-    per_wp = _EDT_CACHE.setdefault(workpiece, {})
-    if float(clearance) not in per_wp:
+    key = _edt_key(clearance)
+    if key not in workpiece.cache:
         D, pad = workpiece.padded_distance(clearance)
-        per_wp[float(clearance)] = (np.ascontiguousarray(D, dtype=np.float64), int(pad))
-    D, pad = per_wp[float(clearance)]
+        workpiece.cache[key] = (np.ascontiguousarray(D, dtype=np.float64), int(pad))
+    D, pad = workpiece.cache[key]
     A = np.ascontiguousarray(workpiece.A, dtype=np.bool_)
     return A, tuple(float(v) for v in workpiece.extent), float(clearance), D, pad
 
@@ -201,7 +212,7 @@ def clearance_blocked(workpiece: Workpiece | None, clearance: float, xy: np.ndar
         return np.zeros(len(xy), dtype=bool)
     dx, dy = workpiece.spacing
     window = (2.0 * clearance / dx + 4.0) * (2.0 * clearance / dy + 4.0)
-    if len(xy) * window <= SCAN_BUDGET and float(clearance) not in _EDT_CACHE.get(workpiece, {}):
+    if len(xy) * window <= SCAN_BUDGET and _edt_key(clearance) not in workpiece.cache:
         ext = tuple(float(v) for v in workpiece.extent)
         return kernels.blocked_points_exact(xy, workpiece.A, *ext, float(clearance))
     A, ext, R, D, pad = _workpiece_args(workpiece, clearance)
@@ -401,13 +412,13 @@ def build_grid(
 
         warm += warm_certified()
     t0 = time.perf_counter()
-    free, pc = build_free(mech, grid, workpiece, clearance, joint_forbidden)
+    free, pc, meta["build"] = build_cells(mech, grid, workpiece, clearance, joint_forbidden)
     secs = time.perf_counter() - t0
     if safety == "certified":
         from framework.space.certified.build import certified_free
 
         t1 = time.perf_counter()
-        meta = {"grid_allowed": int(free.sum()), "grid_seconds": secs}
+        meta.update(grid_allowed=int(free.sum()), grid_seconds=secs)
         free, info = certified_free(mech, grid, workpiece, clearance, free, joint_shapes)
         meta["certify_seconds"] = time.perf_counter() - t1
         meta["certify_depth"] = info["depth"]

@@ -21,7 +21,6 @@ output carries its exact ``Motion``: rows and schedules use it.
 from __future__ import annotations
 
 import math
-import weakref
 from typing import Annotated, Literal
 
 import numpy as np
@@ -47,8 +46,6 @@ from optimisers.casadi_time.sequence import box_sequence, regions
 
 #: an input this close to the certified bound (relative) returns at once: nothing to gain
 AT_BOUND = 1e-4
-
-_FIELD: list = []  # (weak reference to a B, its smooth signed distance): the last one
 
 #: index units by which an interval keeps off the faces of its box
 BOX_MARGIN = 1e-3
@@ -194,9 +191,9 @@ class CasadiTimeRefiner(Refiner):
             need = 0.5 * math.sqrt(sc.m)
             upper = np.array(problem.free.shape, dtype=float) - 1
             info["clearance_required_cells"] = need
-            if not (_FIELD and _FIELD[0][0]() is problem.free):  # one field per B (seconds to build)
-                _FIELD[:] = [(weakref.ref(problem.free), CasadiRefiner._grid_field(problem))]
-            return {"clearance": (_FIELD[0][1], need, upper)}
+            if "casadi_grid_field" not in problem.space.cache:  # one field per B (seconds to build)
+                problem.space.cache["casadi_grid_field"] = CasadiRefiner._grid_field(problem)
+            return {"clearance": (problem.space.cache["casadi_grid_field"], need, upper)}
         if "corridor" not in self._cache:
             self._cache["corridor"] = corridor(problem.free, trajectory.index_coords(problem.grid))
         boxes, why = self._cache["corridor"]

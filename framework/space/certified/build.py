@@ -62,15 +62,14 @@ def mechanism_args(mech: Mechanism):
 
 #: the clearance prefilter's lattice is this many times finer than the workpiece's pixels
 FINE = 4
-_FINE_CACHE: dict = {}
 
 
 def fine_distance(workpiece: Workpiece, R: float, F: int = FINE) -> tuple[np.ndarray, int]:
     """Exact distance from every point of a lattice ``F`` times finer than A's pixels to the
     nearest forbidden pixel point, padded by ``pad`` lattice points (beyond them nothing is
-    within R). Cached per workpiece and R."""
-    key = (workpiece.digest(), float(R), F)
-    if key not in _FINE_CACHE:
+    within R). Computed once per workpiece and R, kept in ``workpiece.cache``."""
+    key, store = ("fine_distance", float(R), F), workpiece.cache
+    if key not in store:
         from scipy.ndimage import distance_transform_edt
 
         dx, dy = workpiece.spacing
@@ -78,29 +77,27 @@ def fine_distance(workpiece: Workpiece, R: float, F: int = FINE) -> tuple[np.nda
         M, N = workpiece.A.shape
         feat = np.ones(((M - 1) * F + 1 + 2 * pad, (N - 1) * F + 1 + 2 * pad), dtype=bool)
         feat[pad : pad + (M - 1) * F + 1 : F, pad : pad + (N - 1) * F + 1 : F] = ~workpiece.A
-        _FINE_CACHE[key] = (distance_transform_edt(feat, sampling=(dx / F, dy / F)), pad)
-    return _FINE_CACHE[key]
+        store[key] = (distance_transform_edt(feat, sampling=(dx / F, dy / F)), pad)
+    return store[key]
 
 
 #: no workpiece: empty forbidden-pixel tables (``forbidden_tables`` of a 2 x 2 free A)
 NO_PIXELS = np.stack([np.full((2, 2), -1), np.full((2, 2), 2)]).astype(np.int64)
-_TABLES: dict = {}
 
 
 def workpiece_args(workpiece: Workpiece | None, clearance: float):
     """``(A, extent, D, pad, R)``: A's forbidden pixels as index tables
-    (``framework.space.certified.box_kernels.forbidden_tables``), its extent and the fine distance
-    lattice (R = 0: none)."""
+    (``framework.space.certified.box_kernels.forbidden_tables``, kept in ``workpiece.cache``), its
+    extent and the fine distance lattice (R = 0: none)."""
     if workpiece is None or clearance <= 0 or not workpiece.A.any():
         return (NO_PIXELS, np.array([0.0, 1.0, 0.0, 1.0, 1.0, 1.0, 1.0, 1.0]), np.zeros((1, 1)), 0, 0.0)
     from framework.space.certified.box_kernels import extent_args, forbidden_tables
 
     D, pad = fine_distance(workpiece, clearance)
-    key = workpiece.digest()
-    if key not in _TABLES:
-        _TABLES[key] = forbidden_tables(workpiece.A)
+    if "forbidden_tables" not in workpiece.cache:
+        workpiece.cache["forbidden_tables"] = forbidden_tables(workpiece.A)
     ext = extent_args(workpiece.extent, workpiece.A.shape, D.shape[0], int(pad))
-    return _TABLES[key], ext, D, int(pad), float(clearance)
+    return workpiece.cache["forbidden_tables"], ext, D, int(pad), float(clearance)
 
 
 def certified_free(
