@@ -301,3 +301,19 @@ def test_a_dask_worker_keeps_only_its_most_recent_problems(tmp_path):
     again = ex._worker_problem(jobs[0])  # evicted long ago: built again, equal cells
     assert again is not first and np.array_equal(again.free, first.free)
     ex._WORKER_PROBLEMS.clear()
+
+
+def test_a_pickled_problem_leaves_its_caches_behind():
+    import pickle
+
+    shapes, R = SCENES[2]
+    wp, mech = _workpiece(shapes), Planar3RPR()
+    gr = G.build_grid(mech, 8, wp, R, use_cache=False)
+    space = Space(mech, gr.grid, gr.free, wp, R, gr)
+    space.cache["field"] = lambda: None  # not picklable: must not travel
+    D = wp.cache[("padded_distance", float(R))][0]
+    back = pickle.loads(pickle.dumps(space))
+    assert "cache" not in back.__dict__ and "cache" not in back.workpiece.__dict__
+    assert back.cache == {} and np.array_equal(back.free, space.free)
+    assert back.workpiece.digest() == wp.digest()
+    assert back.workpiece.cache[("padded_distance", float(R))][0] is D  # this process: its digest's

@@ -82,6 +82,11 @@ class Workpiece:
         ``Workpiece``)."""
         return _shared_store(self.digest())
 
+    def __getstate__(self) -> dict[str, Any]:
+        """A pickle (a problem sent to a worker) leaves ``cache`` behind: the worker
+        computes what it needs, as it would without the pickle."""
+        return {k: v for k, v in self.__dict__.items() if k != "cache"}
+
     def clearance(self, xy: np.ndarray) -> np.ndarray:
         """Exact distance from each point ``(..., 2)`` to the nearest forbidden pixel (inf if none).
 

@@ -43,8 +43,11 @@ class Space:
     def cache(self) -> dict[Hashable, Any]:
         """Values computed from this space once, by key (a refiner's smooth distance field of
         B): they live as long as the space (docs/architecture.md, state); ``with_free`` gives a
-        space with an empty one."""
+        space with an empty one, and a pickle leaves it behind."""
         return {}
+
+    def __getstate__(self) -> dict[str, Any]:
+        return {k: v for k, v in self.__dict__.items() if k != "cache"}
 
     def with_free(self, free: np.ndarray) -> Space:
         """The same space with other allowed cells (e.g. a region closed off)."""
