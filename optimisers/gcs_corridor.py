@@ -34,7 +34,6 @@ from framework.motion.dynamics import (
     Motion,
     duration_bound,
     path_duration,
-    problem_limits,
 )
 from framework.motion.objective import PaperObjective
 from framework.motion.trajectory import Trajectory
@@ -53,7 +52,7 @@ class GcsCorridorRefiner(Refiner):
     Parameters
     ----------
     amax: drive acceleration limit (length units / s^2); None = the problem's
-        (``framework.motion.dynamics.problem_limits``: its objective's, else ``drives.amax``).
+        (``Problem.limits``: its objective's, else ``drives.amax``).
     mode: ``"auto"``: the real duration when there is an acceleration limit, else the
         paper's F (order-1 segments); ``"paper"``: F whatever the limits; ``"duration"``:
         the real duration (an acceleration limit is then required). "Never worse" is in the
@@ -105,7 +104,7 @@ class GcsCorridorRefiner(Refiner):
     def _limits(self, problem: Problem) -> DriveLimits:
         """The problem's drive limits (its objective's, else its scene's; framework/motion/dynamics.py);
         ``amax`` given here overrides."""
-        lim = problem_limits(problem)
+        lim = problem.limits
         if self.amax is not None:
             lim = DriveLimits(lim.vmax, self.amax, lim.jmax)
         return lim

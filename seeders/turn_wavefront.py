@@ -31,7 +31,6 @@ from framework.base.params import Params, check_params
 from framework.motion.dynamics import (
     duration_bound,
     polyline_duration,
-    problem_limits,
     rest_to_rest_time,
 )
 from framework.planning.paths import merge_collinear
@@ -161,7 +160,7 @@ class TurnWavefrontSeeder(Seeder):
     def seed(self, problem: Problem, n: int, rng: np.random.Generator) -> SeedResult:
         if n < 1:
             return SeedResult([])
-        limits = problem_limits(problem)
+        limits = problem.limits
         best, info = self.search(problem, limits)
         if best is None:
             return SeedResult([], attempts=info["searches"], info=info, reason=(

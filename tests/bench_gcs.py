@@ -5,7 +5,7 @@
 2. Drive limits (amax = 0.1 by default) after ``wave`` at L = 64 and 128: the curve's own
    duration against the certified bound (gap_dynamic), the LPs of the time search, seconds,
    and the duration that TOPP-RA re-timing of the dense samples gives
-   (``framework.motion.dynamics.dynamics_metrics``, what a result row reports).
+   (``framework.problem.evaluate.dynamics_columns``, what a result row reports).
 
 B and the wavefront are built before the clock starts. Not collected by pytest.
 Options: ``--seeds 1 2 3``, ``--amax 0.1``.
@@ -24,8 +24,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from framework.base.registry import REFINERS, SEEDERS  # noqa: E402
-from framework.motion.dynamics import dynamics_metrics  # noqa: E402
 from framework.problem import load_problem  # noqa: E402
+from framework.problem.evaluate import dynamics_columns  # noqa: E402
 
 SCENE = ROOT / "experiments" / "scenes" / "default.yaml"
 
@@ -68,7 +68,7 @@ def drives(seeds: list[int], amax: float) -> list[dict]:
             res = REFINERS.make("gcs_corridor")(p, tr)
             secs = time.perf_counter() - t0
             i = res.info
-            row = dynamics_metrics(p, res.trajectory)
+            row = dynamics_columns(p, res.trajectory, p.evaluate(res.trajectory, continuous=False)["lower_bound"])
             rows.append({"L": L, "seed": seed, "amax": amax, "status": res.status.value,
                          "input (s)": i.get("duration_input"), "curve (s)": i.get("duration_dynamic"),
                          "bound (s)": i.get("duration_bound"), "gap_dynamic": i.get("gap_dynamic"),

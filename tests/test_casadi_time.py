@@ -15,7 +15,6 @@ from framework.model.drives import DriveLimits
 from framework.motion.dynamics import (
     duration_bound,
     polyline_schedule,
-    problem_limits,
     schedule_for,
     schedule_limits_ratio,
 )
@@ -121,7 +120,7 @@ def test_polyline_schedule_has_jerk_columns_under_jmax():
 
 
 def _check_output(p: Problem, inp: Trajectory, res) -> None:
-    lim = problem_limits(p)
+    lim = p.limits
     out = res.trajectory
     bound = duration_bound(p.lower_bound, lim)
     T = out.motion.duration

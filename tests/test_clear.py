@@ -14,7 +14,6 @@ from framework.base.registry import REFINERS, SEEDERS
 from framework.motion.dynamics import (
     duration_bound,
     duration_for,
-    problem_limits,
     schedule_for,
     schedule_limits_ratio,
 )
@@ -150,7 +149,7 @@ def test_fir_follows_its_input_around_either_side():
 @pytest.mark.parametrize("seed", [5, 6, 7])
 def test_fir_never_slower_than_its_input_and_safe(seed):
     p = _scene(seed)
-    lim = problem_limits(p)
+    lim = p.limits
     outs = []
     for seeder in ("wave", "clear"):
         rows = _rows(p, seeder, n=2, rng=seed)
@@ -183,7 +182,7 @@ def test_wave_and_clear_inputs_give_their_own_fir_durations(tripod):
     assert not np.array_equal(wave.trajectories[0].lengths, wave.trajectories[1].lengths)
     assert len(set(np.round(dw + dc, 9))) >= 3
     assert clear.best()[0]["duration_dynamic"] == min(dc)
-    assert min(dc) >= duration_bound(tripod.lower_bound, problem_limits(tripod)) * (1 - 1e-9)
+    assert min(dc) >= duration_bound(tripod.lower_bound, tripod.limits) * (1 - 1e-9)
 
 
 def test_fir_of_a_wave_staircase_stays_near_it(tripod):
@@ -195,5 +194,5 @@ def test_fir_of_a_wave_staircase_stays_near_it(tripod):
     fine = np.vstack([a + np.linspace(0, 1, 9)[:, None] * (b - a) for a, b in zip(src.lengths[:-1], src.lengths[1:],
                                                                                     strict=True)])
     d = np.abs(res.trajectory.lengths[:, None, :] - fine[None]).max(axis=2).min(axis=1)
-    lim = problem_limits(tripod)
+    lim = tripod.limits
     assert d.max() <= lim.vmax**2 / lim.amax + 2 * tripod.grid.h

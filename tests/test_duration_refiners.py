@@ -12,7 +12,6 @@ from framework.base.errors import TripodError
 from framework.base.registry import REFINERS, SEEDERS
 from framework.base.status import Status
 from framework.motion.dynamics import duration_bound, polyline_duration, rest_to_rest_time
-from framework.motion.dynamics import problem_limits as drive_limits
 from framework.motion.trajectory import Trajectory
 from framework.problem import Problem, build_problem, load_problem
 from framework.problem.scene import parse_scene
@@ -54,7 +53,7 @@ def _wave(problem: Problem, seed: int = 1) -> Trajectory:
 def _reference_duration(problem: Problem) -> float:
     """Plain Dijkstra over (cell, direction, exact run length) on the whole grid, charging
     each run its rest-to-rest time: the faithful reference of the turn wavefront."""
-    limits, h = drive_limits(problem), problem.grid.h
+    limits, h = problem.limits, problem.grid.h
     ok = {tuple(int(x) for x in c) for c in np.argwhere(problem.free)}
     steps = [tuple(int(x) for x in s) for s in neighbour_steps(problem.m)]
     t = [float(v) for v in rest_to_rest_time(np.arange(problem.grid.L * 4) * h, limits)]
@@ -96,7 +95,7 @@ def test_turn_wavefront_equals_reference(drives):
     assert res.info["certified"] and res.deterministic
     assert out.on_grid and tuple(out.idx[0]) == p.start and tuple(out.idx[-1]) == p.goal
     ref = _reference_duration(p)
-    T = polyline_duration(out.lengths, drive_limits(p))
+    T = polyline_duration(out.lengths, p.limits)
     assert T == pytest.approx(ref, rel=1e-9)
     assert res.info["duration_search"] == pytest.approx(ref, rel=1e-9)
 
@@ -107,7 +106,7 @@ def test_turn_wavefront_tripod_safe_no_slower_than_wave_reproducible(amax):
     out, _ = _turn(p)
     pt, seg = path_safety(p.free, out.idx)
     assert pt.all() and seg.all()
-    lim = drive_limits(p)
+    lim = p.limits
     t_out = polyline_duration(out.lengths, lim)
     assert t_out >= duration_bound(p.lower_bound, lim) - 1e-9
     for seed in range(4):  # every wave path is a grid path of unit steps: never faster
@@ -119,9 +118,9 @@ def test_turn_wavefront_tripod_safe_no_slower_than_wave_reproducible(amax):
 def test_turn_wavefront_small_budget_still_exact_within_band():
     p = _tripod(24, amax=0.1)
     full, _ = _turn(p)
-    nd_k = 26 * (len(run_increments(drive_limits(p), p.grid.h)) - 1)
+    nd_k = 26 * (len(run_increments(p.limits, p.grid.h)) - 1)
     small, res = _turn(p, max_states=nd_k * int((p.dist >= 0).sum() // 20))
-    lim = drive_limits(p)
+    lim = p.limits
     t_small = polyline_duration(small.lengths, lim)
     assert t_small >= polyline_duration(full.lengths, lim) - 1e-9
     assert t_small <= polyline_duration(_wave(p).lengths, lim)  # the shortest paths' band holds wave's
@@ -169,7 +168,7 @@ def test_blend_safe_and_faster(amax):
     res = BlendRefiner()(p, src)
     out = res.trajectory
     assert res.status == Status.ok and not out.on_grid and res.info["blended"] >= 1
-    lim = drive_limits(p)
+    lim = p.limits
     assert res.info["duration_output"] < polyline_duration(src.lengths, lim)
     assert res.info["duration_output"] >= 0.98 * duration_bound(p.lower_bound, lim)
     ev = p.evaluate(out)
@@ -204,7 +203,7 @@ def test_blend_shrinks_delta_around_an_obstacle():
     assert (deltas < caps).any()  # the largest blend would cut into the block
     res = BlendRefiner(delta_max=10.0)(p, src)
     assert p.evaluate(res.trajectory)["segment_safe"]
-    assert res.info["duration_output"] < polyline_duration(src.lengths, drive_limits(p))
+    assert res.info["duration_output"] < polyline_duration(src.lengths, p.limits)
 
 
 def test_blend_without_amax_returns_input():

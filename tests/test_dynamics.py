@@ -410,19 +410,19 @@ def test_attach_endpoints_unsafe_connector_is_an_error():
 
 
 def test_drive_objective_on_a_problem_and_row_metrics():
-    from framework.motion.dynamics import dynamics_metrics, problem_limits
+    from framework.problem.evaluate import dynamics_columns
     from framework.motion.objective import Objective
     from seeders.wave import descend
 
     lim = DriveLimits(1.0, 2.0)
     prob = _joint_problem([3.3, 4.2], [16.7, 5.1], objective=DriveObjective(lim))
-    assert isinstance(prob.objective, Objective) and problem_limits(prob) == lim
+    assert isinstance(prob.objective, Objective) and prob.limits == lim
     # from the scene when the objective is the paper's
-    assert problem_limits(_joint_problem([3.3, 4.2], [16.7, 5.1])) == lim
+    assert _joint_problem([3.3, 4.2], [16.7, 5.1]).limits == lim
     rng = np.random.default_rng(5)
     for _ in range(5):
         traj = prob.trajectory(descend(prob, rng))
-        row = dynamics_metrics(prob, traj)
+        row = dynamics_columns(prob, traj, prob.lower_bound)
         assert row["duration_dynamic"] == pytest.approx(polyline_duration(traj.lengths, lim))
         assert row["duration_bound"] == prob.objective_bound == duration_bound(prob.lower_bound, lim)
         assert 0 <= row["gap_dynamic"] == pytest.approx(row["duration_dynamic"] / row["duration_bound"] - 1)

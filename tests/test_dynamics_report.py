@@ -12,7 +12,7 @@ import pandas as pd
 import pytest
 import yaml
 
-from framework.report.figures import dynamics as dyn
+from framework.report.figures import dynamics_report as dyn
 
 from .conftest import DEFAULT
 

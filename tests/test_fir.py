@@ -12,7 +12,6 @@ from framework.base.registry import REFINERS
 from framework.model.drives import DriveLimits
 from framework.motion.dynamics import (
     duration_bound,
-    problem_limits,
     schedule_for,
     schedule_limits_ratio,
 )
@@ -131,7 +130,7 @@ def test_refiner_output_is_safe_fast_and_within_limits(problem):
         c, j = res.info["floor"]
         assert c <= problem.clearance and j <= problem.mechanism.jmin
         assert ev["min_clearance"] >= c - 1e-6 and ev["min_jacobian"] >= j - 1e-6
-    lim = problem_limits(problem)
+    lim = problem.limits
     assert ev["duration_dynamic"] == pytest.approx(res.trajectory.motion.duration)
     assert duration_bound(problem.lower_bound, lim) <= ev["duration_dynamic"] < res.info["duration_input"]
     ratio = schedule_limits_ratio(schedule_for(problem, res.trajectory, 500.0), lim)

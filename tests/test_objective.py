@@ -69,8 +69,8 @@ def test_a_second_objective_plugs_in(default_problem_24):
         def segment_costs(self, d):
             return np.linalg.norm(d, axis=-1)
 
-        def bound(self, problem):
-            return float(np.linalg.norm(problem.goal_lengths - problem.start_lengths))
+        def bound(self, s_min, chord):
+            return chord
 
     p = default_problem_24
     q = type(p)(p.name, p.space, p.start, p.goal, objective=Euclid(), vmax=p.vmax)
@@ -101,7 +101,7 @@ def test_no_module_computes_eq3_outside_objective_py():
     offenders = []
     for folder in ("framework", "seeders", "optimisers"):
         for path in sorted((ROOT / folder).rglob("*.py")):
-            if path.name == "objective.py" and path.parent.name == "framework":
+            if path.name == "objective.py" and path.parent.name == "motion":
                 continue
             for n, line in enumerate(path.read_text().splitlines(), 1):
                 code = line.split("#", 1)[0]

@@ -356,18 +356,11 @@ class Motion:
 def motion_of(problem, traj) -> list:
     """The motion pieces that time ``traj`` under the problem's limits: its own ``Motion``
     when it was built under those limits, else ``path_motion`` of its points."""
-    limits = problem_limits(problem)
+    limits = problem.limits
     own = getattr(traj, "motion", None)
     if isinstance(own, Motion) and own.limits == limits:
         return list(own.pieces)
     return path_motion(traj.lengths, limits, smooth_tol=SMOOTH_TOL_STEPS * problem.grid.h)
-
-
-def problem_limits(problem) -> DriveLimits:
-    """The drive limits of a problem: its objective's, else its scene's, else ``vmax`` alone."""
-    if isinstance(problem.objective, DriveObjective):
-        return problem.objective.limits
-    return problem.spec.drive_limits() if problem.spec is not None else DriveLimits(problem.vmax)
 
 
 #: a smooth piece's spline may leave its points' polyline by at most this many grid steps
@@ -382,7 +375,7 @@ def schedule_for(problem, traj, rate: float = 1000.0) -> pd.DataFrame:
 
 def schedule_arrays(problem, traj, rate: float = 1000.0) -> tuple:
     """``schedule_for``'s samples as arrays ``(t, pos, vel, acc, jrk)`` (``assemble_arrays``)."""
-    limits = problem_limits(problem)
+    limits = problem.limits
     L = np.asarray(traj.lengths, dtype=float)
     return assemble_arrays(motion_of(problem, traj), L[0], L[-1], check_rate(rate),
                            rest=limits.amax is not None, limits=limits)
@@ -393,19 +386,6 @@ def duration_for(problem, traj) -> float:
     (``polyline_duration`` on a grid path). A written smooth schedule can come out longer by
     its sample-by-sample re-check (``assemble``), by about 1e-6 relative or less."""
     return float(sum(p.duration for p in motion_of(problem, traj)))
-
-
-def dynamics_metrics(problem, traj) -> dict:
-    """The drive-dynamics columns of a result row: ``duration_dynamic`` (``duration_for``),
-    ``duration_bound`` (of the problem's wavefront bound) and
-    ``gap_dynamic = duration_dynamic / duration_bound - 1``."""
-    T = duration_for(problem, traj)
-    B = duration_bound(problem.lower_bound, problem_limits(problem))
-    if math.isnan(B):
-        gap = math.nan
-    else:
-        gap = T / B - 1.0 if B > 0 else (0.0 if T == 0 else math.inf)
-    return {"duration_dynamic": T, "duration_bound": B, "gap_dynamic": gap}
 
 
 def schedule_limits_ratio(df: pd.DataFrame, limits: DriveLimits) -> dict:

@@ -97,6 +97,10 @@ def reversals(lengths: np.ndarray, tol: float = 1e-12) -> int:
     return total
 
 
+#: the columns ``metrics`` computes
+METRIC_COLUMNS = ("chebyshev_length", "euclidean_length", "objective", "duration", "n_points", "reversals")
+
+
 def metrics(lengths: np.ndarray, objective: Objective | float, vmax: float, idx: np.ndarray | None = None,
             h: float | None = None) -> dict:
     """All trajectory metrics; ``objective`` is an ``Objective`` (a number is the paper's alpha).

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from framework.base.status import Status
-from framework.motion.dynamics import duration_for, problem_limits
+from framework.motion.dynamics import duration_for
 from framework.motion.trajectory import Trajectory
 from framework.planning.refiner import RefineResult
 from framework.problem import Problem
@@ -35,7 +35,7 @@ def precheck(problem: Problem, trajectory: Trajectory):
         return RefineResult(trajectory, Status.input_unsafe, f"input returned unchanged: {why}")
     t_in = duration(problem, trajectory)
     info: dict = {"duration_input": t_in}
-    limits = problem_limits(problem)
+    limits = problem.limits
     if limits.amax is None:
         return RefineResult(trajectory, Status.not_improved, "without an acceleration limit corners "
                             "cost nothing", info=info)

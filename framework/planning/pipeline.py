@@ -25,15 +25,8 @@ from framework.base.errors import TripodError
 from framework.motion.trajectory import Trajectory
 from framework.planning.paths import warm_up
 from framework.problem import Problem
+from framework.problem.evaluate import METRICS
 
-#: metric columns of a row (from ``Problem.evaluate``), NaN where there is no trajectory
-METRICS = [
-    "chebyshev_length", "euclidean_length", "objective", "duration", "n_points", "reversals",
-    "point_safe", "segment_safe", "unsafe_segments", "endpoints_match", "on_grid",
-    "lower_bound", "objective_bound", "gap", "min_clearance", "min_jacobian",
-    "duration_dynamic", "duration_bound", "gap_dynamic",
-    "certified_safe", "certified_min_clearance", "certified_min_jacobian",
-]
 #: statuses of a row; only ``ok`` counts as a success
 STATUSES = ("ok", "unsafe", "refiner_gave_up", "no_trajectory", "error", "timeout")
 

@@ -17,10 +17,11 @@ from pathlib import Path
 import numpy as np
 
 from framework.base.errors import TripodError
+from framework.model.drives import DriveLimits
 from framework.model.mechanisms import Mechanism
 from framework.model.workpiece import Workpiece
 from framework.motion.objective import Objective, PaperObjective
-from framework.motion.trajectory import Trajectory, metrics
+from framework.motion.trajectory import Trajectory
 from framework.problem.scene import SceneSpec
 from framework.space.config_space import Space
 from framework.space.grid import GridResult, JointGrid
@@ -47,6 +48,9 @@ class Problem:
     goal_request: np.ndarray | None = None
     endpoints: dict = field(default_factory=dict)
     spec: SceneSpec | None = None
+    #: the drive limits every drive shares (docs/dynamics.md); by default the objective's, else
+    #: the scene's, else ``vmax`` alone
+    limits: DriveLimits | None = None
 
     def __post_init__(self) -> None:
         for end in ("start", "goal"):
@@ -54,6 +58,11 @@ class Problem:
             if len(cell) != self.space.m or not self.space.free[cell]:
                 raise TripodError(f"{end} {list(cell)} is not an allowed cell of the grid")
             object.__setattr__(self, end, cell)
+        if self.limits is None:
+            own = getattr(self.objective, "limits", None)
+            limits = own if isinstance(own, DriveLimits) else (
+                self.spec.drive_limits() if self.spec is not None else DriveLimits(self.vmax))
+            object.__setattr__(self, "limits", limits)
 
     # --- read access of the space ------------------------------------------------------------
 
@@ -176,33 +185,10 @@ class Problem:
         return self.space.continuous_check(traj.lengths, per_cell)
 
     def evaluate(self, traj: Trajectory, continuous: bool = True) -> dict:
-        """Metrics, safety, bound and gap of a trajectory (one result row's numbers)."""
-        out = metrics(traj.lengths, self.objective, self.vmax, traj.idx, self.grid.h)
-        idx = traj.index_coords(self.grid)
-        pt_ok, seg_ok = self.space.path_safety(idx)
-        lb = self.lower_bound
-        ends = self.joins_endpoints(idx)
-        out.update(
-            point_safe=bool(pt_ok.all()),
-            segment_safe=bool(seg_ok.all() and pt_ok.all()),
-            unsafe_segments=int((~seg_ok).sum()),
-            endpoints_match=bool(ends),
-            lower_bound=lb,
-            objective_bound=self.objective_bound,
-            gap=out["chebyshev_length"] / lb - 1.0 if lb and lb > 0 else (0.0 if lb == 0 else math.nan),
-            on_grid=traj.on_grid,
-        )
-        from framework.motion.dynamics import dynamics_metrics
+        """One result row's numbers (``framework.problem.evaluate``)."""
+        from framework.problem.evaluate import evaluate  # a module of its own, above this one
 
-        out.update(dynamics_metrics(self, traj))
-        if self.objective.units == "s":  # the drives' objective is the duration rows report
-            out["objective"] = out["duration_dynamic"]
-        if continuous:
-            from framework.space.certified.verdict import certified_path_verdict
-
-            out.update(self.continuous_check(traj))
-            out.update(certified_path_verdict(self, traj.lengths))
-        return out
+        return evaluate(self, traj, continuous)
 
     def joins_endpoints(self, idx: np.ndarray) -> bool:
         """Whether a path (index units) starts at C0 and ends at CK: at the snapped cells or

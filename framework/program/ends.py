@@ -23,7 +23,6 @@ from framework.motion.dynamics import (
     Motion,
     duration_for,
     path_motion,
-    problem_limits,
 )
 from framework.motion.topp import SmoothPiece, spline_deviation
 from framework.motion.trajectory import Trajectory
@@ -59,7 +58,7 @@ def _timed(problem, lengths: np.ndarray) -> list[tuple[Trajectory, float]]:
     """The path with its own ``Motion`` and that motion's duration: one TOPP-RA piece over the
     whole path when the spline through the points stays within the smoothing tolerance of
     them and there is no jerk limit, else ``path_motion`` (rest at sharp corners)."""
-    limits = problem_limits(problem)
+    limits = problem.limits
     tol = SMOOTH_TOL_STEPS * problem.grid.h
     if limits.amax is not None and limits.jmax is None and len(lengths) > 2 and spline_deviation(lengths) <= tol:
         options = [(SmoothPiece(lengths, limits, N_GRID),)]

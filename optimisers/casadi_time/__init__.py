@@ -35,7 +35,6 @@ from framework.motion.dynamics import (
     duration_bound,
     duration_for,
     motion_of,
-    problem_limits,
 )
 from framework.motion.trajectory import Trajectory
 from framework.planning.refiner import Refiner, RefineResult
@@ -106,7 +105,7 @@ class CasadiTimeRefiner(Refiner):
         why = _input_problem(problem, trajectory)
         if why:
             return RefineResult(trajectory, Status.input_unsafe, f"input returned unchanged: {why}")
-        limits = problem_limits(problem)
+        limits = problem.limits
         t_in = duration_for(problem, trajectory)
         bound = duration_bound(problem.lower_bound, limits)
         info: dict = {"duration_input": t_in, "duration_bound": bound, "safety": self.safety}

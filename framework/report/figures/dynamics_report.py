@@ -326,7 +326,7 @@ def schedule_figure(folder: Path, row: pd.Series, jobs: dict, path: Path, rate: 
     trajectory file, its problem rebuilt from the sweep. A file holds points, not a refiner's
     own motion (``fir``, ``gcs_corridor``): those points are timed again, and the title says
     so when that differs from the row's duration."""
-    from framework.motion.dynamics import problem_limits, schedule_for
+    from framework.motion.dynamics import schedule_for
     from framework.motion.trajectory import read_csv
     from framework.report.figures.schedule import plot_schedule
 
@@ -341,7 +341,7 @@ def schedule_figure(folder: Path, row: pd.Series, jobs: dict, path: Path, rate: 
     note = "" if math.isclose(T, own, rel_tol=1e-5) else f" (timed from the file's points; the row's own motion: {own:.3f} s)"
     title = (f"{row['scene']}, amax = {float(row[AMAX]):g} m/s$^2$: {row['method']} (seed {row['seed']})\n"
              f"T = {T:.3f} s, bound {float(row['duration_bound']):.3f} s{note}")
-    return plot_schedule(sched, path, problem_limits(problem), title)
+    return plot_schedule(sched, path, problem.limits, title)
 
 
 # --- markdown ---------------------------------------------------------------------------------
