@@ -124,7 +124,7 @@ def test_provenance_in_sweep_json_and_rows(tmp_path):
     prov = meta["provenance"]
     assert len(prov["git_commit"].removesuffix("-dirty")) == 40 and prov["git_dirty"] in (True, False)
     assert prov["git_commit"].endswith("-dirty") == prov["git_dirty"]
-    for k in ("python", "numpy", "numba", "ompl", "casadi"):
+    for k in ("python", "numpy", "ompl", "casadi"):
         assert prov["versions"][k], k
     assert prov["host"] and prov["cpu"]
     assert (rep.table["git_commit"] == prov["git_commit"]).all()

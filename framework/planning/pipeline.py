@@ -119,7 +119,7 @@ def plan(problem: Problem, seeder, refiners: Sequence = (), n: int = 1,
     seeder = _make("seeder", seeder)
     pipes = _pipelines(refiners)
     rng = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
-    warm_up()  # numba's kernel loading is in no reported time
+    warm_up()  # loading the kernels is in no reported time
     _ = problem.dist  # the wavefront is timed on its own, not inside the seeder
     res = seeder(problem, int(n), rng)
     trajs = list(res.trajectories)[: int(n)]

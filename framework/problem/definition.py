@@ -217,8 +217,8 @@ _WAVEFRONT_WARM: list[bool] = []
 
 
 def warm_wavefront() -> None:
-    """Load the BFS kernels once per process before ``dist`` is timed (numba's kernel load
-    takes about 2 s in a fresh process; ``dist_seconds`` is the wavefront alone)."""
+    """Load the kernels' library once per process before ``dist`` is timed (``dist_seconds``
+    is the wavefront alone)."""
     if not _WAVEFRONT_WARM:
         distance_field(np.ones((2, 2, 2), dtype=bool), (0, 0, 0))
         _WAVEFRONT_WARM.append(True)
