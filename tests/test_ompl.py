@@ -94,7 +94,8 @@ def test_unreachable_goal_gives_empty_result(two_link):
 
 @pytest.mark.parametrize("name", PEERS)
 def test_peer_solves_two_link(name, two_link):
-    res = SEEDERS.make(name, time_limit=0.3)(two_link, 1, np.random.default_rng(1))
+    # a budget, not a time assertion: generous so that a loaded machine still finds a path
+    res = SEEDERS.make(name, time_limit=1.5)(two_link, 1, np.random.default_rng(1))
     assert not res.deterministic
     assert len(res.trajectories) == 1, res.reason
     tr = res.trajectories[0]
