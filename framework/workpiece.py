@@ -127,25 +127,46 @@ class Workpiece:
         forbidden pixel; points more than ``pad`` pixels outside the extent are farther than
         ``R`` from every pixel. Used by the B builder to decide most cells without a scan.
         """
-        from scipy.ndimage import distance_transform_edt
-
         dx, dy = self.spacing
         pad = int(math.ceil(R / min(dx, dy))) + 2
         free = np.pad(~self.A, pad, constant_values=True)
         if not self.A.any():
             return np.full(free.shape, np.inf), pad
-        return distance_transform_edt(free, sampling=(dx, dy)), pad
+        return distance_transform(free, (dx, dy)), pad
 
     def signed_distance(self) -> np.ndarray:
         """Signed distance field on the pixel grid: > 0 outside the workpiece, < 0 inside."""
-        from scipy.ndimage import distance_transform_edt
-
         dx, dy = self.spacing
         if not self.A.any():
             return np.full(self.A.shape, np.inf)
-        outside = distance_transform_edt(~self.A, sampling=(dx, dy))
-        inside = distance_transform_edt(self.A, sampling=(dx, dy))
+        outside = distance_transform(~self.A, (dx, dy))
+        inside = distance_transform(self.A, (dx, dy))
         return np.where(self.A, -inside, outside)
+
+
+def distance_transform(a: np.ndarray, sampling: tuple[float, float]) -> np.ndarray:
+    """Euclidean distance from every element of the 2-D array ``a`` to its nearest zero element,
+    with grid spacing ``sampling`` per axis: the same array as
+    ``scipy.ndimage.distance_transform_edt(a, sampling=sampling)``, bit for bit, in C
+    (framework/native/edt.c) and without scipy's start-up cost. Without any zero element the
+    values are scipy's too (distances to a placeholder feature at (-1, 0))."""
+    from framework import native
+
+    a = np.ascontiguousarray(a)
+    if a.ndim != 2:
+        raise ValueError(f"distance_transform: expected a 2-d array, got shape {a.shape}")
+    s0, s1 = (float(s) for s in sampling)
+    if not (s0 > 0 and s1 > 0 and math.isfinite(s0) and math.isfinite(s1)):
+        raise ValueError(f"distance_transform: sampling must be positive and finite, got {sampling}")
+    out = np.empty(a.shape, dtype=np.float64)
+    if a.size == 0:
+        return out
+    u8 = a.astype(bool).view(np.uint8) if a.dtype != np.bool_ else a.view(np.uint8)
+    f = native.fn("tp_edt", native.I32, native.PTR, native.I64, native.I64, native.F64,
+                  native.F64, native.PTR)
+    if f(native.ptr(u8), a.shape[0], a.shape[1], s0, s1, native.ptr(out)) != 0:
+        raise MemoryError("distance_transform: out of memory in the native kernel")
+    return out
 
 
 #: point-pixel pairs up to which ``clearance`` compares directly (above: a k-d tree), and per chunk

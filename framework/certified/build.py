@@ -9,7 +9,7 @@ import numpy as np
 
 from framework.errors import TripodError
 from framework.mechanisms import JointSpace, Mechanism, Planar3RPR, TwoRod
-from framework.workpiece import Workpiece
+from framework.workpiece import Workpiece, distance_transform
 
 #: sub-voxel pieces are bisected until they are at most this fraction of the drive range wide
 #: (so the bisection depth is 3 at L = 64, 2 at L = 128) ...
@@ -71,14 +71,12 @@ def fine_distance(workpiece: Workpiece, R: float, F: int = FINE) -> tuple[np.nda
     within R). Cached per workpiece and R."""
     key = (workpiece.digest(), float(R), F)
     if key not in _FINE_CACHE:
-        from scipy.ndimage import distance_transform_edt
-
         dx, dy = workpiece.spacing
         pad = int(math.ceil(R / (min(dx, dy) / F))) + 2 * F
         M, N = workpiece.A.shape
         feat = np.ones(((M - 1) * F + 1 + 2 * pad, (N - 1) * F + 1 + 2 * pad), dtype=bool)
         feat[pad : pad + (M - 1) * F + 1 : F, pad : pad + (N - 1) * F + 1 : F] = ~workpiece.A
-        _FINE_CACHE[key] = (distance_transform_edt(feat, sampling=(dx / F, dy / F)), pad)
+        _FINE_CACHE[key] = (distance_transform(feat, (dx / F, dy / F)), pad)
     return _FINE_CACHE[key]
 
 
