@@ -314,15 +314,13 @@ _WARM: set[str] = set()
 def warm_up(mech: Mechanism) -> float:
     """Pay the once-per-process costs before a build is timed; returns their seconds.
 
-    They are loading the compiled kernels (framework/native, a few milliseconds; nothing is
-    compiled at run time) and importing ``scipy.ndimage`` (the distance transform of A).
+    That is loading the compiled kernels (framework/native, a few milliseconds; nothing is
+    compiled at run time; the distance transform of A is one of them, framework/native/edt.c).
     ``build_seconds`` is then the build alone.
     """
     if not isinstance(mech, Planar3RPR) or mech.kind in _WARM:
         return 0.0
     t0 = time.perf_counter()
-    import scipy.ndimage  # noqa: F401  (the distance transform of A)
-
     from framework import kernels
 
     kernels.load()
