@@ -144,12 +144,14 @@ class Workpiece:
         return np.where(self.A, -inside, outside)
 
 
-def distance_transform(a: np.ndarray, sampling: tuple[float, float]) -> np.ndarray:
+def distance_transform(a: np.ndarray, sampling: tuple[float, float],
+                       threads: int | None = None) -> np.ndarray:
     """Euclidean distance from every element of the 2-D array ``a`` to its nearest zero element,
     with grid spacing ``sampling`` per axis: the same array as
     ``scipy.ndimage.distance_transform_edt(a, sampling=sampling)``, bit for bit, in C
     (framework/native/edt.c) and without scipy's start-up cost. Without any zero element the
-    values are scipy's too (distances to a placeholder feature at (-1, 0))."""
+    values are scipy's too (distances to a placeholder feature at (-1, 0)). ``threads``
+    (default: ``native.threads`` of the size) changes the time, never the result."""
     from framework import native
 
     a = np.ascontiguousarray(a)
@@ -163,8 +165,9 @@ def distance_transform(a: np.ndarray, sampling: tuple[float, float]) -> np.ndarr
         return out
     u8 = a.astype(bool).view(np.uint8) if a.dtype != np.bool_ else a.view(np.uint8)
     f = native.fn("tp_edt", native.I32, native.PTR, native.I64, native.I64, native.F64,
-                  native.F64, native.PTR)
-    if f(native.ptr(u8), a.shape[0], a.shape[1], s0, s1, native.ptr(out)) != 0:
+                  native.F64, native.PTR, native.I32)
+    nt = native.threads(int(a.size)) if threads is None else max(1, int(threads))
+    if f(native.ptr(u8), a.shape[0], a.shape[1], s0, s1, native.ptr(out), nt) != 0:
         raise MemoryError("distance_transform: out of memory in the native kernel")
     return out
 

@@ -74,6 +74,14 @@ def test_known_values_and_edge_shapes():
     assert distance_transform(np.ones((0, 3)), (1.0, 1.0)).shape == (0, 3)
 
 
+def test_threads_change_nothing():
+    rng = np.random.default_rng(11)
+    a = rng.random((401, 263)) > 0.98
+    one = distance_transform(a, (0.3, 1.7), threads=1)
+    assert np.array_equal(one, distance_transform(a, (0.3, 1.7), threads=2))
+    assert np.array_equal(one, distance_transform_edt(a, sampling=(0.3, 1.7)))
+
+
 def test_bad_input_is_one_clear_error():
     with pytest.raises(ValueError, match="2-d"):
         distance_transform(np.ones(5), (1.0, 1.0))
