@@ -410,8 +410,8 @@ def test_attach_endpoints_unsafe_connector_is_an_error():
 
 
 def test_drive_objective_on_a_problem_and_row_metrics():
-    from framework.problem.evaluate import dynamics_columns
     from framework.motion.objective import Objective
+    from framework.problem.evaluate import dynamics_columns
     from seeders.wave import descend
 
     lim = DriveLimits(1.0, 2.0)
