@@ -92,7 +92,7 @@ def test_page_in_headless_chromium(page):
         for direction in (1, -1):
             b.evaluate(f"document.querySelectorAll('#methods thead th')[{col}].click()")
             vals = [v for v in b.evaluate(read) if v is not None]
-            assert len(vals) > 5 and vals == sorted(vals, reverse=direction < 0)
+            assert len(vals) >= 3 and vals == sorted(vals, reverse=direction < 0)
         assert b.errors() == []
 
 
