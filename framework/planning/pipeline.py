@@ -25,15 +25,8 @@ from framework.base.errors import TripodError
 from framework.motion.trajectory import Trajectory
 from framework.planning.paths import warm_up
 from framework.problem import Problem
+from framework.problem.evaluate import METRICS
 
-#: metric columns of a row (from ``Problem.evaluate``), NaN where there is no trajectory
-METRICS = [
-    "chebyshev_length", "euclidean_length", "objective", "duration", "n_points", "reversals",
-    "point_safe", "segment_safe", "unsafe_segments", "endpoints_match", "on_grid",
-    "lower_bound", "objective_bound", "gap", "min_clearance", "min_jacobian",
-    "duration_dynamic", "duration_bound", "gap_dynamic",
-    "certified_safe", "certified_min_clearance", "certified_min_jacobian",
-]
 #: statuses of a row; only ``ok`` counts as a success
 STATUSES = ("ok", "unsafe", "refiner_gave_up", "no_trajectory", "error", "timeout")
 
@@ -126,7 +119,7 @@ def plan(problem: Problem, seeder, refiners: Sequence = (), n: int = 1,
     seeder = _make("seeder", seeder)
     pipes = _pipelines(refiners)
     rng = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
-    warm_up()  # numba's kernel loading is in no reported time
+    warm_up()  # loading the kernels is in no reported time
     _ = problem.dist  # the wavefront is timed on its own, not inside the seeder
     res = seeder(problem, int(n), rng)
     trajs = list(res.trajectories)[: int(n)]
