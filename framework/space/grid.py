@@ -195,8 +195,8 @@ def _workpiece_args(workpiece: Workpiece | None, clearance: float):
 
 
 #: ``clearance_blocked`` scans each point's eq. 9 window directly while the points times the
-#: window's pixels stay below this (about 20 ms), instead of importing scipy.ndimage and
-#: building the workpiece's padded distance transform (0.1-1 s, then cached)
+#: window's pixels stay below this (about 20 ms), instead of building the workpiece's padded
+#: distance transform (then kept in ``Workpiece.cache``)
 SCAN_BUDGET = 2e7
 
 
