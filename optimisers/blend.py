@@ -26,11 +26,11 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import Field
 
-from framework.base.params import Params, check_params
+from framework.base.params import Params
 from framework.base.status import Status
-from framework.motion.dynamics import straight_runs
+from framework.motion.dynamics import problem_limits, straight_runs
 from framework.motion.trajectory import Trajectory
-from framework.planning.duration_common import duration, precheck
+from framework.planning.duration_common import duration
 from framework.planning.refiner import Refiner, RefineResult
 from framework.problem import Problem
 from framework.space.safety import path_safety
@@ -190,6 +190,7 @@ class BlendRefiner(Refiner):
     """
 
     name = "blend"
+    needs_amax = True
 
     class Params(Params):
         delta_max: Annotated[float, Field(gt=0, allow_inf_nan=False)] = 0.1
@@ -198,18 +199,13 @@ class BlendRefiner(Refiner):
         samples_per_cell: Annotated[float, Field(ge=1, le=64)] = 4.0
         shape: Literal["quadratic", "cubic", "auto"] = "auto"
 
-    def __init__(self, delta_max: float = 0.1, delta_min: float | None = None, shrink: float = 0.7,
-                 samples_per_cell: float = 4.0, shape: Literal["quadratic", "cubic", "auto"] = "auto") -> None:
-        p = self.Params(**check_params(self.Params, {"delta_max": delta_max, "delta_min": delta_min, "shrink": shrink,
-                                                     "samples_per_cell": samples_per_cell, "shape": shape}, "blend"))
-        self.delta_max, self.delta_min, self.shrink, self.per_cell = p.delta_max, p.delta_min, p.shrink, p.samples_per_cell
-        self.shape = p.shape
+    def setup(self) -> None:
+        self.per_cell = self.samples_per_cell
 
-    def refine(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
-        start = precheck(problem, trajectory)
-        if isinstance(start, RefineResult):
-            return start
-        t_in, info, limits = start
+
+    def improve(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
+        t_in, limits = duration(problem, trajectory), problem_limits(problem)
+        info: dict = {"duration_input": t_in}
         if limits.jmax is not None:
             return RefineResult(trajectory, Status.gave_up, "TOPP-RA, which times the blends, does not "
                                 "limit jerk; input returned unchanged", info=info)

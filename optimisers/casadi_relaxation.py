@@ -32,10 +32,12 @@ from __future__ import annotations
 
 import math
 import time
+from typing import Annotated
 
 import numpy as np
+from pydantic import Field
 
-from framework.base.errors import TripodError
+from framework.base.params import Params
 from framework.base.status import Status
 from framework.motion.trajectory import Trajectory
 from framework.planning.paths import best_shortcut, guided_descent, snap_to_grid
@@ -94,43 +96,20 @@ class CasadiRefiner(Refiner):
 
     name = "casadi"
 
-    def __init__(
-        self,
-        n_points: int | None = 120,
-        interior: int = 2,
-        trust: float = 1.5,
-        min_step: float = 1.0,
-        margin: float | None = None,
-        jacobian_margin: float | None = None,
-        max_iter: int = 500,
-        tol: float = 1e-6,
-        verbose: bool = False,
-        eps: float = 1e-3,
-        repair: bool = True,
-        shortcut: bool = True,
-    ) -> None:
-        if n_points is not None and int(n_points) < 3:
-            raise TripodError(f"casadi.n_points: need >= 3 or None (got {n_points})")
-        if int(interior) < 0:
-            raise TripodError(f"casadi.interior: must be >= 0 (got {interior})")
-        if not trust > 0:
-            raise TripodError(f"casadi.trust: must be > 0 (got {trust})")
-        if margin is not None and margin < 0:
-            raise TripodError(f"casadi.margin: must be >= 0 (got {margin})")
-        if int(max_iter) < 1:
-            raise TripodError(f"casadi.max_iter: must be >= 1 (got {max_iter})")
-        self.n_points = None if n_points is None else int(n_points)
-        self.interior = int(interior)
-        self.trust = float(trust)
-        self.min_step = float(min_step)
-        self.margin = margin
-        self.jacobian_margin = jacobian_margin
-        self.max_iter = int(max_iter)
-        self.tol = float(tol)
-        self.verbose = bool(verbose)
-        self.eps = float(eps)
-        self.repair = bool(repair)
-        self.shortcut = bool(shortcut)
+    class Params(Params):
+        n_points: Annotated[int, Field(ge=3)] | None = 120
+        interior: Annotated[int, Field(ge=0)] = 2
+        trust: Annotated[float, Field(gt=0)] = 1.5
+        min_step: Annotated[float, Field(gt=0, allow_inf_nan=False)] = 1.0
+        margin: Annotated[float, Field(ge=0, allow_inf_nan=False)] | None = None
+        jacobian_margin: Annotated[float, Field(allow_inf_nan=False)] | None = None
+        max_iter: Annotated[int, Field(ge=1)] = 500
+        tol: Annotated[float, Field(gt=0, allow_inf_nan=False)] = 1e-6
+        verbose: bool = False
+        eps: Annotated[float, Field(gt=0, allow_inf_nan=False)] = 1e-3
+        repair: bool = True
+        shortcut: bool = True
+
 
     # --- smooth distance fields ------------------------------------------------------------
 
@@ -318,7 +297,7 @@ class CasadiRefiner(Refiner):
 
     # --- refine ----------------------------------------------------------------------------
 
-    def refine(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
+    def improve(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
         """Solve the relaxation from ``trajectory``; return its snap to the grid if it is safe
         and no worse in the objective (eq. 3), else the input with the reason."""
         grid = problem.grid
@@ -334,8 +313,6 @@ class CasadiRefiner(Refiner):
                                              f"'{problem.objective.name}'; input returned unchanged")
         if inp.n_points < 3:
             return unchanged(Status.not_improved, "nothing to optimise: fewer than 3 distinct points")
-        if not before["segment_safe"]:
-            return unchanged(Status.input_unsafe, "input is not segment-safe; returned unchanged")
         L0 = inp.lengths
         if self.n_points is not None and len(L0) > self.n_points:
             L0 = grid.lengths(resample(grid.index(L0), self.n_points))

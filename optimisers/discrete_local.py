@@ -35,18 +35,19 @@ from __future__ import annotations
 import functools
 import itertools
 from collections.abc import Callable
-from typing import Literal
+from typing import Annotated, Literal
 
 import numpy as np
+from pydantic import Field
 
-from framework.base.errors import TripodError
+from framework.base.params import Params
 from framework.base.status import Status
 from framework.motion.objective import Objective
 from framework.motion.trajectory import Trajectory
 from framework.planning.paths import snap_to_grid
 from framework.planning.refiner import Refiner, RefineResult
 from framework.problem import Problem
-from framework.space.safety import path_safety, segments_safe
+from framework.space.safety import segments_safe
 
 Mode = Literal["safe", "faithful"]
 MODES = ("safe", "faithful")
@@ -80,20 +81,14 @@ def grid_indices(problem: Problem, trajectory: Trajectory) -> tuple[np.ndarray |
     """Grid indices of a trajectory: its own, or (off the grid, e.g. another planner's path)
     a segment-safe grid path through the cells it passes (``framework.planning.paths.snap_to_grid``).
 
-    Returns ``(idx, note)``; ``idx`` is None (with the reason) when the input does not join
-    C0 to CK or is not segment-safe itself: the optimiser starts from a safe path and never
-    passes off an unsafe input's repair as its result.
+    Returns ``(idx, note)``; ``idx`` is None (with the reason) when no snap is found. The
+    input is one the ``Refiner`` base's ``precheck`` passed (joins C0 to CK, segment-safe):
+    the optimiser starts from a safe path and never passes off an unsafe input's repair as
+    its result.
     """
     if trajectory.idx is not None:
         return trajectory.idx.astype(np.int64), ""
     fidx = problem.grid.index(trajectory.lengths)
-    ends = np.rint(fidx[[0, -1]]).astype(np.int64)
-    if tuple(ends[0]) != tuple(problem.start) or tuple(ends[1]) != tuple(problem.goal):
-        return None, "input off the grid does not start at C0 and end at CK"
-    pt_ok, seg_ok = path_safety(problem.free, fidx)
-    if not (pt_ok.all() and seg_ok.all()):
-        return None, (f"input off the grid is not segment-safe ({int((~pt_ok).sum())} unsafe points, "
-                      f"{int((~seg_ok).sum())} unsafe segments)")
     idx, counts = snap_to_grid(problem, fidx)
     if idx is None:
         return None, NO_SNAP
@@ -121,14 +116,11 @@ class DiscreteLocalRefiner(Refiner):
 
     name = "discrete_local"
 
-    def __init__(self, mode: Mode = "safe", repeat: bool = True, max_passes: int = 10_000) -> None:
-        if mode not in MODES:
-            raise TripodError(f"discrete_local.mode: must be one of {', '.join(MODES)} (got {mode!r})")
-        if int(max_passes) < 1:
-            raise TripodError(f"discrete_local.max_passes: must be >= 1 (got {max_passes})")
-        self.mode = mode
-        self.repeat = bool(repeat)
-        self.max_passes = int(max_passes)
+    class Params(Params):
+        mode: Mode = "safe"
+        repeat: bool = True
+        max_passes: Annotated[int, Field(ge=1)] = 10_000
+
 
     # --- one step, two ways ---------------------------------------------------------------
 
@@ -179,8 +171,8 @@ class DiscreteLocalRefiner(Refiner):
     def _run(self, problem: Problem, trajectory: Trajectory, vectorised: bool) -> RefineResult:
         idx, note = grid_indices(problem, trajectory)
         if idx is None:
-            status = Status.gave_up if note.startswith(NO_SNAP) else Status.input_unsafe
-            return RefineResult(trajectory, status, f"input returned unchanged: {note}", info={"mode": self.mode})
+            return RefineResult(trajectory, Status.gave_up, f"input returned unchanged: {note}",
+                                info={"mode": self.mode})
         C, counts = self._passes(problem, idx, vectorised)
         out = problem.trajectory(C)
         before, after = problem.evaluate(problem.trajectory(idx), continuous=False), problem.evaluate(out, continuous=False)
@@ -244,13 +236,15 @@ class DiscreteLocalRefiner(Refiner):
                 break
         return C, {"passes": passes, "runs": runs, "moves": moves, "converged": not changed}
 
-    def refine(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
+    def improve(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
         """Run passes of the vectorised scan until one changes nothing (Fig. 8)."""
         return self._run(problem, trajectory, vectorised=True)
 
     def refine_reference(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
-        """The same algorithm as the published plain loop over candidates (slow; tests only)."""
-        return self._run(problem, trajectory, vectorised=False)
+        """The same algorithm as the published plain loop over candidates (slow; tests only),
+        after the same ``precheck``."""
+        early = self.precheck(problem, trajectory)
+        return early if early is not None else self._run(problem, trajectory, vectorised=False)
 
 
 __all__ = ["DiscreteLocalRefiner", "grid_indices", "local_objective"]

@@ -29,12 +29,12 @@ from typing import Annotated
 import numpy as np
 from pydantic import Field
 
-from framework.base.params import Params, check_params
+from framework.base.params import Params
 from framework.base.status import Status
-from framework.motion.dynamics import Motion, duration_bound
+from framework.motion.dynamics import Motion, duration_bound, problem_limits
 from framework.motion.fir_filter import FirPiece, cruise_speed, fir_motion
 from framework.motion.trajectory import Trajectory
-from framework.planning.duration_common import precheck
+from framework.planning.duration_common import duration
 from framework.planning.refiner import Refiner, RefineResult
 from framework.problem import Problem
 from framework.space.safety import segments_safe
@@ -197,6 +197,7 @@ class FirRefiner(Refiner):
     """
 
     name = "fir"
+    needs_amax = True
 
     class Params(Params):
         piece_cells: Annotated[float, Field(gt=0, le=64, allow_inf_nan=False)] = 1.0
@@ -206,19 +207,13 @@ class FirRefiner(Refiner):
         slide_growth: Annotated[float, Field(ge=0, le=64, allow_inf_nan=False)] = 1.0
         compensate: Annotated[int, Field(ge=0, le=100)] = 3
 
-    def __init__(self, piece_cells: float = 1.0, samples_per_cell: float = 4.0, shrink: float = 0.7,
-                 rounds: int = 60, slide_growth: float = 1.0, compensate: int = 3) -> None:
-        p = self.Params(**check_params(self.Params, {"piece_cells": piece_cells, "samples_per_cell": samples_per_cell,
-                                                     "shrink": shrink, "rounds": rounds, "slide_growth": slide_growth,
-                                                     "compensate": compensate}, "fir"))
-        self.piece_cells, self.per_cell, self.shrink, self.rounds = p.piece_cells, p.samples_per_cell, p.shrink, p.rounds
-        self.slide_growth, self.compensate = p.slide_growth, p.compensate
+    def setup(self) -> None:
+        self.per_cell = self.samples_per_cell
 
-    def refine(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
-        start = precheck(problem, trajectory)
-        if isinstance(start, RefineResult):
-            return start
-        t_in, info, limits = start
+
+    def improve(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
+        t_in, limits = duration(problem, trajectory), problem_limits(problem)
+        info: dict = {"duration_input": t_in}
         best = self._timed(problem, limits, distinct(trajectory.lengths), t_in)
         piece = best.pop("piece")
         info.update(best, duration_bound=duration_bound(problem.lower_bound, limits))

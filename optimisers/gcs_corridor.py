@@ -22,11 +22,12 @@ is not better than the input (F, or the duration under the limits).
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import Annotated, Literal
 
 import numpy as np
+from pydantic import Field
 
-from framework.base.errors import TripodError
+from framework.base.params import Params
 from framework.base.status import Status
 from framework.model.drives import DriveLimits
 from framework.motion.dynamics import (
@@ -77,30 +78,18 @@ class GcsCorridorRefiner(Refiner):
     requires = ("pydrake",)
     install = INSTALL_HINT
 
-    def __init__(self, amax: float | None = None, mode: Literal["auto", "paper", "duration"] = "auto",
-                 order: int = 3, pieces: int = 2,
-                 sample_rate: float = 30.0, rounds: int = 4, max_lps: int = 600,
-                 time_search: Literal["descent", "snopt"] = "snopt", snopt_seconds: float = 60.0,
-                 margin: float = MARGIN) -> None:
-        if amax is not None and not (isinstance(amax, int | float) and amax > 0 and math.isfinite(amax)):
-            raise TripodError(f"gcs_corridor.amax: must be a positive number (got {amax!r})")
-        if int(order) < 3:
-            raise TripodError(f"gcs_corridor.order: must be >= 3 (got {order})")
-        if int(pieces) < 1 or int(rounds) < 0 or not sample_rate > 0:
-            raise TripodError("gcs_corridor: pieces must be >= 1, rounds >= 0, sample_rate > 0")
-        if not 0 < margin < 0.25:
-            raise TripodError(f"gcs_corridor.margin: must be in (0, 0.25) index units (got {margin})")
-        if mode not in ("auto", "paper", "duration"):
-            raise TripodError(f"gcs_corridor.mode: 'auto', 'paper' or 'duration' (got {mode!r})")
-        self.amax = None if amax is None else float(amax)
-        self.mode = mode
-        self.order, self.pieces, self.sample_rate = int(order), int(pieces), float(sample_rate)
-        if time_search not in ("descent", "snopt"):
-            raise TripodError(f"gcs_corridor.time_search: 'descent' or 'snopt' (got {time_search!r})")
-        self.rounds, self.margin, self.max_lps = int(rounds), float(margin), int(max_lps)
-        if not snopt_seconds > 0:
-            raise TripodError(f"gcs_corridor.snopt_seconds: must be > 0 (got {snopt_seconds})")
-        self.time_search, self.snopt_seconds = time_search, float(snopt_seconds)
+    class Params(Params):
+        amax: Annotated[float, Field(gt=0, allow_inf_nan=False)] | None = None
+        mode: Literal["auto", "paper", "duration"] = "auto"
+        order: Annotated[int, Field(ge=3)] = 3
+        pieces: Annotated[int, Field(ge=1)] = 2
+        sample_rate: Annotated[float, Field(gt=0, allow_inf_nan=False)] = 30.0
+        rounds: Annotated[int, Field(ge=0)] = 4
+        max_lps: Annotated[int, Field(ge=1)] = 600
+        time_search: Literal["descent", "snopt"] = "snopt"
+        snopt_seconds: Annotated[float, Field(gt=0)] = 60.0
+        margin: Annotated[float, Field(gt=0, lt=0.25)] = MARGIN
+
 
     def _limits(self, problem: Problem) -> DriveLimits:
         """The problem's drive limits (its objective's, else its scene's; framework/motion/dynamics.py);
@@ -110,13 +99,8 @@ class GcsCorridorRefiner(Refiner):
             lim = DriveLimits(lim.vmax, self.amax, lim.jmax)
         return lim
 
-    def refine(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
+    def improve(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
         idx = trajectory.index_coords(problem.grid)
-        pt_ok, seg_ok = path_safety(problem.free, idx)
-        if not (pt_ok.all() and seg_ok.all()):
-            return _unchanged(trajectory, "input_unsafe", (
-                f"no corridor: the input is not segment-safe ({int((~pt_ok).sum())} unsafe points, "
-                f"{int((~seg_ok).sum())} unsafe segments): it passes through cells that are not allowed"))
         boxes, why = corridor(problem.free, idx)
         if boxes is None:
             return _unchanged(trajectory, "gave_up", f"no corridor: {why}")

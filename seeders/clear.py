@@ -18,7 +18,7 @@ from typing import Annotated
 import numpy as np
 from pydantic import Field
 
-from framework.base.params import Params, check_params
+from framework.base.params import Params
 from framework.motion.trajectory import Trajectory
 from framework.planning.paths import shortcut
 from framework.planning.seeder import Seeder, SeederSpecs, SeedResult
@@ -125,15 +125,13 @@ class ClearSeeder(Seeder):
 
     class Params(Params):
         wall_weights: list[Annotated[float, Field(ge=0, allow_inf_nan=False)]] = Field(
-            [0.0, 0.05, 0.25], min_length=1)
+            [0.0, 0.05, 0.25], min_length=1, strict=False)  # a tuple is a list
+
         wall_depth: Annotated[int, Field(ge=0, le=64)] = 3
         relax_passes: Annotated[int, Field(ge=0, le=100)] = 3
 
-    def __init__(self, wall_weights: tuple[float, ...] = (0.0, 0.05, 0.25), wall_depth: int = 3,
-                 relax_passes: int = 3) -> None:
-        p = self.Params(**check_params(self.Params, {"wall_weights": list(wall_weights), "wall_depth": wall_depth,
-                                                     "relax_passes": relax_passes}, "clear"))
-        self.wall_weights, self.wall_depth, self.relax_passes = tuple(p.wall_weights), p.wall_depth, p.relax_passes
+    def setup(self) -> None:
+        self.wall_weights = tuple(self.wall_weights)
 
     def seed(self, problem: Problem, n: int, rng: np.random.Generator) -> SeedResult:
         weights = self.wall_weights[: max(int(n), 0)]

@@ -23,10 +23,12 @@ moves at a time, in random order and with random intermediate levels, and says s
 from __future__ import annotations
 
 import math
+from typing import Annotated
 
 import numpy as np
+from pydantic import Field
 
-from framework.base.errors import TripodError
+from framework.base.params import Params
 from framework.planning.seeder import Seeder, SeederSpecs, SeedResult
 from framework.problem import Problem
 from seeders.waypoints import (
@@ -66,27 +68,18 @@ class DecompositionSeeder(Seeder):
     name = "decomposition"
     specs = SeederSpecs(on_grid=True, deterministic=True, anytime=False)
 
-    def __init__(
-        self,
-        max_levels: int = 2,
-        phi_spread_deg: float = 10.0,
-        xy_spread: float = 0.3,
-        drive_spread: float = 0.1,
-        samples_per_cell: float = 3.0,
-        margin: int = 3,
-        max_attempts_factor: int = 20,
-    ) -> None:
-        if max_levels < 1:
-            raise TripodError(f"max_levels must be >= 1 (got {max_levels})")
-        if samples_per_cell < 1:
-            raise TripodError(f"samples_per_cell must be >= 1 (got {samples_per_cell})")
-        self.max_levels = int(max_levels)
-        self.phi_spread = math.radians(float(phi_spread_deg))
-        self.xy_spread = float(xy_spread)
-        self.drive_spread = float(drive_spread)
-        self.samples_per_cell = float(samples_per_cell)
-        self.margin = int(margin)
-        self.max_attempts_factor = int(max_attempts_factor)
+    class Params(Params):
+        max_levels: Annotated[int, Field(ge=1)] = 2
+        phi_spread_deg: Annotated[float, Field(ge=0, allow_inf_nan=False)] = 10.0
+        xy_spread: Annotated[float, Field(ge=0, allow_inf_nan=False)] = 0.3
+        drive_spread: Annotated[float, Field(ge=0, allow_inf_nan=False)] = 0.1
+        samples_per_cell: Annotated[float, Field(ge=1, allow_inf_nan=False)] = 3.0
+        margin: Annotated[int, Field(ge=0)] = 3
+        max_attempts_factor: Annotated[int, Field(ge=1)] = 20
+
+    def setup(self) -> None:
+        self.phi_spread = math.radians(self.phi_spread_deg)
+
 
     # --- plans: lists of phases, each a (K, m) array of fractional grid indices ----------------
 

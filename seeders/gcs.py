@@ -22,10 +22,13 @@ import subprocess
 import sys
 import tempfile
 import time
+from typing import Annotated
 
 import numpy as np
+from pydantic import Field
 
 from framework.base import isolation
+from framework.base.params import Params
 from framework.motion.trajectory import Trajectory
 from framework.planning.gcs_programs import INSTALL_HINT, Units, solve_full
 from framework.planning.seeder import Seeder, SeederSpecs, SeedResult
@@ -119,15 +122,15 @@ class GcsSeeder(Seeder):
     requires = ("pydrake",)
     install = INSTALL_HINT
 
-    def __init__(self, time_limit: float = 60.0, max_rounded_paths: int = 10,
-                 setup_timeout: float | None = None) -> None:
-        if not time_limit > 0:
-            raise ValueError(f"time_limit must be > 0 seconds (got {time_limit})")
-        if int(max_rounded_paths) < 1:
-            raise ValueError(f"max_rounded_paths must be >= 1 (got {max_rounded_paths})")
-        self.time_limit = float(time_limit)
-        self.max_rounded_paths = int(max_rounded_paths)
-        self.setup_timeout = float(setup_timeout) if setup_timeout else self.time_limit * 3 + 120
+    class Params(Params):
+        time_limit: Annotated[float, Field(gt=0, allow_inf_nan=False)] = 60.0
+        max_rounded_paths: Annotated[int, Field(ge=1)] = 10
+        setup_timeout: Annotated[float, Field(gt=0, allow_inf_nan=False)] | None = None
+
+    def setup(self) -> None:
+        if self.setup_timeout is None:
+            self.setup_timeout = self.time_limit * 3 + 120
+
 
     def seed(self, problem: Problem, n: int, rng: np.random.Generator) -> SeedResult:
         free = np.ascontiguousarray(problem.free, dtype=bool)

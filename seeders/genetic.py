@@ -10,9 +10,12 @@ segment through a wavefront search of B restricted to a box around it (then shor
 
 from __future__ import annotations
 
-import numpy as np
+from typing import Annotated
 
-from framework.base.errors import TripodError
+import numpy as np
+from pydantic import Field
+
+from framework.base.params import Params
 from framework.planning.seeder import Seeder, SeederSpecs, SeedResult
 from framework.problem import Problem
 from seeders.wave import descend
@@ -58,49 +61,27 @@ class GeneticSeeder(Seeder):
     name = "genetic"
     specs = SeederSpecs(on_grid=True, deterministic=True, anytime=False)
 
-    def __init__(
-        self,
-        population: int = 40,
-        generations: int = 40,
-        init_waypoints: int = 4,
-        max_waypoints: int = 16,
-        guided_fraction: float = 0.25,
-        crossover_rate: float = 0.7,
-        move_rate: float = 0.5,
-        insert_rate: float = 0.2,
-        delete_rate: float = 0.2,
-        move_scale: float = 0.08,
-        repair_rate: float = 0.3,
-        tournament: int = 3,
-        elite: int = 4,
-        penalty: float = 1.0,
-        repair_box: float = 0.25,
-        creep_rate: float = 0.5,
-    ) -> None:
-        if population < 2 or generations < 0:
-            raise TripodError(f"population must be >= 2 and generations >= 0 (got {population}, {generations})")
-        for nm, v in (("guided_fraction", guided_fraction), ("crossover_rate", crossover_rate),
-                      ("move_rate", move_rate), ("insert_rate", insert_rate),
-                      ("delete_rate", delete_rate), ("repair_rate", repair_rate),
-                      ("creep_rate", creep_rate)):
-            if not 0.0 <= v <= 1.0:
-                raise TripodError(f"{nm} must lie in [0, 1] (got {v})")
-        self.population = int(population)
-        self.generations = int(generations)
-        self.init_waypoints = max(1, int(init_waypoints))
-        self.max_waypoints = max(1, int(max_waypoints))
-        self.guided_fraction = float(guided_fraction)
-        self.crossover_rate = float(crossover_rate)
-        self.move_rate = float(move_rate)
-        self.insert_rate = float(insert_rate)
-        self.delete_rate = float(delete_rate)
-        self.move_scale = float(move_scale)
-        self.repair_rate = float(repair_rate)
-        self.tournament = max(1, int(tournament))
-        self.elite = max(0, min(int(elite), self.population))
-        self.penalty = float(penalty)
-        self.repair_box = float(repair_box)
-        self.creep_rate = float(creep_rate)
+    class Params(Params):
+        population: Annotated[int, Field(ge=2)] = 40
+        generations: Annotated[int, Field(ge=0)] = 40
+        init_waypoints: Annotated[int, Field(ge=1)] = 4
+        max_waypoints: Annotated[int, Field(ge=1)] = 16
+        guided_fraction: Annotated[float, Field(ge=0, le=1)] = 0.25
+        crossover_rate: Annotated[float, Field(ge=0, le=1)] = 0.7
+        move_rate: Annotated[float, Field(ge=0, le=1)] = 0.5
+        insert_rate: Annotated[float, Field(ge=0, le=1)] = 0.2
+        delete_rate: Annotated[float, Field(ge=0, le=1)] = 0.2
+        move_scale: Annotated[float, Field(ge=0, allow_inf_nan=False)] = 0.08
+        repair_rate: Annotated[float, Field(ge=0, le=1)] = 0.3
+        tournament: Annotated[int, Field(ge=1)] = 3
+        elite: Annotated[int, Field(ge=0)] = 4
+        penalty: Annotated[float, Field(ge=0, allow_inf_nan=False)] = 1.0
+        repair_box: Annotated[float, Field(gt=0, allow_inf_nan=False)] = 0.25
+        creep_rate: Annotated[float, Field(ge=0, le=1)] = 0.5
+
+    def setup(self) -> None:
+        self.elite = min(self.elite, self.population)
+
 
     # --- initial population ---------------------------------------------------------------
 

@@ -31,10 +31,12 @@ about 20 % of the budget).
 from __future__ import annotations
 
 import math
+from typing import Annotated
 
 import numpy as np
+from pydantic import Field
 
-from framework.base.errors import TripodError
+from framework.base.params import Params
 from framework.motion.trajectory import Trajectory
 from framework.planning.paths import snap_to_grid
 from framework.planning.seeder import Seeder, SeederSpecs, SeedResult
@@ -59,16 +61,16 @@ class OMPLPeerSeeder(Seeder):
     planner = ""
     specs = SeederSpecs(on_grid=False, deterministic=False, anytime=True)
 
-    def __init__(self, time_limit: float = 1.0, snap: bool = False, workers: int = 1,
-                 progress_interval: float = 0.05) -> None:
-        if not time_limit > 0:
-            raise TripodError(f"time_limit must be > 0 seconds (got {time_limit})")
-        self.time_limit = float(time_limit)
-        self.snap = bool(snap)
+    class Params(Params):
+        time_limit: Annotated[float, Field(gt=0, allow_inf_nan=False)] = 1.0
+        snap: bool = False
+        workers: Annotated[int, Field(ge=1)] = 1
+        progress_interval: Annotated[float, Field(gt=0, allow_inf_nan=False)] = 0.05
+
+    def setup(self) -> None:
         if self.snap:
             self.specs = SeederSpecs(on_grid=True, deterministic=False, anytime=True)
-        self.workers = int(workers)
-        self.progress_interval = float(progress_interval)
+
 
     def seed(self, problem: Problem, n: int, rng: np.random.Generator) -> SeedResult:
         scene = Scene.of(problem)

@@ -16,9 +16,12 @@ wavefront of B where needed, then shortcut with the exact check).
 
 from __future__ import annotations
 
-import numpy as np
+from typing import Annotated, Literal
 
-from framework.base.errors import TripodError
+import numpy as np
+from pydantic import Field, model_validator
+
+from framework.base.params import Params
 from framework.planning.paths import snap_to_grid
 from framework.planning.seeder import Seeder, SeederSpecs, SeedResult
 from framework.problem import Problem
@@ -49,25 +52,28 @@ class PRMSeeder(Seeder):
     name = "prm"
     specs = SeederSpecs(on_grid=True, deterministic=True, anytime=False)
 
-    def __init__(self, milestones: int = 300, max_milestones: int = 20000, chunk: int = 50,
-                 max_nearest: int = 10, mode: str = "alternatives", penalty: float = 0.25,
-                 attempts_factor: int = 4, time_limit: float | None = None,
-                 workers: int | None = None) -> None:
-        if mode not in ("alternatives", "independent"):
-            raise TripodError(f"mode must be 'alternatives' or 'independent' (got {mode!r})")
-        if int(milestones) < 2 or int(max_milestones) < int(milestones):
-            raise TripodError(f"need 2 <= milestones <= max_milestones (got {milestones}, {max_milestones})")
-        self.milestones = int(milestones)
-        self.max_milestones = int(max_milestones)
-        self.chunk = int(chunk)
-        self.max_nearest = int(max_nearest)
-        self.mode = mode
-        self.penalty = float(penalty)
-        self.attempts_factor = int(attempts_factor)
-        self.time_limit = None if time_limit is None else float(time_limit)
-        self.workers = workers
+    class Params(Params):
+        milestones: Annotated[int, Field(ge=2)] = 300
+        max_milestones: Annotated[int, Field(ge=2)] = 20000
+        chunk: Annotated[int, Field(ge=1)] = 50
+        max_nearest: Annotated[int, Field(ge=1)] = 10
+        mode: Literal["alternatives", "independent"] = "alternatives"
+        penalty: Annotated[float, Field(ge=0, allow_inf_nan=False)] = 0.25
+        attempts_factor: Annotated[int, Field(ge=1)] = 4
+        time_limit: Annotated[float, Field(gt=0, allow_inf_nan=False)] | None = None
+        workers: Annotated[int, Field(ge=1)] | None = None
+
+        @model_validator(mode="after")
+        def _budget(self) -> PRMSeeder.Params:
+            if self.max_milestones < self.milestones:
+                raise ValueError(f"need 2 <= milestones <= max_milestones (got {self.milestones}, "
+                                 f"{self.max_milestones})")
+            return self
+
+    def setup(self) -> None:
         # a wall-clock cap makes the result depend on the machine's speed
         self.specs = SeederSpecs(on_grid=True, deterministic=self.time_limit is None, anytime=False)
+
 
     def _job(self, scene: Scene, seed: int) -> dict:
         return {"kind": "roadmap", "scene": scene, "seed": seed, "milestones": self.milestones,

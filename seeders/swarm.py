@@ -17,9 +17,12 @@ trajectories are returned.
 
 from __future__ import annotations
 
-import numpy as np
+from typing import Annotated, Literal
 
-from framework.base.errors import TripodError
+import numpy as np
+from pydantic import Field
+
+from framework.base.params import Params
 from framework.planning.seeder import Seeder, SeederSpecs, SeedResult
 from framework.problem import Problem
 from seeders.wave import descend
@@ -65,40 +68,21 @@ class SwarmSeeder(Seeder):
     name = "swarm"
     specs = SeederSpecs(on_grid=True, deterministic=True, anytime=False)
 
-    def __init__(
-        self,
-        particles: int = 30,
-        iterations: int = 60,
-        waypoints: int = 4,
-        inertia: float = 0.7,
-        cognitive: float = 1.5,
-        social: float = 1.5,
-        vmax_frac: float = 0.15,
-        spread: float = 0.2,
-        guided_fraction: float = 0.3,
-        topology: str = "ring",
-        penalty: float = 1.0,
-        repair_rate: float = 0.1,
-        repair_box: float = 0.25,
-    ) -> None:
-        if particles < 1 or iterations < 0 or waypoints < 1:
-            raise TripodError(f"need particles >= 1, iterations >= 0, waypoints >= 1 (got {particles}, {iterations}, {waypoints})")
-        if topology not in ("ring", "global"):
-            raise TripodError(f"topology must be 'ring' or 'global' (got {topology!r})")
-        for nm, val in (("guided_fraction", guided_fraction), ("repair_rate", repair_rate)):
-            if not 0.0 <= val <= 1.0:
-                raise TripodError(f"{nm} must lie in [0, 1] (got {val})")
-        self.particles = int(particles)
-        self.iterations = int(iterations)
-        self.waypoints = int(waypoints)
-        self.inertia, self.cognitive, self.social = float(inertia), float(cognitive), float(social)
-        self.vmax_frac = float(vmax_frac)
-        self.spread = float(spread)
-        self.guided_fraction = float(guided_fraction)
-        self.topology = topology
-        self.penalty = float(penalty)
-        self.repair_rate = float(repair_rate)
-        self.repair_box = float(repair_box)
+    class Params(Params):
+        particles: Annotated[int, Field(ge=1)] = 30
+        iterations: Annotated[int, Field(ge=0)] = 60
+        waypoints: Annotated[int, Field(ge=1)] = 4
+        inertia: Annotated[float, Field(allow_inf_nan=False)] = 0.7
+        cognitive: Annotated[float, Field(allow_inf_nan=False)] = 1.5
+        social: Annotated[float, Field(allow_inf_nan=False)] = 1.5
+        vmax_frac: Annotated[float, Field(gt=0, allow_inf_nan=False)] = 0.15
+        spread: Annotated[float, Field(ge=0, allow_inf_nan=False)] = 0.2
+        guided_fraction: Annotated[float, Field(ge=0, le=1)] = 0.3
+        topology: Literal["ring", "global"] = "ring"
+        penalty: Annotated[float, Field(ge=0, allow_inf_nan=False)] = 1.0
+        repair_rate: Annotated[float, Field(ge=0, le=1)] = 0.1
+        repair_box: Annotated[float, Field(gt=0, allow_inf_nan=False)] = 0.25
+
 
     def _score(self, problem: Problem, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Snapped cells ``(P, K, m)``, penalised F and the number of violations per particle."""

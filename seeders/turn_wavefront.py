@@ -27,7 +27,7 @@ import numpy as np
 from pydantic import Field
 
 from framework.base.errors import TripodError
-from framework.base.params import Params, check_params
+from framework.base.params import Params
 from framework.motion.dynamics import (
     duration_bound,
     polyline_duration,
@@ -155,8 +155,6 @@ class TurnWavefrontSeeder(Seeder):
     class Params(Params):
         max_states: Annotated[int, Field(gt=0, lt=2**31)] = 16_000_000
 
-    def __init__(self, max_states: int = 16_000_000) -> None:
-        self.max_states = check_params(self.Params, {"max_states": max_states}, "turn_wavefront")["max_states"]
 
     def seed(self, problem: Problem, n: int, rng: np.random.Generator) -> SeedResult:
         if n < 1:

@@ -3,8 +3,12 @@ docs/method.md#the-lower-bound)."""
 
 from __future__ import annotations
 
-import numpy as np
+from typing import Annotated
 
+import numpy as np
+from pydantic import Field
+
+from framework.base.params import Params
 from framework.motion.trajectory import Trajectory
 from framework.planning.seeder import Seeder, SeederSpecs, SeedResult
 from framework.problem import Problem
@@ -49,8 +53,8 @@ class WaveSeeder(Seeder):
     name = "wave"
     specs = SeederSpecs(on_grid=True, deterministic=True, anytime=False)
 
-    def __init__(self, max_attempts_factor: int = 20) -> None:
-        self.max_attempts_factor = int(max_attempts_factor)
+    class Params(Params):
+        max_attempts_factor: Annotated[int, Field(ge=1)] = 20
 
     def seed(self, problem: Problem, n: int, rng: np.random.Generator) -> SeedResult:
         if not problem.reachable:

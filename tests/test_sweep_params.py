@@ -49,7 +49,7 @@ def test_params_are_typed_and_checked():
         SEEDERS.make("genetic", population="abc")
     with pytest.raises(TripodError, match=r"params\.margin: expected float or None \(got '1e-3'\)"):
         REFINERS.make("casadi", margin="1e-3")
-    with pytest.raises(TripodError, match="population must be >= 2"):
+    with pytest.raises(TripodError, match=r"params\.population: must be >= 2 \(got 1\)"):
         SEEDERS.make("genetic", population=1)  # a seeder answers a bad value with TripodError
     with pytest.raises(TripodError, match="expected one of 'safe', 'faithful'"):
         REFINERS.make("discrete_local", mode="fast")
@@ -72,7 +72,7 @@ def test_margin_1e_3_in_a_sweep_runs(tmp_path):
 BAD = [
     ("refiners: [[{name: casadi, params: {margin: abc}}]]\n", "refiners[0][0].params.margin: expected float or None (got 'abc')"),
     ("seeders: [{name: genetic, params: {population: 2.5}}]\n", "seeders[0].params.population: expected int (got 2.5)"),
-    ("seeders: [{name: genetic, params: {population: 1}}]\n", "population must be >= 2"),
+    ("seeders: [{name: genetic, params: {population: 1}}]\n", "seeders[0].params.population: must be >= 2 (got 1)"),
     ("sweep: {seeders.wave.max_attempts_factor: [2, x]}\n", "sweep.seeders.wave.max_attempts_factor: expected int (got 'x')"),
     ("sweep: {seeders.wave.max_attempts: [2]}\n", "unknown parameter 'max_attempts' (did you mean 'max_attempts_factor'?)"),
     ("sweep: {seeders.wavy.max_attempts_factor: [2]}\n", "sweep.seeders.wavy.max_attempts_factor: no seeder 'wavy'"),

@@ -5,11 +5,16 @@ from __future__ import annotations
 import time
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
 
 from framework.base.params import Plugin
 from framework.base.status import Status
+from framework.motion.dynamics import duration_for, problem_limits
 from framework.motion.trajectory import Trajectory
 from framework.problem import Problem
+from framework.space.safety import path_safety
 
 
 @dataclass
@@ -37,16 +42,68 @@ class RefineResult:
         return self.status.success
 
 
+def input_problem(problem: Problem, trajectory: Trajectory) -> str:
+    """Why a trajectory cannot be refined ('' when it can): its lengths must be finite, it must
+    join C0 to CK (its ends round to the cells C0 and CK) and be segment-safe (the exact test
+    of ``framework.space.safety``)."""
+    L = np.asarray(trajectory.lengths, dtype=float)
+    if L.ndim != 2 or L.shape[1] != problem.m or not np.isfinite(L).all():
+        return f"input has non-finite lengths or not {problem.m} per point"
+    fidx = problem.grid.index(L)
+    ends = np.rint(fidx[[0, -1]]).astype(np.int64)
+    if len(L) < 2 or tuple(ends[0]) != tuple(problem.start) or tuple(ends[1]) != tuple(problem.goal):
+        return "input does not start at C0 and end at CK"
+    pt_ok, seg_ok = path_safety(problem.free, fidx)
+    if not (pt_ok.all() and seg_ok.all()):
+        return (f"input is not segment-safe ({int((~pt_ok).sum())} unsafe points, "
+                f"{int((~seg_ok).sum())} unsafe segments)")
+    return ""
+
+
 class Refiner(Plugin, ABC):
-    """One documented method, ``refine``; parameters are constructor arguments, typed by the
-    ``Params`` model. A bad parameter is a ``framework.base.errors.TripodError``."""
+    """One documented method, ``refine``; parameters are declared once in the ``Params`` model
+    (the constructor follows from it). A bad parameter is a ``framework.base.errors.TripodError``.
+
+    ``refine`` runs ``precheck`` (the input checks every refiner shares) and then the plug-in's
+    ``improve``, which may assume a finite, segment-safe input from C0 to CK. A plug-in
+    declares what else it needs: ``needs_amax = True`` (a refiner of durations: without an
+    acceleration limit corners cost nothing, so the input comes back ``not_improved``). A
+    subclass that overrides ``refine`` itself (an older plug-in) has it run as its ``improve``.
+    """
 
     kind = "refiner"
     name: str = "abstract"
+    #: without an acceleration limit the input is returned ``not_improved`` before ``improve``
+    needs_amax: ClassVar[bool] = False
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        if "refine" in cls.__dict__ and "improve" not in cls.__dict__:
+            cls.improve = cls.__dict__["refine"]
+            cls.refine = Refiner.refine
+
+    def refine(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
+        """Improve ``trajectory`` (never worse in the objective, never unsafe): ``precheck``,
+        then ``improve``."""
+        early = self.precheck(problem, trajectory)
+        return early if early is not None else self.improve(problem, trajectory)
+
+    def precheck(self, problem: Problem, trajectory: Trajectory) -> RefineResult | None:
+        """The result that returns the input before any work (None: go on): ``input_unsafe``
+        when ``input_problem`` names a reason; ``not_improved`` without an acceleration limit
+        when the plug-in ``needs_amax``."""
+        why = input_problem(problem, trajectory)
+        if why:
+            return RefineResult(trajectory, Status.input_unsafe, f"input returned unchanged: {why}")
+        if self.needs_amax and problem_limits(problem).amax is None:
+            return RefineResult(trajectory, Status.not_improved, "without an acceleration limit corners "
+                                "cost nothing; input returned unchanged",
+                                info={"duration_input": duration_for(problem, trajectory)})
+        return None
 
     @abstractmethod
-    def refine(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
-        """Improve ``trajectory`` (never worse in the objective, never unsafe)."""
+    def improve(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
+        """The plug-in's work on a checked input (see ``precheck``)."""
 
     def __call__(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
         t0 = time.perf_counter()

@@ -27,7 +27,7 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import Field
 
-from framework.base.params import Params, check_params
+from framework.base.params import Params
 from framework.base.status import Status
 from framework.motion.dynamics import (
     Motion,
@@ -74,6 +74,7 @@ class CasadiTimeRefiner(Refiner):
     """
 
     name = "casadi_time"
+    needs_amax = True
     requires = ("casadi",)
 
     class Params(Params):
@@ -86,14 +87,8 @@ class CasadiTimeRefiner(Refiner):
         times: Literal["one", "per_box"] = "one"
         verbose: bool = False
 
-    def __init__(self, intervals: int = 300, safety: Literal["boxes", "clearance"] = "boxes",
-                 max_iter: int = 300, tol: float = 1e-8, samples: int = 4, rounds: int = 3,
-                 times: Literal["one", "per_box"] = "one", verbose: bool = False) -> None:
-        p = self.Params(**check_params(self.Params, {"intervals": intervals, "safety": safety,
-                                                     "max_iter": max_iter, "tol": tol, "samples": samples,
-                                                     "rounds": rounds, "times": times, "verbose": verbose}, "casadi_time"))
-        self.intervals, self.safety, self.max_iter, self.tol = p.intervals, p.safety, p.max_iter, p.tol
-        self.samples, self.rounds, self.times, self.verbose = p.samples, p.rounds, p.times, p.verbose
+
+
 
     def ipopt_options(self) -> dict:
         """IPOPT's options (docs/duration_refiners.md says which ones matter)."""
@@ -102,10 +97,7 @@ class CasadiTimeRefiner(Refiner):
                 "bound_relax_factor": 0.0, "warm_start_init_point": "yes", "mu_init": 1e-4,
                 "print_level": 5 if self.verbose else 0, "sb": "yes"}
 
-    def refine(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
-        why = _input_problem(problem, trajectory)
-        if why:
-            return RefineResult(trajectory, Status.input_unsafe, f"input returned unchanged: {why}")
+    def improve(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
         limits = problem_limits(problem)
         t_in = duration_for(problem, trajectory)
         bound = duration_bound(problem.lower_bound, limits)
@@ -115,8 +107,6 @@ class CasadiTimeRefiner(Refiner):
             return RefineResult(trajectory, status, f"{message}; input returned unchanged", info=info,
                                 iterations=max(0, info.get("solver_iterations", 0)))
 
-        if limits.amax is None:
-            return unchanged(Status.not_improved, "without an acceleration limit corners cost nothing")
         if not t_in > bound * (1 + AT_BOUND):
             return unchanged(Status.not_improved, f"the input ({t_in:.6g} s) is within {AT_BOUND:.0e} of "
                              f"the certified bound ({bound:.6g} s) already")
@@ -210,19 +200,6 @@ class CasadiTimeRefiner(Refiner):
         if self.times == "per_box":  # one time variable per run of intervals in one box
             sc.seg = np.concatenate([[0], np.cumsum(seq[1:] != seq[:-1])]).astype(np.int64)
         return {"boxes": (lo[seq], hi[seq])}
-
-
-def _input_problem(problem: Problem, trajectory: Trajectory) -> str:
-    """Why the input cannot be refined ('' when it can): it must join C0 and CK (the snapped
-    cells or the requested lengths) and be segment-safe."""
-    idx = trajectory.index_coords(problem.grid)
-    if len(idx) < 2 or not problem.joins_endpoints(idx):
-        return "input does not join C0 and CK"
-    pt_ok, seg_ok = problem.space.path_safety(idx)
-    if not (pt_ok.all() and seg_ok.all()):
-        return (f"input is not segment-safe ({int((~pt_ok).sum())} unsafe points, "
-                f"{int((~seg_ok).sum())} unsafe segments)")
-    return ""
 
 
 def _warm_start(problem: Problem, trajectory: Trajectory, sc: Scaled) -> dict:
