@@ -111,7 +111,8 @@ def _bound(kind: str, ctx: dict) -> str:
         return "must be a finite number"
     if kind in _BOUNDS:
         key, text = _BOUNDS[kind]
-        return text.format(ctx.get(key, "?"))
+        v = ctx.get(key, "?")
+        return text.format(int(v) if isinstance(v, float) and v.is_integer() else v)
     return ""
 
 

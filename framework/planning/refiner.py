@@ -47,8 +47,11 @@ def input_problem(problem: Problem, trajectory: Trajectory) -> str:
     join C0 to CK (its ends round to the cells C0 and CK) and be segment-safe (the exact test
     of ``framework.space.safety``)."""
     L = np.asarray(trajectory.lengths, dtype=float)
-    if L.ndim != 2 or L.shape[1] != problem.m or not np.isfinite(L).all():
-        return f"input has non-finite lengths or not {problem.m} per point"
+    if L.ndim != 2 or L.shape[1] != problem.m:
+        return f"input has {L.shape[-1]} lengths per point, not {problem.m}"
+    bad = int((~np.isfinite(L)).any(axis=1).sum())
+    if bad:
+        return f"input has {bad} point(s) with non-finite lengths"
     fidx = problem.grid.index(L)
     ends = np.rint(fidx[[0, -1]]).astype(np.int64)
     if len(L) < 2 or tuple(ends[0]) != tuple(problem.start) or tuple(ends[1]) != tuple(problem.goal):
