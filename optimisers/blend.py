@@ -28,7 +28,7 @@ from pydantic import Field
 
 from framework.base.params import Params
 from framework.base.status import Status
-from framework.motion.dynamics import problem_limits, straight_runs
+from framework.motion.dynamics import straight_runs
 from framework.motion.trajectory import Trajectory
 from framework.planning.duration_common import duration
 from framework.planning.refiner import Refiner, RefineResult
@@ -204,7 +204,7 @@ class BlendRefiner(Refiner):
 
 
     def improve(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
-        t_in, limits = duration(problem, trajectory), problem_limits(problem)
+        t_in, limits = duration(problem, trajectory), problem.limits
         info: dict = {"duration_input": t_in}
         if limits.jmax is not None:
             return RefineResult(trajectory, Status.gave_up, "TOPP-RA, which times the blends, does not "

@@ -31,7 +31,7 @@ from pydantic import Field
 
 from framework.base.params import Params
 from framework.base.status import Status
-from framework.motion.dynamics import Motion, duration_bound, problem_limits
+from framework.motion.dynamics import Motion, duration_bound
 from framework.motion.fir_filter import FirPiece, cruise_speed, fir_motion
 from framework.motion.trajectory import Trajectory
 from framework.planning.duration_common import duration
@@ -212,7 +212,7 @@ class FirRefiner(Refiner):
 
 
     def improve(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
-        t_in, limits = duration(problem, trajectory), problem_limits(problem)
+        t_in, limits = duration(problem, trajectory), problem.limits
         info: dict = {"duration_input": t_in}
         best = self._timed(problem, limits, distinct(trajectory.lengths), t_in)
         piece = best.pop("piece")

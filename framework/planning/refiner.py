@@ -11,7 +11,7 @@ import numpy as np
 
 from framework.base.params import Plugin
 from framework.base.status import Status
-from framework.motion.dynamics import duration_for, problem_limits
+from framework.motion.dynamics import duration_for
 from framework.motion.trajectory import Trajectory
 from framework.problem import Problem
 from framework.space.safety import path_safety
@@ -98,7 +98,7 @@ class Refiner(Plugin, ABC):
         why = input_problem(problem, trajectory)
         if why:
             return RefineResult(trajectory, Status.input_unsafe, f"input returned unchanged: {why}")
-        if self.needs_amax and problem_limits(problem).amax is None:
+        if self.needs_amax and problem.limits.amax is None:
             return RefineResult(trajectory, Status.not_improved, "without an acceleration limit corners "
                                 "cost nothing; input returned unchanged",
                                 info={"duration_input": duration_for(problem, trajectory)})
