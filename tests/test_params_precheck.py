@@ -189,3 +189,19 @@ def test_an_old_style_refiner_gets_the_precheck_too(scenes):
     assert r(p, good).status is Status.ok and r(p, good).message == f"kept {len(good)} points"
     for t in _bad_inputs(p).values():
         assert r(p, t).status is Status.input_unsafe
+
+
+def test_a_subclass_that_wraps_refine_is_left_alone(scenes):
+    class Noted(REFINERS.get("discrete_local")):
+        """Wraps a new-style refiner's ``refine`` (calls the base's, then adds a note)."""
+
+        def refine(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
+            res = super().refine(problem, trajectory)
+            res.info["noted"] = True
+            return res
+
+    p = scenes["block"]
+    good = p.trajectory(descend(p, np.random.default_rng(5)))
+    res = Noted(max_passes=5)(p, good)
+    assert res.info["noted"] and res.status is Status.ok and res.info["passes"] <= 5
+    assert Noted()(p, _bad_inputs(p)["unsafe"]).status is Status.input_unsafe

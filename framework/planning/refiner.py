@@ -81,7 +81,8 @@ class Refiner(Plugin, ABC):
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
-        if "refine" in cls.__dict__ and "improve" not in cls.__dict__:
+        abstract = getattr(cls.improve, "__isabstractmethod__", False)
+        if abstract and "refine" in cls.__dict__ and "improve" not in cls.__dict__:
             cls.improve = cls.__dict__["refine"]
             cls.refine = Refiner.refine
 
