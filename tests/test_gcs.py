@@ -114,7 +114,7 @@ def test_refiner_unsafe_input_returned_with_reason(prob):
     traj = prob.trajectory(np.array([prob.start, bad, prob.goal]))
     res = REFINERS.make("gcs_corridor")(prob, traj)
     assert res.status == "input_unsafe" and res.trajectory is traj
-    assert "not allowed" in res.message
+    assert "not segment-safe (" in res.message and "unsafe segments" in res.message
 
 
 def test_refiner_gives_up_on_an_edge_passage_with_reason():
