@@ -121,8 +121,9 @@ def test_refiner_gives_up_on_an_edge_passage_with_reason():
     pytest.importorskip("pydrake")
     base = load_problem(SCENE, L=16)
     free = np.ones_like(base.free)
-    free[1, 0, :] = free[0, 1, :] = False  # (0, 0, z) -> (1, 1, z) only through an edge
-    path = np.array([[0, 0, 3], [1, 1, 3]])
+    s, g = np.array(base.start), np.array(base.goal)
+    free[s[0] + 1, s[1], :] = free[s[0], s[1] + 1, :] = False  # C0 -> C0 + (1, 1, 0) only through an edge
+    path = np.array([s, s + [1, 1, 0], g])  # from C0 to CK, as every refiner's input
     pt_ok, seg_ok = path_safety(free, path)
     assert pt_ok.all() and seg_ok.all()  # touching at an edge does not count
     prob = base.with_free(free)
