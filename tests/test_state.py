@@ -35,8 +35,6 @@ ALLOWED = {
     ("framework.experiment.executors", "_WORKER_PROBLEMS"): "a Dask worker's problems, at most "
     "WORKER_PROBLEMS of them (the most recently used)",
     ("framework.planning.paths", "_WARM"): "per-process flag: the path kernels loaded",
-    ("framework.planning.paths", "_REACH"): "pending: Problem.reach (framework/problem/definition.py); "
-    "weak keys, so an entry ends with its problem",
     ("framework.problem.definition", "_WAVEFRONT_WARM"): "per-process flag: the wavefront kernels "
     "loaded",
     ("framework.space.grid", "_WARM"): "per-process flags: the mechanism kinds warmed",

@@ -14,7 +14,6 @@
 from __future__ import annotations
 
 import math
-import weakref
 from collections.abc import Callable
 from functools import cache
 
@@ -291,16 +290,9 @@ def guided_descent(problem: Problem, guide: np.ndarray) -> np.ndarray | None:
 # --- off-grid paths -> grid paths -------------------------------------------------------------
 
 
-_REACH: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-
-
 def reach_mask(problem: Problem) -> np.ndarray:
-    """Allowed cells connected to the goal (cached per problem)."""
-    mask = _REACH.get(problem)
-    if mask is None:
-        mask = problem.dist >= 0
-        _REACH[problem] = mask
-    return mask
+    """Allowed cells connected to the goal (``Problem.reach``, cached on the problem)."""
+    return problem.reach
 
 
 def rasterise(fidx: np.ndarray, L: int) -> np.ndarray:

@@ -131,6 +131,11 @@ class Problem:
         """Seconds the wavefront took (NaN until it is computed; compilation excluded)."""
         return self._wavefront[1] if "_wavefront" in self.__dict__ else math.nan
 
+    @cached_property
+    def reach(self) -> np.ndarray:
+        """Allowed cells connected to the goal (``dist >= 0``)."""
+        return self.dist >= 0
+
     @property
     def reachable(self) -> bool:
         return bool(self.dist[self.start] >= 0)
