@@ -343,7 +343,7 @@ def test_list_names_every_registered_method(capsys):
 
 
 def test_table1_reproduces_the_paper_shape():
-    from framework.experiment.table1 import table1
+    from framework.experiment.paper_extras.table1 import table1
     from framework.problem import load_problem
 
     prob = load_problem(ROOT / "experiments" / "scenes" / "table1.yaml")

@@ -1,4 +1,4 @@
-"""``tripod bench``: the performance report (``framework.experiment.bench_report``)."""
+"""``tripod bench``: the performance report (``framework.experiment.bench.report``)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from pathlib import Path
 
 
 def cmd_bench(args) -> int:
-    from framework.experiment.bench_report import (
+    from framework.experiment.bench.report import (
         format_goals,
         format_header,
         format_table,
@@ -28,7 +28,7 @@ def cmd_bench(args) -> int:
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
-    from framework.experiment.bench_report import DEFAULT_SCENE
+    from framework.experiment.bench.report import DEFAULT_SCENE
 
     b = sub.add_parser("bench", help="the performance report: B, faithful reference, wavefront, seeders, refiners")
     b.add_argument("--quick", action="store_true", help="L <= 256, 3 repeats, no OMPL peers")

@@ -49,7 +49,7 @@ def cmd_figures(args) -> int:
         meta = json.loads(meta_path.read_text())
         source = folder / meta.get("source", "")
         if meta.get("paper") and source.is_file():
-            from framework.experiment.paper import make_paper
+            from framework.experiment.paper_extras.extras import make_paper
             from framework.experiment.schema import load_sweep
 
             sw = load_sweep(source)

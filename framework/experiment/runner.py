@@ -176,7 +176,7 @@ def finish(sw: Sweep, store: ResultStore, jobs: list[Job], log=print, figures: b
     notes: list[str] = []
     extras: dict = {}
     if sw.paper is not None:
-        from framework.experiment.paper import make_paper
+        from framework.experiment.paper_extras.extras import make_paper
 
         extras = make_paper(sw, store.folder, df, log=log)
         notes += extras.get("notes", [])

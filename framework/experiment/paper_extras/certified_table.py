@@ -1,6 +1,6 @@
 """The cost of certified safety: grid mode against ``safety: certified`` (docs/certified.md).
 
-``python -m framework.experiment.certified_table [--out results/paper]`` writes
+``python -m framework.experiment.paper_extras.certified_table [--out results/paper]`` writes
 ``certified.csv`` and ``certified.md``: per scene, L and mode, the allowed fraction, the
 bound, the best gap of a few planners (with ``discrete_local``), how many of their
 segment-safe results the certified verdict proves continuously safe, and the build seconds
@@ -36,7 +36,7 @@ def _plan_rows(prob, seed: int) -> list[dict]:
 
 def scene_rows(scene_path: Path, L: int, seed: int = 0) -> list[dict]:
     """Both modes of one scene at one L."""
-    from framework.experiment.bench_certified import measure
+    from framework.experiment.bench.certified import measure
     from framework.problem import load_problem
 
     out = []
@@ -102,7 +102,7 @@ def write(df: pd.DataFrame, folder: Path) -> None:
     text = [
         "# Certified continuous safety: what it costs",
         "",
-        "Written by `python -m framework.experiment.certified_table` (docs/certified.md). Per scene, L "
+        "Written by `python -m framework.experiment.paper_extras.certified_table` (docs/certified.md). Per scene, L "
         "and mode: the allowed fraction of B, the bound (Chebyshev length, and its change against grid "
         f"mode), the best gap of {', '.join(f'`{s}`' for s in SEEDERS)} ({N} trajectories each, then "
         "`discrete_local`), how many of those segment-safe results the certified verdict proves "
@@ -127,7 +127,7 @@ def write(df: pd.DataFrame, folder: Path) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m framework.experiment.certified_table")
+    p = argparse.ArgumentParser(prog="python -m framework.experiment.paper_extras.certified_table")
     p.add_argument("--out", default="results/paper")
     p.add_argument("--scenes", default="experiments/scenes")
     p.add_argument("--seed", type=int, default=0)

@@ -80,7 +80,7 @@ def _child(scene: str, L: int, repeats: int, what: str) -> dict:
             out["faithful_s"] = time.perf_counter() - t1
             out["identical"] = bool((ref == free).all())
     elif what == "certified":
-        from framework.experiment.bench_certified import measure
+        from framework.experiment.bench.certified import measure
 
         out.update(measure(mech, grid, wp, R, repeats))
     elif what == "bfs":
@@ -94,7 +94,7 @@ def _child(scene: str, L: int, repeats: int, what: str) -> dict:
 
 
 def _run_child(scene: str, L: int, repeats: int, what: str, timeout: float = 1800.0) -> dict:
-    cmd = [sys.executable, "-m", "framework.experiment.bench_report", "--child", what, "--scene", scene,
+    cmd = [sys.executable, "-m", "framework.experiment.bench.report", "--child", what, "--scene", scene,
            "--L", str(L), "--repeats", str(repeats)]
     p = isolation.run(cmd, timeout=timeout)  # the child's group is stopped on any exit
     lines = [ln for ln in p.stdout.splitlines() if ln.startswith("{")]
@@ -256,7 +256,7 @@ def run_bench(scene: str = DEFAULT_SCENE, quick: bool = False, repeats: int | No
 
     by_L: dict[int, dict] = {}
     rows += _build_rows(child, build_Ls, reps, by_L)
-    from framework.experiment.bench_certified import certified_rows
+    from framework.experiment.bench.certified import certified_rows
 
     rows += certified_rows(child, max(2, reps - 2))
     rows += _faithful_rows(child, by_L, info)
@@ -312,7 +312,7 @@ def format_goals(rows: list[dict], info: dict) -> list[str]:
     if w256.get("seconds") is not None:
         ok = w256["seconds"] <= GOAL_BFS_256
         lines.append(f"- distance field at L=256: {w256['seconds']:.3f} s (goal <= {GOAL_BFS_256} s): {'met' if ok else 'NOT met'}")
-    from framework.experiment.bench_certified import goal_line
+    from framework.experiment.bench.certified import goal_line
 
     return lines + goal_line(rows)
 
@@ -341,7 +341,7 @@ def format_header(scene: str, quick: bool, info: dict) -> list[str]:
 
 
 def _main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m framework.experiment.bench_report")
+    p = argparse.ArgumentParser(prog="python -m framework.experiment.bench.report")
     p.add_argument("--child", choices=["build", "faithful", "bfs", "certified"], required=True)
     p.add_argument("--scene", default=DEFAULT_SCENE)
     p.add_argument("--L", type=int, required=True)

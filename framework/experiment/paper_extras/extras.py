@@ -36,7 +36,7 @@ def make_paper(sw: Sweep, folder: Path, df: pd.DataFrame, log=print) -> dict:
 
 
 def _table1(sw: Sweep, folder: Path, out: dict) -> None:
-    from framework.experiment.table1 import table1, table1_markdown
+    from framework.experiment.paper_extras.table1 import table1, table1_markdown
     from framework.problem import load_problem, write_trajectory
 
     pp = sw.paper

@@ -1,0 +1,1 @@
+"""Benchmarks: ``tripod bench`` (``report``) and the cost of certification (``certified``)."""
