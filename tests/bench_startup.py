@@ -88,7 +88,7 @@ def mode_rows(scene: Path, L: int, repeat: int, tmp: Path, label: str) -> tuple[
     warm_check = median_of(check, env, repeat)
     rows = [{"case": f"first run: plan ({label})", "command": f"tripod plan SCENE --seeder wave --L {L}",
              "runs": 1, "seconds": first[0], "cpu_seconds": first[1],
-             "seconds_warmup": first[0] - warm_plan[0], "goal": ""}]
+             "seconds_warmup": max(0.0, first[0] - warm_plan[0]), "goal": ""}]
     return rows, {"plan": warm_plan, "check": warm_check}
 
 
