@@ -13,6 +13,7 @@ def cmd_program(args) -> int:
     from framework.cli.plan import _make_refiners
     from framework.motion.dynamics import check_rate
     from framework.program.output import write_program
+    from framework.program.parallel import default_workers
     from framework.program.run import solve
     from framework.program.spec import load_job
 
@@ -21,7 +22,9 @@ def cmd_program(args) -> int:
     seeder = SEEDERS.make(name, **params)
     refiners = _make_refiners(args.refine)
     job = load_job(args.job, L=args.L)
-    res = solve(job, seeder, refiners, seed=args.seed, rate=args.rate, n=args.n)
+    workers = default_workers() if args.workers is None else args.workers
+    res = solve(job, seeder, refiners, seed=args.seed, rate=args.rate, n=args.n,
+                workers=workers, kind=args.executor)
     data = write_program(res, args.out, args.rate)
     s = data["seconds"]
     lines = [
@@ -49,6 +52,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    help="trajectories per move, the fastest kept (default 3: clear's three wall weights)")
     p.add_argument("--L", type=int, default=None, help="grid resolution (overrides the job's grid.L)")
     p.add_argument("--rate", type=float, default=1000.0, help="schedule sample rate in Hz (default 1000)")
+    p.add_argument("--workers", type=int, default=None,
+                   help="processes planning the moves and wavefronts (default: the number of cores)")
+    p.add_argument("--executor", choices=["serial", "processes", "dask"], default=None,
+                   help="where the moves are planned (default processes when --workers > 1)")
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--json", action="store_true", help="print program.json's keys as one JSON object")
     p.set_defaults(func=cmd_program)

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from framework.program.costs import Costs, move_costs
-from framework.program.moves import Move, Planner
+from framework.program.moves import Move, Planner, Setup
 from framework.program.order import (
     Arcs,
     Tour,
@@ -24,6 +24,7 @@ from framework.program.order import (
     job_arcs,
     routing,
 )
+from framework.program.parallel import executor_for, plan_all
 from framework.program.spec import Job, Target
 
 #: programs up to this many stages are ordered and bounded exactly (Held-Karp)
@@ -144,23 +145,34 @@ def _tool_points(job: Job) -> dict[str, np.ndarray]:
 
 def solve(job: Job, seeder, refiners, seed: int = 0, given: bool = True,
           solver_seconds: float | None = None, rate: float = 1000.0,
-          executor: Executor | None = None, n: int = 1) -> ProgramResult:
-    """Bounds (one wavefront per distinct target, on ``executor`` when given), the order, its
-    planned moves and, with ``given``, the file's order planned the same way (moves in common
-    are planned once)."""
-    t0 = time.perf_counter()
-    costs = move_costs(job, executor)
-    arcs = job_arcs(job, costs)
-    t1 = time.perf_counter()
-    tour, bound, kind = choose_order(job, arcs, solver_seconds)
-    t2 = time.perf_counter()
-    planner = Planner(job, costs, seeder, refiners, seed, rate, n)
-    moves = plan_tour(planner, tour)
-    t3 = time.perf_counter()
-    given_moves = plan_tour(planner, file_tour(arcs, job.n)) if given else []
-    res = ProgramResult(job, costs, arcs, tour, moves, bound, kind, given_moves,
+          executor: Executor | None = None, n: int = 1, workers: int = 1,
+          kind: str | None = None) -> ProgramResult:
+    """Bounds (one wavefront per distinct target), the order, its planned moves and, with
+    ``given``, the file's order planned the same way (a pair of targets is planned once).
+    ``kind`` (``serial``, ``processes``, ``dask``; default ``processes`` when ``workers`` > 1)
+    runs the wavefronts and the moves on ``workers`` workers (framework/program/parallel.py);
+    a caller's ``executor`` runs only the wavefronts."""
+    kind = kind or ("processes" if workers > 1 else "serial")
+    setup = Setup(job, seeder, refiners, seed, rate, int(n))
+    with executor_for(kind, workers, setup) as pool:
+        t0 = time.perf_counter()
+        costs = move_costs(job, executor if executor is not None else pool)
+        arcs = job_arcs(job, costs)
+        t1 = time.perf_counter()
+        tour, bound, kind_of_bound = choose_order(job, arcs, solver_seconds)
+        t2 = time.perf_counter()
+        planner = Planner(job, costs, seeder, refiners, seed, rate, n)
+        mine = tour_targets(job, tour)
+        theirs = tour_targets(job, file_tour(arcs, job.n)) if given else []
+        plan_all(planner, mine + theirs, pool)
+        t3 = time.perf_counter()
+    moves = [planner.move(a, b) for a, b in mine]
+    given_moves = [planner.move(a, b) for a, b in theirs]
+    own = {(a.name, b.name) for a, b in theirs} - {(a.name, b.name) for a, b in mine}
+    res = ProgramResult(job, costs, arcs, tour, moves, bound, kind_of_bound, given_moves,
                         {"bounds": t1 - t0, "order": t2 - t1, "planning": t3 - t2}, planner)
-    res.given_seconds = time.perf_counter() - t3
+    # the moves only the file's order has, in worker seconds (they are planned with the rest)
+    res.given_seconds = float(sum(planner.cache[k].seconds for k in own))
     return res
 
 

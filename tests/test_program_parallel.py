@@ -1,0 +1,48 @@
+"""``tripod program`` planned on worker processes equals the serial run (docs/program.md,
+"Planning the moves"): program.json's numbers, the schedule and every move's file."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from framework.cli import main
+from framework.program.output import write_program
+from framework.program.run import solve
+from framework.program.spec import load_job
+from tests.program_jobs import random_job, write_job
+
+#: program.json's keys that are timings (wall or worker seconds), not results
+TIMINGS = {"seconds", "given_planning_seconds", "schedule_seconds", "seconds_per_stage",
+           "seconds_per_plan"}
+
+
+def _run(path, out, **kw) -> dict:
+    job = load_job(path)
+    res = solve(job, "clear", ["fir"], n=2, rate=200.0, **kw)
+    data = write_program(res, out, 200.0)
+    return {k: v for k, v in json.loads((out / "program.json").read_text()).items()
+            if k not in TIMINGS} | {"_plans": data["plans"]}
+
+
+@pytest.mark.parametrize("seed, n, order", [(3, 5, "free"), (11, 14, "free"), (5, 6, "fixed")])
+def test_processes_equal_serial(seed, n, order, tmp_path):
+    rng = np.random.default_rng(seed)
+    path = write_job(random_job(rng, n, order=order, L=28, passes=0.4), tmp_path / "job.yaml")
+    serial = _run(path, tmp_path / "serial")
+    par = _run(path, tmp_path / "par", workers=2, kind="processes")
+    assert par == serial
+    assert len(serial["moves"]) == n + 1 and serial["given_order_seconds"] > 0
+    for name in ["schedule.csv", *[f"moves/move_{k}.csv" for k in range(n + 1)]]:
+        assert (tmp_path / "par" / name).read_bytes() == (tmp_path / "serial" / name).read_bytes()
+
+
+def test_bad_workers_one_line(tmp_path, capsys):
+    rng = np.random.default_rng(2)
+    path = write_job(random_job(rng, 3, L=16), tmp_path / "job.yaml")
+    assert main(["program", str(path), "--out", str(tmp_path / "o"), "--workers", "0"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["tripod: error: --workers must be at least 1, not 0"]
+    assert not (tmp_path / "o").exists()
