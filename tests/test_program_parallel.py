@@ -46,3 +46,27 @@ def test_bad_workers_one_line(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert err == ["tripod: error: --workers must be at least 1, not 0"]
     assert not (tmp_path / "o").exists()
+
+
+def test_write_csv_equals_pandas(tmp_path):
+    """The schedule writer gives pandas' bytes on varied frames (and falls back where it must)."""
+    import pandas as pd
+
+    from framework.program.output import write_csv
+
+    rng = np.random.default_rng(7)
+    for k in range(6):
+        n = int(rng.integers(1, 500))
+        df = pd.DataFrame({"t": np.cumsum(rng.exponential(1e-3, n)),
+                           "l1": rng.normal(0, 10.0 ** rng.integers(-8, 8), n),
+                           "v1": np.where(rng.random(n) < 0.3, -0.0, rng.normal(size=n)),
+                           "segment": [f"move {i % 3}" for i in range(n)]})
+        if k == 3:
+            df.loc[0, "l1"] = np.nan  # pandas writes NaN as ''
+        if k == 4:
+            df["segment"] = [f"a,{i}" for i in range(n)]  # needs quotes
+        if k == 5:
+            df["i"] = np.arange(n)  # an integer column
+        write_csv(df, tmp_path / "fast.csv")
+        df.to_csv(tmp_path / "pandas.csv", index=False, float_format="%.12g")
+        assert (tmp_path / "fast.csv").read_bytes() == (tmp_path / "pandas.csv").read_bytes()

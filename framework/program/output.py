@@ -71,6 +71,35 @@ def safety_of(res: ProgramResult, df: pd.DataFrame) -> dict:
     return out
 
 
+def write_csv(df: pd.DataFrame, path: Path, float_format: str = "%.12g") -> None:
+    """``df.to_csv(path, index=False, float_format=float_format)``, byte for byte, formatted one
+    row per ``%`` operation (pandas formats value by value: most of the writing time at 1 kHz).
+    Frames that the fast path does not cover (NaN, integers, text needing quotes) go to pandas."""
+    cols = list(df.columns)
+    fmts, text = [], []
+    for c in cols:
+        kind = df[c].dtype.kind
+        if kind == "f":
+            fmts.append(float_format)
+        elif kind == "O" and all(isinstance(v, str) and v == v.strip() and not any(
+                ch in v for ch in ',"\n\r') for v in df[c].unique()):
+            fmts.append("%s")
+            text.append(c)
+        else:
+            fmts = []
+            break
+    nums = [c for c in cols if c not in text]
+    if not fmts or not all(isinstance(c, str) for c in cols) or \
+            not np.isfinite(df[nums].to_numpy(float)).all():
+        df.to_csv(path, index=False, float_format=float_format)
+        return
+    line = ",".join(fmts) + "\n"
+    rows = zip(*[df[c].tolist() for c in cols], strict=True)
+    with open(path, "w", newline="") as f:
+        f.write(",".join(cols) + "\n")
+        f.writelines(line % r for r in rows)
+
+
 def program_json(res: ProgramResult, checks: dict, total_t: float) -> dict:
     """The keys of program.json (docs/program.md)."""
     pos, work = res.positioning_seconds, res.working_seconds
@@ -112,10 +141,10 @@ def write_program(res: ProgramResult, out: str | Path, rate: float) -> dict:
     (out / "moves").mkdir(parents=True, exist_ok=True)
     for k, mv in enumerate(res.moves):
         write_trajectory(mv.problem, mv.traj, out / "moves" / f"move_{k}.csv")
-    df.to_csv(out / "schedule.csv", index=False, float_format="%.12g")
+    write_csv(df, out / "schedule.csv")
     order_figure(res, out / "order.png")
     (out / "program.json").write_text(json.dumps(jsonable(data), indent=1) + "\n")
     return data
 
 
-__all__ = ["program_json", "whole_schedule", "write_program"]
+__all__ = ["program_json", "whole_schedule", "write_csv", "write_program"]

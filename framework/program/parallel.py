@@ -28,10 +28,12 @@ EXECUTORS = ("serial", "processes", "dask")
 _SETUP: Setup | None = None
 
 
-def _init(setup: Setup, entries: dict) -> None:
+def _init(setup: Setup, entries: dict, threads: int) -> None:
     from framework.experiment.executors import _adopt
 
     global _SETUP
+    # the C kernels' OpenMP threads share the cores with the other workers (docs/native.md)
+    os.environ.setdefault("TRIPOD_THREADS", str(threads))
     _adopt(entries)  # seeders and refiners registered at run time
     _SETUP = setup
 
@@ -59,16 +61,17 @@ def executor_for(kind: str, workers: int, setup: Setup) -> Iterator[Executor | N
         return
     from framework.experiment.executors import _context, _registrations
 
+    threads = max(1, default_workers() // workers)
     if kind == "processes":
         with ProcessPoolExecutor(workers, mp_context=_context(), initializer=_init,
-                                 initargs=(setup, _registrations())) as ex:
+                                 initargs=(setup, _registrations(), threads)) as ex:
             yield ex
         return
     from dask.distributed import Client, LocalCluster  # dask: only for --executor dask
 
     with LocalCluster(n_workers=workers, threads_per_worker=1, dashboard_address=None,
                       silence_logs=40) as cluster, Client(cluster) as client:
-        client.run(_init, setup, _registrations())
+        client.run(_init, setup, _registrations(), threads)
         yield client.get_executor(pure=False)
 
 
