@@ -45,6 +45,12 @@ def _task(field: np.ndarray, a: Target, b: Target, bound: float, setup: Setup | 
     return plan_move(s, field, a, b, bound)
 
 
+def _warm() -> None:
+    from framework.planning.paths import warm_up
+
+    warm_up()
+
+
 def default_workers() -> int:
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
 
@@ -65,6 +71,8 @@ def executor_for(kind: str, workers: int, setup: Setup) -> Iterator[Executor | N
     if kind == "processes":
         with ProcessPoolExecutor(workers, mp_context=_context(), initializer=_init,
                                  initargs=(setup, _registrations(), threads)) as ex:
+            for _ in range(workers):  # the workers start (and load the kernels) while the bounds run
+                ex.submit(_warm)
             yield ex
         return
     from dask.distributed import Client, LocalCluster  # dask: only for --executor dask

@@ -150,13 +150,14 @@ def solve(job: Job, seeder, refiners, seed: int = 0, given: bool = True,
     """Bounds (one wavefront per distinct target), the order, its planned moves and, with
     ``given``, the file's order planned the same way (a pair of targets is planned once).
     ``kind`` (``serial``, ``processes``, ``dask``; default ``processes`` when ``workers`` > 1)
-    runs the wavefronts and the moves on ``workers`` workers (framework/program/parallel.py);
-    a caller's ``executor`` runs only the wavefronts."""
+    plans the moves on ``workers`` workers (framework/program/parallel.py); a caller's
+    ``executor`` runs the wavefronts."""
     kind = kind or ("processes" if workers > 1 else "serial")
     setup = Setup(job, seeder, refiners, seed, rate, int(n))
     with executor_for(kind, workers, setup) as pool:
         t0 = time.perf_counter()
-        costs = move_costs(job, executor if executor is not None else pool)
+        # the wavefronts here: a field pickled back from a worker costs about what it saves
+        costs = move_costs(job, executor)
         arcs = job_arcs(job, costs)
         t1 = time.perf_counter()
         tour, bound, kind_of_bound = choose_order(job, arcs, solver_seconds)
