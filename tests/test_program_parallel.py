@@ -70,3 +70,10 @@ def test_write_csv_equals_pandas(tmp_path):
         write_csv(df, tmp_path / "fast.csv")
         df.to_csv(tmp_path / "pandas.csv", index=False, float_format="%.12g")
         assert (tmp_path / "fast.csv").read_bytes() == (tmp_path / "pandas.csv").read_bytes()
+
+
+def test_dask_equals_serial(tmp_path):
+    pytest.importorskip("distributed")
+    rng = np.random.default_rng(4)
+    path = write_job(random_job(rng, 6, L=24), tmp_path / "job.yaml")
+    assert _run(path, tmp_path / "dask", workers=2, kind="dask") == _run(path, tmp_path / "serial")
