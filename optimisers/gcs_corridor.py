@@ -30,12 +30,7 @@ from pydantic import Field
 from framework.base.params import Params
 from framework.base.status import Status
 from framework.model.drives import DriveLimits
-from framework.motion.dynamics import (
-    SMOOTH_TOL_STEPS,
-    Motion,
-    duration_bound,
-    path_duration,
-)
+from framework.motion.dynamics import SMOOTH_TOL_STEPS, Motion, duration_bound, path_duration
 from framework.motion.objective import PaperObjective
 from framework.motion.trajectory import Trajectory
 from framework.planning import bezier_corridor as bz

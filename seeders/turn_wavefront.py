@@ -28,11 +28,7 @@ from pydantic import Field
 
 from framework.base.errors import TripodError
 from framework.base.params import Params
-from framework.motion.dynamics import (
-    duration_bound,
-    polyline_duration,
-    rest_to_rest_time,
-)
+from framework.motion.dynamics import duration_bound, polyline_duration, rest_to_rest_time
 from framework.planning.paths import merge_collinear
 from framework.planning.seeder import Seeder, SeederSpecs, SeedResult
 from framework.problem import Problem

@@ -5,7 +5,7 @@ For each scene, ``amax`` and seed: a seed path, then refiners. A pipeline is a s
 rest at corners; ``clear``: the wall-avoiding paths, one per wall weight, the fastest
 result kept) and its refiners: ``turn``, ``turn+blend``, ``dl+blend`` (after wave) and
 ``clear+fir``, ``wave+fir``. Reported per row: ``gap_dynamic = duration / duration_bound - 1`` (the blended
-``duration_dynamic`` of the result rows, ``framework.motion.dynamics.dynamics_metrics``), planning seconds (seeding + refiners;
+``duration_dynamic`` of the result rows, ``framework.problem.evaluate``), planning seconds (seeding + refiners;
 B and the wavefront are built before the clock starts), whether the output is segment-safe
 and its smallest clearance and ``aspect * J`` along dense samples. Then the best pipeline per
 scene and ``amax``. Not collected by pytest.
@@ -25,7 +25,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from framework.base.registry import REFINERS, SEEDERS  # noqa: E402
-from framework.motion.dynamics import dynamics_metrics  # noqa: E402
+from framework.motion.dynamics import duration_for  # noqa: E402
 from framework.problem import load_problem  # noqa: E402
 
 SCENES = {"default": "default.yaml", "narrow": "narrow.yaml", "two_rod": "two_rod.yaml"}
@@ -48,13 +48,12 @@ def run(problem, pipeline: tuple[str, int, list[str]], seed: int) -> dict:
             res = REFINERS.make(name)(problem, traj)
             statuses.append(str(res.status))
             traj = res.trajectory
-        t = dynamics_metrics(problem, traj)["duration_dynamic"]
+        t = duration_for(problem, traj)
         if best is None or t < best[0]:
             best = (t, traj)
     traj = best[1]
     seconds = time.perf_counter() - t0
-    ev = problem.evaluate(traj)
-    dm = dynamics_metrics(problem, traj)
+    ev = dm = problem.evaluate(traj)
     return {"gap_dynamic": dm["gap_dynamic"], "duration": dm["duration_dynamic"], "bound": dm["duration_bound"],
             "seconds": seconds,
             "segment_safe": ev["segment_safe"], "min_clearance": ev["min_clearance"],

@@ -12,12 +12,8 @@ from framework.base.errors import TripodError
 from framework.base.registry import REFINERS
 from framework.base.status import Status
 from framework.model.drives import DriveLimits
-from framework.motion.dynamics import (
-    duration_bound,
-    polyline_schedule,
-    schedule_for,
-    schedule_limits_ratio,
-)
+from framework.motion.dynamics import duration_bound, polyline_schedule, schedule_for
+from framework.motion.sampling import schedule_limits_ratio
 from framework.motion.trajectory import Trajectory
 from framework.problem import Problem, build_problem
 from framework.problem.scene import parse_scene

@@ -11,12 +11,8 @@ import pytest
 
 from framework.base.errors import TripodError
 from framework.base.registry import REFINERS, SEEDERS
-from framework.motion.dynamics import (
-    duration_bound,
-    duration_for,
-    schedule_for,
-    schedule_limits_ratio,
-)
+from framework.motion.dynamics import duration_bound, duration_for, schedule_for
+from framework.motion.sampling import schedule_limits_ratio
 from framework.motion.trajectory import Trajectory
 from framework.planning.pipeline import plan
 from framework.problem import Problem, build_problem, load_problem

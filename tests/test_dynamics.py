@@ -18,9 +18,9 @@ from framework.motion.dynamics import (
     polyline_duration,
     polyline_schedule,
     rest_to_rest_time,
-    schedule_limits_ratio,
     straight_runs,
 )
+from framework.motion.sampling import schedule_limits_ratio
 
 #: the 5-waypoint test path: four runs with Chebyshev travels 0.1, 0.15, 0.1, 0.15 (sum 0.5)
 FIVE = np.array([[0.0, 0.0], [0.1, 0.05], [0.1, 0.2], [0.0, 0.25], [0.0, 0.4]])

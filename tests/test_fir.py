@@ -10,13 +10,10 @@ import pytest
 from framework.base.errors import TripodError
 from framework.base.registry import REFINERS
 from framework.model.drives import DriveLimits
-from framework.motion.dynamics import (
-    duration_bound,
-    schedule_for,
-    schedule_limits_ratio,
-)
+from framework.motion.dynamics import duration_bound, schedule_for
 from framework.motion.fir_filter import FirPiece, box_response, fir_motion, reversal_speeds
 from framework.motion.profiles import rest_to_rest_time, trapezoid_at
+from framework.motion.sampling import schedule_limits_ratio
 from framework.planning.pipeline import plan
 from framework.problem import load_problem
 from optimisers.fir import _fast_reversal, chamfer, subdivide

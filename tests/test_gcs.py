@@ -237,7 +237,8 @@ def test_rows_time_the_curve_itself_under_scene_drives():
     ``Motion``), not a re-timing of its samples, and the written schedule (exact endpoints
     included) stays within the limits."""
     pytest.importorskip("pydrake")
-    from framework.motion.dynamics import schedule_for, schedule_limits_ratio
+    from framework.motion.dynamics import schedule_for
+    from framework.motion.sampling import schedule_limits_ratio
     from framework.planning.pipeline import plan
     from framework.problem.endpoints import attach_endpoints
 

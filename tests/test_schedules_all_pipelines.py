@@ -9,7 +9,8 @@ import importlib.util
 import numpy as np
 import pytest
 
-from framework.motion.dynamics import schedule_for, schedule_limits_ratio
+from framework.motion.dynamics import schedule_for
+from framework.motion.sampling import schedule_limits_ratio
 from framework.planning.pipeline import plan
 from framework.problem import load_problem
 from framework.problem.endpoints import attach_endpoints

@@ -68,7 +68,7 @@ def _stage_lines(stages: list[dict]) -> list[str]:
 
 def cmd_plan(args) -> int:
     from framework.base.registry import SEEDERS, parse_spec
-    from framework.motion.dynamics import check_rate
+    from framework.motion.sampling import check_rate
     from framework.planning.pipeline import plan, require_trajectory
     from framework.problem import load_problem
 
@@ -85,7 +85,7 @@ def cmd_plan(args) -> int:
 
 
 def cmd_refine(args) -> int:
-    from framework.motion.dynamics import check_rate
+    from framework.motion.sampling import check_rate
     from framework.motion.trajectory import read_csv
     from framework.planning.pipeline import refine_trajectory
     from framework.problem import load_problem

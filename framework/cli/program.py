@@ -11,7 +11,7 @@ from framework.cli import emit
 def cmd_program(args) -> int:
     from framework.base.registry import SEEDERS, parse_spec
     from framework.cli.plan import _make_refiners
-    from framework.motion.dynamics import check_rate
+    from framework.motion.sampling import check_rate
     from framework.program.output import write_program
     from framework.program.parallel import default_workers
     from framework.program.run import solve

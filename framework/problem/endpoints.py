@@ -61,7 +61,8 @@ def attach_endpoints(problem, traj: Trajectory) -> Trajectory:
 
 def _extended_motion(motion, pts: list[np.ndarray]):
     """A trajectory's own ``Motion`` with a rest-to-rest run on each connecting segment."""
-    from framework.motion.dynamics import Motion, RunPiece
+    from framework.motion.dynamics import Motion
+    from framework.motion.sampling import RunPiece
 
     if not isinstance(motion, Motion):
         return None

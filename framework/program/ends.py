@@ -18,12 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from framework.motion.dynamics import (
-    SMOOTH_TOL_STEPS,
-    Motion,
-    duration_for,
-    path_motion,
-)
+from framework.motion.dynamics import SMOOTH_TOL_STEPS, Motion, duration_for, path_motion
 from framework.motion.topp import SmoothPiece, spline_deviation
 from framework.motion.trajectory import Trajectory
 from framework.problem.endpoints import attach_endpoints

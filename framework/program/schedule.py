@@ -16,8 +16,8 @@ import pandas as pd
 
 from framework.base.errors import TripodError
 from framework.model.drives import DriveLimits
-from framework.motion.dynamics import assemble, schedule_limits_ratio
 from framework.motion.profiles import trapezoid_at
+from framework.motion.sampling import assemble, schedule_limits_ratio
 
 
 def cruise_speed(s: float, T: float, limits: DriveLimits) -> float:

@@ -28,13 +28,8 @@ from pydantic import Field
 
 from framework.base.params import Params
 from framework.base.status import Status
-from framework.motion.dynamics import (
-    Motion,
-    RunPiece,
-    duration_bound,
-    duration_for,
-    motion_of,
-)
+from framework.motion.dynamics import Motion, duration_bound, duration_for, motion_of
+from framework.motion.sampling import RunPiece
 from framework.motion.trajectory import Trajectory
 from framework.planning.refiner import Refiner, RefineResult
 from framework.problem import Problem
