@@ -40,9 +40,10 @@ from pydantic import Field
 from framework.base.params import Params
 from framework.base.status import Status
 from framework.motion.trajectory import Trajectory
-from framework.planning.paths import best_shortcut, guided_descent, snap_to_grid
+from framework.planning.paths import best_shortcut, guided_descent
 from framework.planning.polyline import resample
 from framework.planning.refiner import Refiner, RefineResult
+from framework.planning.snap import snap_to_grid
 from framework.problem import Problem
 
 

@@ -44,8 +44,8 @@ from framework.base.params import Params
 from framework.base.status import Status
 from framework.motion.objective import Objective
 from framework.motion.trajectory import Trajectory
-from framework.planning.paths import snap_to_grid
 from framework.planning.refiner import Refiner, RefineResult
+from framework.planning.snap import snap_to_grid
 from framework.problem import Problem
 from framework.space.safety import segments_safe
 

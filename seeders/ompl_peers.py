@@ -38,8 +38,8 @@ from pydantic import Field
 
 from framework.base.params import Params
 from framework.motion.trajectory import Trajectory
-from framework.planning.paths import snap_to_grid
 from framework.planning.seeder import Seeder, SeederSpecs, SeedResult
+from framework.planning.snap import snap_to_grid
 from framework.problem import Problem
 from framework.space.safety import path_safety
 from seeders.ompl.jobs import child_seeds, run_jobs

@@ -22,8 +22,8 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from framework.base.params import Params
-from framework.planning.paths import snap_to_grid
 from framework.planning.seeder import Seeder, SeederSpecs, SeedResult
+from framework.planning.snap import snap_to_grid
 from framework.problem import Problem
 from seeders.ompl.jobs import child_seeds, run_jobs
 from seeders.ompl.roadmap import roadmap_paths

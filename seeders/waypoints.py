@@ -27,12 +27,11 @@ from framework.planning.paths import (  # noqa: F401  (re-exported for the seede
     dedupe,
     erase_loops,
     merge_collinear,
-    rasterise,
-    reach_mask,
     shortcut,
     unit_line,
 )
-from framework.planning.paths import nearest_cells as snap  # noqa: F401
+from framework.planning.snap import nearest_cells as snap  # noqa: F401
+from framework.planning.snap import rasterise, reach_mask  # noqa: F401  (re-exported for the seeders)
 from framework.problem import Problem
 from framework.space.safety import path_safety, points_safe, segments_safe
 

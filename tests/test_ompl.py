@@ -10,7 +10,7 @@ import pytest
 
 from framework.base.registry import SEEDERS
 from framework.motion.objective import PaperObjective
-from framework.planning.paths import segment_cells, snap_to_grid
+from framework.planning.snap import segment_cells, snap_to_grid
 from framework.problem import load_problem
 from framework.space.grid import JointGrid
 from framework.space.safety import segments_safe

@@ -7,8 +7,9 @@ import pytest
 
 from framework.base.status import Status
 from framework.motion.trajectory import Trajectory
-from framework.planning.paths import best_shortcut, snap_to_grid, unit_line
+from framework.planning.paths import best_shortcut, unit_line
 from framework.planning.refiner import run_pipeline
+from framework.planning.snap import snap_to_grid
 from framework.problem import Problem, build_problem, load_problem
 from framework.problem.scene import parse_scene
 from framework.space.wavefront import distance_field
