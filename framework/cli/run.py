@@ -40,7 +40,8 @@ def cmd_figures(args) -> int:
         raise TripodError(f"{folder}: no results.parquet (run the sweep first: tripod run SWEEP.yaml)")
     df = pd.read_parquet(table)
     made = sweep_figures(df, folder / "figures")
-    from framework.report.figures.dynamics_report import has_drive_limits, write_dynamics_report
+    from framework.report.figures.dynamics_report import write_dynamics_report
+    from framework.report.figures.dynamics_tables import has_drive_limits
 
     if has_drive_limits(df):  # a sweep over drive limits: the dynamics report
         made += write_dynamics_report(folder, log=lambda m: print(m, file=sys.stderr))

@@ -25,7 +25,8 @@ def run_sweep(sweep: Sweep | str | Path, **kwargs) -> RunReport:
 def write_outputs(sw: Sweep, folder: Path, df: pd.DataFrame, extras: dict, figures: bool,
                   log: Callable = print) -> list[str]:
     """The figures and reports of a finished sweep; returns the files, relative to ``folder``."""
-    from framework.report.figures.dynamics_report import has_drive_limits, write_dynamics_report
+    from framework.report.figures.dynamics_report import write_dynamics_report
+    from framework.report.figures.dynamics_tables import has_drive_limits
 
     files: list[str] = []
     if figures and sw.paper is not None:
