@@ -15,6 +15,8 @@ from framework.model.drives import DriveLimits
 from framework.motion.dynamics import polyline_schedule
 from framework.motion.trajectory import Trajectory, write_csv
 from framework.report import animate as A
+from framework.report import frames as F
+from framework.report import video as V
 from tests.conftest import DEFAULT, SCENES
 
 TWO_ROD = SCENES / "two_rod.yaml"
@@ -66,10 +68,10 @@ def _gif_frames(path: Path) -> list[np.ndarray]:
 
 
 def test_frame_count_rounding():
-    assert A.frame_count(2.0, 10) == 21  # t = 0, 0.1, ..., 2.0
-    assert A.frame_count(2.05, 10) == 22  # ..., 2.0, then the goal at 2.05
-    assert A.frame_count(0.3, 10) == 4  # 0.3 * 10 is 3.0000000000000004 in floats
-    assert A.frame_count(0.0, 10) == 1
+    assert F.frame_count(2.0, 10) == 21  # t = 0, 0.1, ..., 2.0
+    assert F.frame_count(2.05, 10) == 22  # ..., 2.0, then the goal at 2.05
+    assert F.frame_count(0.3, 10) == 4  # 0.3 * 10 is 3.0000000000000004 in floats
+    assert F.frame_count(0.0, 10) == 1
 
 
 def test_paper_schedule_by_hand():
@@ -91,19 +93,19 @@ def test_paper_schedule_by_hand():
 def test_paper_schedule_lasts_the_trajectorys_duration(default_problem_24):
     traj = _wave(default_problem_24)
     T = default_problem_24.evaluate(traj, continuous=False)["duration"]  # eq. 1: S_inf / vmax
-    s = A.schedule_of(default_problem_24, traj, 3.0)
+    s = F.schedule_of(default_problem_24, traj, 3.0)
     assert s["t"].iloc[-1] == pytest.approx(T)
-    assert len(s) == A.frame_count(T, 3.0) == math.ceil(T * 3.0 - 1e-9) + 1
+    assert len(s) == F.frame_count(T, 3.0) == math.ceil(T * 3.0 - 1e-9) + 1
 
 
 def test_schedule_of_contract(default_problem_24):
     """What the animation needs of the schedule (the paper's now, the drives' later): rows at
     k / rate from C0, a last row at CK, drive speeds within vmax."""
     traj = _wave(default_problem_24)
-    s = A.schedule_of(default_problem_24, traj, 3.0)
+    s = F.schedule_of(default_problem_24, traj, 3.0)
     t = s["t"].to_numpy()
     assert t[0] == 0 and np.allclose(np.diff(t)[:-1], 1 / 3.0) and 0 < t[-1] - t[-2] <= 1 / 3.0 + 1e-12
-    assert len(s) == A.frame_count(t[-1], 3.0)
+    assert len(s) == F.frame_count(t[-1], 3.0)
     assert np.allclose(s[["l1", "l2", "l3"]].iloc[0], traj.lengths[0])
     assert np.allclose(s[["l1", "l2", "l3"]].iloc[-1], traj.lengths[-1])
     assert np.abs(s[["v1", "v2", "v3"]].to_numpy()).max() <= default_problem_24.vmax * (1 + 1e-9)
@@ -119,14 +121,14 @@ def test_gif_frames_start_and_goal(which, default_problem_24, two_rod_24, tmp_pa
     fps = 0.7
     out = tmp_path / "m.gif"
     res = A.animate(prob, traj, out, fps=fps, dpi=60)
-    T = A.schedule_of(prob, traj, fps)["t"].iloc[-1]
+    T = F.schedule_of(prob, traj, fps)["t"].iloc[-1]
     assert T > 0 and res["duration"] == pytest.approx(T)
     frames = _gif_frames(out)
-    assert len(frames) == res["frames"] == A.frame_count(T, fps)
+    assert len(frames) == res["frames"] == F.frame_count(T, fps)
     # where start and goal poses are drawn, from their own forward kinematics
     ends = prob.path_poses(np.vstack([prob.start_lengths, prob.goal_lengths]))
     xy = prob.mechanism.tool_xy(ends)
-    r = A.Renderer(prob, A.frames_of(prob, traj, fps), dpi=60)
+    r = A.Renderer(prob, F.frames_of(prob, traj, fps), dpi=60)
     try:
         want0, want1 = r.pixel_of(xy[0]), r.pixel_of(xy[1])
     finally:
@@ -138,7 +140,7 @@ def test_gif_frames_start_and_goal(which, default_problem_24, two_rod_24, tmp_pa
 
 def test_frame_state_follows_the_kinematics(two_rod_24):
     traj = _wave(two_rod_24)
-    fr = A.frames_of(two_rod_24, traj, 2.0)
+    fr = F.frames_of(two_rod_24, traj, 2.0)
     assert np.allclose(two_rod_24.mechanism.ik(fr.poses), fr.lengths, atol=1e-9)  # every frame
     assert np.allclose(fr.lengths[0], two_rod_24.start_lengths)
     assert np.allclose(fr.lengths[-1], two_rod_24.goal_lengths)
@@ -147,13 +149,13 @@ def test_frame_state_follows_the_kinematics(two_rod_24):
 def test_joint_space_point_moves_in_joint_space(table1_problem, tmp_path):
     prob = table1_problem
     traj = _wave(prob)
-    fr = A.frames_of(prob, traj, 0.25)
+    fr = F.frames_of(prob, traj, 0.25)
     assert fr.poses is None
     assert np.allclose(fr.lengths[0], prob.start_lengths) and np.allclose(fr.lengths[-1], prob.goal_lengths)
     out = tmp_path / "j.gif"
     A.animate(prob, traj, out, fps=0.25, dpi=60)
     frames = _gif_frames(out)
-    assert len(frames) == len(fr) == A.frame_count(fr.duration, 0.25) > 2
+    assert len(frames) == len(fr) == F.frame_count(fr.duration, 0.25) > 2
     r = A.Renderer(prob, fr, dpi=60)
     try:
         want0, want1 = r.pixel_of(prob.start_lengths), r.pixel_of(prob.goal_lengths)
@@ -167,7 +169,7 @@ def test_clearance_circle_turns_red(default_problem_24):
     """The straight joint-space line from C0 to CK crosses the workpiece."""
     prob = default_problem_24
     traj = Trajectory(np.vstack([prob.start_lengths, prob.goal_lengths]))
-    fr = A.frames_of(prob, traj, 4.0)
+    fr = F.frames_of(prob, traj, 4.0)
     assert fr.violated.any() and not fr.violated[0]
     assert np.array_equal(fr.violated, fr.clearance < prob.clearance)
     bad, good = int(np.argmax(fr.violated)), 0
@@ -186,13 +188,13 @@ def test_png_strip_and_mp4(default_problem_24, tmp_path):
     with Image.open(tmp_path / "s.png") as im:
         w, h = im.size
     assert res["frames"] == 4 and w > h  # 3 columns, 2 rows
-    if A.find_ffmpeg() is None:
+    if V.find_ffmpeg() is None:
         pytest.skip("no ffmpeg")
     res = A.animate(prob, traj, tmp_path / "m.mp4", fps=1.0, dpi=40)
     probe = subprocess.run(["ffprobe", "-v", "error", "-count_frames", "-select_streams", "v:0",
                             "-show_entries", "stream=nb_read_frames", "-of", "csv=p=0", str(tmp_path / "m.mp4")],
                            capture_output=True, text=True, check=True)
-    assert int(probe.stdout.strip()) == res["frames"] == A.frame_count(res["duration"], 1.0)
+    assert int(probe.stdout.strip()) == res["frames"] == F.frame_count(res["duration"], 1.0)
 
 
 # --- bad input ------------------------------------------------------------------------------
@@ -266,7 +268,7 @@ def test_motion_strip_of_a_results_folder(tmp_path, tiny_results):
 def test_blitted_frames_equal_full_redraws(which, default_problem_24, two_rod_24):
     """Each frame drawn over the kept static bitmap is the frame a full redraw gives."""
     prob = default_problem_24 if which == "default" else two_rod_24
-    fr = A.frames_of(prob, _wave(prob), 2.0)
+    fr = F.frames_of(prob, _wave(prob), 2.0)
     r = A.Renderer(prob, fr, dpi=50)
     try:
         ks = [0, len(fr) // 2, len(fr) - 1]

@@ -15,10 +15,7 @@ from __future__ import annotations
 
 import math
 import re
-import shutil
-import subprocess
 from collections.abc import Iterator
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -27,28 +24,14 @@ import pandas as pd
 from framework.base.errors import TripodError
 from framework.model.mechanisms.linkage import linkage
 from framework.motion.trajectory import Trajectory, read_csv
+from framework.report.frames import Frames, frames_of
+from framework.report.video import find_ffmpeg, strip_indices, write_gif, write_mp4
 
 #: the tool marker's colour (nothing else is drawn in it: tests find the tool by it)
 TOOL_RGB = (255, 0, 255)
 FORMATS = (".gif", ".mp4", ".png")
 
 
-# --- the schedule -----------------------------------------------------------------------------
-
-
-def frame_count(duration: float, fps: float) -> int:
-    """Frames of a motion of ``duration`` seconds at ``fps``: ``ceil(T fps) + 1`` (t = 0 and t = T
-    included; a float tolerance of 1e-9 frames keeps T fps = 20 at 21 frames)."""
-    return int(math.ceil(duration * fps - 1e-9)) + 1 if duration > 0 else 1
-
-
-def schedule_of(problem, traj: Trajectory, rate: float) -> pd.DataFrame:
-    """How the animation is timed: the executable schedule of ``framework.motion.dynamics``
-    (``t, l1..lm, v1..vm, a1..am`` at ``rate`` Hz, first row at C0, last row at CK), under the
-    scene's drive limits, or the paper's eq. 1 timing when the scene sets only ``vmax``."""
-    from framework.motion.dynamics import schedule_for
-
-    return schedule_for(problem, traj, rate)
 
 
 # --- checking the input -----------------------------------------------------------------------
@@ -92,50 +75,6 @@ def check_trajectory(problem, path: str | Path) -> Trajectory:
     return traj
 
 
-# --- what each frame shows --------------------------------------------------------------------
-
-
-@dataclass
-class Frames:
-    """The state at every frame: time, drive lengths and speeds, pose and tool point (None
-    without FK), the tool's clearance from the workpiece (inf without one) and whether it is
-    below the scene's clearance R."""
-
-    t: np.ndarray
-    lengths: np.ndarray
-    speeds: np.ndarray
-    poses: np.ndarray | None
-    tool: np.ndarray | None
-    clearance: np.ndarray
-    violated: np.ndarray
-
-    def __len__(self) -> int:
-        return len(self.t)
-
-    @property
-    def duration(self) -> float:
-        return float(self.t[-1])
-
-
-def frames_of(problem, traj: Trajectory, fps: float) -> Frames:
-    """Sample the schedule at ``fps`` and put each instant through the forward kinematics."""
-    sched = schedule_of(problem, traj, fps)
-    m = problem.m
-    L = sched[[f"l{j + 1}" for j in range(m)]].to_numpy()
-    V = sched[[f"v{j + 1}" for j in range(m)]].to_numpy()
-    poses = tool = None
-    clear = np.full(len(L), np.inf)
-    if problem.mechanism.has_fk:
-        poses = problem.path_poses(L)
-        if np.isnan(poses).any():
-            k = int(np.argwhere(np.isnan(poses).any(axis=1))[0, 0])
-            raise TripodError(f"trajectory: at t = {sched['t'].iloc[k]:.4g} s the lengths "
-                              f"{np.round(L[k], 6).tolist()} have no pose of the chosen aspect")
-        tool = problem.mechanism.tool_xy(poses)
-        if problem.workpiece is not None and problem.workpiece.A.any():
-            clear = problem.workpiece.clearance(tool)
-    violated = clear < problem.clearance
-    return Frames(sched["t"].to_numpy(), L, V, poses, tool, clear, violated)
 
 
 # --- drawing ----------------------------------------------------------------------------------
@@ -336,56 +275,9 @@ def _fit(ax, pts: np.ndarray, pad: float = 0.06) -> None:
 # --- writing ----------------------------------------------------------------------------------
 
 
-def find_ffmpeg() -> str | None:
-    return shutil.which("ffmpeg")
-
-
 def _images(renderer: Renderer, ks) -> Iterator[np.ndarray]:
     for k in ks:
         yield renderer.draw(k)
-
-
-def write_gif(images: Iterator[np.ndarray], path: Path, fps: float) -> int:
-    """Frames through Pillow (each quantised to 128 colours), played at ``fps``, looping."""
-    from PIL import Image
-
-    pics = [Image.fromarray(a).quantize(colors=128, method=Image.Quantize.FASTOCTREE) for a in images]
-    pics[0].save(path, save_all=True, append_images=pics[1:], duration=max(int(round(1000 / fps)), 20),
-                 loop=0, optimize=False, disposal=1)
-    return len(pics)
-
-
-def write_mp4(images: Iterator[np.ndarray], path: Path, fps: float, ffmpeg: str) -> int:
-    """Raw RGB frames piped into ffmpeg (H.264, yuv420p)."""
-    first = next(images)
-    h, w = first.shape[:2]
-    cmd = [ffmpeg, "-loglevel", "error", "-y", "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", f"{w}x{h}",
-           "-r", f"{fps:g}", "-i", "-", "-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2", "-pix_fmt", "yuv420p",
-           "-c:v", "libx264", str(path)]
-    proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stderr=subprocess.PIPE)
-    n = 0
-    try:
-        for img in _chain(first, images):
-            proc.stdin.write(np.ascontiguousarray(img).tobytes())
-            n += 1
-    finally:
-        proc.stdin.close()
-        err = proc.stderr.read().decode(errors="replace").strip()
-        code = proc.wait()
-    if code != 0:
-        path.unlink(missing_ok=True)
-        raise TripodError(f"ffmpeg failed writing {path}: {err.splitlines()[-1] if err else f'exit {code}'}")
-    return n
-
-
-def _chain(first, rest):
-    yield first
-    yield from rest
-
-
-def strip_indices(n_frames: int, count: int) -> np.ndarray:
-    """``count`` frames evenly spread from the first to the last."""
-    return np.unique(np.linspace(0, n_frames - 1, max(min(count, n_frames), 1)).round().astype(int))
 
 
 def write_strip(renderer: Renderer, path: Path, count: int = 6, cols: int = 3) -> int:
@@ -457,4 +349,3 @@ def motion_strip(folder: str | Path, out: str | Path | None = None, count: int =
     return info | {"row_id": row["row_id"], "seeder": row["seeder"], "pipeline": row["pipeline"]}
 
 
-# --- command line -----------------------------------------------------------------------------

@@ -37,7 +37,7 @@ def read_schedule(path: str | Path, m: int) -> pd.DataFrame:
 
 def job_frames(problem, df: pd.DataFrame, fps: float):
     """``Frames`` at ``t_k = k / fps`` and the last instant, interpolated from the schedule."""
-    from framework.report.animate import Frames, frame_count
+    from framework.report.frames import Frames, frame_count
 
     t_all = df["t"].to_numpy()
     T = float(t_all[-1])
@@ -62,15 +62,8 @@ def job_frames(problem, df: pd.DataFrame, fps: float):
 def animate_job(args) -> int:
     """The ``animate`` command for a job file and its ``schedule.csv``."""
     from framework.program.spec import load_job
-    from framework.report.animate import (
-        FORMATS,
-        Renderer,
-        _images,
-        find_ffmpeg,
-        write_gif,
-        write_mp4,
-        write_strip,
-    )
+    from framework.report.animate import FORMATS, Renderer, _images, write_strip
+    from framework.report.video import find_ffmpeg, write_gif, write_mp4
 
     out = Path(args.out)
     if out.suffix.lower() not in FORMATS:
