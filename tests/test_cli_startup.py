@@ -81,7 +81,7 @@ def test_bench_startup_writes_its_table(tmp_path):
         seconds, cpu = float(cells[2]), float(cells[3])
         assert 0 < seconds < 600 and 0 < cpu < 600, (case, seconds, cpu)
     first, warm = float(rows["first run: plan (grid)"][2]), float(rows["warm: plan (grid)"][2])
-    assert float(rows["first run: plan (grid)"][4]) == pytest.approx(first - warm, abs=2e-3)
+    assert float(rows["first run: plan (grid)"][4]) == pytest.approx(max(0.0, first - warm), abs=2e-3)
 
 
 @pytest.mark.parametrize("seed", range(6))

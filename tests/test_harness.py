@@ -149,7 +149,8 @@ def test_seeders():
         SEEDERS._entries.pop(name, None)
 
 
-@pytest.mark.parametrize("executor", ["serial", "processes"])
+# the serial executor's variant is slow-marked: the processes one runs by default
+@pytest.mark.parametrize("executor", [pytest.param("serial", marks=pytest.mark.slow), "processes"])
 def test_failures_and_timeouts_become_rows(tmp_path, test_seeders, executor):
     p = _sweep(tmp_path, """
     seeders: [{name: wave, n: 2}, {name: failing_test, n: 2}, {name: sleepy_test, n: 1}, {name: short_test, n: 3}]
@@ -224,6 +225,7 @@ sys.exit(main(["run", sys.argv[1], "--no-progress", "--no-figures"] + sys.argv[2
 '''
 
 
+@pytest.mark.slow  # 14 s: a real sweep killed and resumed
 def test_killed_sweep_resumes_without_losing_or_repeating_rows(tmp_path):
     (tmp_path / "slow_mod.py").write_text(SLOW_MODULE)
     (tmp_path / "runner.py").write_text(RUNNER)

@@ -72,6 +72,7 @@ def test_write_csv_equals_pandas(tmp_path):
         assert (tmp_path / "fast.csv").read_bytes() == (tmp_path / "pandas.csv").read_bytes()
 
 
+@pytest.mark.slow  # a Dask LocalCluster's start-up; the processes executor is tested by default
 def test_dask_equals_serial(tmp_path):
     pytest.importorskip("distributed")
     rng = np.random.default_rng(4)
