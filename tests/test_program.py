@@ -187,3 +187,17 @@ def test_animate_plays_a_whole_job(tmp_path, capsys):
     line = capsys.readouterr().out
     assert f"job {data['total_seconds']:.3f} s" in line
     assert (tmp_path / "job.png").stat().st_size > 1000
+
+
+@pytest.mark.parametrize("seed", range(2))
+def test_certified_job_moves_are_certified(seed, tmp_path):
+    """On certified B every positioning move of the whole-job schedule is certified safe."""
+    rng = np.random.default_rng(100 + seed)
+    job_dict = random_job(rng, 4, L=24)
+    job_dict["safety"] = "certified"
+    path = write_job(job_dict, tmp_path / "job.yaml")
+    job, res = _solve(path, rate=200.0)
+    data = write_program(res, tmp_path / "out", 200.0)
+    ch = data["checks"]
+    assert ch["safety"] == "certified" and ch["certified_safe"] is True
+    assert ch["within_limits"] and ch["moves_segment_safe"]
