@@ -57,8 +57,10 @@ class Registry:
         return name in self._entries
 
     def get(self, name: str) -> type:
-        """The class registered as ``name``; an unknown name lists the known ones."""
-        self._load_plugins()
+        """The class registered as ``name``; an unknown name lists the known ones. Installed
+        entry points are read only for a name that is not built in (they never replace one)."""
+        if name not in self._entries:
+            self._load_plugins()
         if name not in self._entries:
             raise TripodError(
                 f"unknown {self.kind} '{name}'{did_you_mean(name, self._entries)}; known: {', '.join(self.names())}"
