@@ -11,6 +11,8 @@
 #include <stdint.h>
 #include <stdlib.h>
 
+#include "intround.h"
+
 typedef int64_t i64;
 
 /* relative tolerance of the certified decisions of tp_build_3rpr (framework/kernels.py TOL) */
@@ -21,17 +23,6 @@ typedef int64_t i64;
 static inline i64 imax(i64 a, i64 b) { return a > b ? a : b; }
 static inline i64 imin(i64 a, i64 b) { return a < b ? a : b; }
 
-/* ifloor(x) and iceil(x) without a libm call (baseline x86-64 has no roundsd): the
- * same integers for every x, including the x86 "indefinite" INT64_MIN for NaN and
- * out-of-range values that the numba kernels also produced. */
-static inline i64 ifloor(double x) {
-    i64 f = (i64)x;
-    return (f != INT64_MIN && (double)f > x) ? f - 1 : f;
-}
-static inline i64 iceil(double x) {
-    i64 c = (i64)x;
-    return (c != INT64_MIN && (double)c < x) ? c + 1 : c;
-}
 
 /* --- clearance (eqs. 9-11) ------------------------------------------------------------- */
 

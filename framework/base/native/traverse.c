@@ -6,19 +6,12 @@
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
+
+#include "intround.h"
 #include <string.h>
 
 typedef int64_t i64;
 
-/* (i64)floor(x) without a libm call, the same integer for every x (as in grid.c) */
-static inline i64 ifloor(double x) {
-    i64 f = (i64)x;
-    return (f != INT64_MIN && (double)f > x) ? f - 1 : f;
-}
-static inline i64 iceil(double x) {
-    i64 c = (i64)x;
-    return (c != INT64_MIN && (double)c < x) ? c + 1 : c;
-}
 
 /* --- wavefront ------------------------------------------------------------------------------- */
 
