@@ -191,6 +191,7 @@ class BlendRefiner(Refiner):
 
     name = "blend"
     needs_amax = True
+    exact_ends = True
 
     class Params(Params):
         delta_max: Annotated[float, Field(gt=0, allow_inf_nan=False)] = 0.1

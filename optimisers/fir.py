@@ -31,12 +31,13 @@ from pydantic import Field
 
 from framework.base.params import Params
 from framework.base.status import Status
-from framework.motion.dynamics import Motion, duration_bound
+from framework.motion.dynamics import Motion
 from framework.motion.fir_filter import FirPiece, cruise_speed, fir_motion
 from framework.motion.trajectory import Trajectory
 from framework.planning.duration_common import duration
 from framework.planning.refiner import Refiner, RefineResult
 from framework.problem import Problem
+from framework.problem.evaluate import ends_duration_bound
 from framework.space.safety import segments_safe
 
 
@@ -198,6 +199,7 @@ class FirRefiner(Refiner):
 
     name = "fir"
     needs_amax = True
+    exact_ends = True
 
     class Params(Params):
         piece_cells: Annotated[float, Field(gt=0, le=64, allow_inf_nan=False)] = 1.0
@@ -216,7 +218,7 @@ class FirRefiner(Refiner):
         info: dict = {"duration_input": t_in}
         best = self._timed(problem, limits, distinct(trajectory.lengths), t_in)
         piece = best.pop("piece")
-        info.update(best, duration_bound=duration_bound(problem.lower_bound, limits))
+        info.update(best, duration_bound=ends_duration_bound(problem, trajectory.lengths))
         if piece is None:
             why = best.get("why", f"the filtered curve still leaves B or the FK margins after {self.rounds} builds")
             return RefineResult(trajectory, Status.not_improved if "no faster" in why else Status.gave_up,

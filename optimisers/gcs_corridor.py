@@ -30,7 +30,7 @@ from pydantic import Field
 from framework.base.params import Params
 from framework.base.status import Status
 from framework.model.drives import DriveLimits
-from framework.motion.dynamics import SMOOTH_TOL_STEPS, Motion, duration_bound, path_duration
+from framework.motion.dynamics import SMOOTH_TOL_STEPS, Motion, path_duration
 from framework.motion.objective import PaperObjective
 from framework.motion.trajectory import Trajectory
 from framework.planning import bezier_corridor as bz
@@ -38,6 +38,7 @@ from framework.planning.drake_times import snopt_times
 from framework.planning.gcs_programs import INSTALL_HINT, MARGIN, Units, solve_restriction
 from framework.planning.refiner import Refiner, RefineResult
 from framework.problem import Problem
+from framework.problem.evaluate import ends_duration_bound
 from framework.space.boxes import Boxes, corridor
 from framework.space.safety import path_safety
 
@@ -93,6 +94,10 @@ class GcsCorridorRefiner(Refiner):
             lim = DriveLimits(lim.vmax, self.amax, lim.jmax)
         return lim
 
+    def times_exact_ends(self, problem: Problem) -> bool:
+        """Exact ends in the real-duration mode (the paper's F is a grid path's measure)."""
+        return self.mode == "duration" or (self.mode == "auto" and self._limits(problem).amax is not None)
+
     def improve(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
         idx = trajectory.index_coords(problem.grid)
         boxes, why = corridor(problem.free, idx)
@@ -130,7 +135,7 @@ class GcsCorridorRefiner(Refiner):
         # the input's duration as a result row measures it (rest at sharp corners, TOPP-RA
         # along blended curves), so an already smooth input is not judged by its corners
         t_in = path_duration(traj.lengths, limits, smooth_tol=SMOOTH_TOL_STEPS * problem.grid.h)
-        bound = duration_bound(problem.lower_bound, limits)
+        bound = ends_duration_bound(problem, traj.lengths)
         info.update(lps=res.solves, duration_input=t_in, duration_bound=bound, **res.info)
         if res.ctrl is None:
             return _unchanged(traj, "solver_failed", res.info.get("reason", "no curve"), info)

@@ -12,10 +12,12 @@ from framework.base.errors import TripodError
 from framework.base.registry import REFINERS
 from framework.base.status import Status
 from framework.model.drives import DriveLimits
-from framework.motion.dynamics import duration_bound, polyline_schedule, schedule_for
+from framework.motion.dynamics import polyline_schedule, schedule_for
 from framework.motion.sampling import schedule_limits_ratio
 from framework.motion.trajectory import Trajectory
 from framework.problem import Problem, build_problem
+from framework.problem.endpoints import requested_lengths
+from framework.problem.evaluate import ends_duration_bound
 from framework.problem.scene import parse_scene
 from framework.space.safety import path_safety
 from optimisers.casadi_time import motion as mo
@@ -118,12 +120,12 @@ def test_polyline_schedule_has_jerk_columns_under_jmax():
 def _check_output(p: Problem, inp: Trajectory, res) -> None:
     lim = p.limits
     out = res.trajectory
-    bound = duration_bound(p.lower_bound, lim)
+    bound = ends_duration_bound(p, out.lengths)
     T = out.motion.duration
     assert T < res.info["duration_input"] and T >= bound * (1 - 1e-9)
     pt_ok, seg_ok = path_safety(p.free, p.grid.index(out.lengths))
     assert pt_ok.all() and seg_ok.all()
-    assert np.allclose(out.lengths[[0, -1]], inp.lengths[[0, -1]], atol=1e-12)
+    assert np.allclose(out.lengths[[0, -1]], np.stack(requested_lengths(p)), atol=1e-12)  # exact ends
     df = schedule_for(p, out)
     r = schedule_limits_ratio(df, lim)
     assert r["v"] <= 1 + 1e-9 and r["a"] <= 1 + 1e-9

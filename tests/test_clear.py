@@ -11,7 +11,7 @@ import pytest
 
 from framework.base.errors import TripodError
 from framework.base.registry import REFINERS, SEEDERS
-from framework.motion.dynamics import duration_bound, duration_for, schedule_for
+from framework.motion.dynamics import duration_for, schedule_for
 from framework.motion.sampling import schedule_limits_ratio
 from framework.motion.trajectory import Trajectory
 from framework.planning.pipeline import plan
@@ -154,7 +154,7 @@ def test_fir_never_slower_than_its_input_and_safe(seed):
         for r0, r1, traj in zip(raw, fir, res.trajectories, strict=True):
             assert r1["segment_safe"] and r1["endpoints_match"]
             assert r1["duration_dynamic"] <= r0["duration_dynamic"] * (1 + 1e-12)
-            assert r1["duration_dynamic"] >= duration_bound(p.lower_bound, lim) * (1 - 1e-9)
+            assert r1["duration_dynamic"] >= r1["duration_bound"] * (1 - 1e-9)
             if traj.motion is not None:
                 ratio = schedule_limits_ratio(schedule_for(p, traj, 200.0), lim)
                 assert ratio["v"] <= 1 + 1e-9 and ratio["a"] <= 1 + 1e-9
@@ -178,7 +178,7 @@ def test_wave_and_clear_inputs_give_their_own_fir_durations(tripod):
     assert not np.array_equal(wave.trajectories[0].lengths, wave.trajectories[1].lengths)
     assert len(set(np.round(dw + dc, 9))) >= 3
     assert clear.best()[0]["duration_dynamic"] == min(dc)
-    assert min(dc) >= duration_bound(tripod.lower_bound, tripod.limits) * (1 - 1e-9)
+    assert all(r["duration_dynamic"] >= r["duration_bound"] * (1 - 1e-9) for r in clear.rows)
 
 
 def test_fir_of_a_wave_staircase_stays_near_it(tripod):

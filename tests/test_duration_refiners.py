@@ -11,9 +11,16 @@ import pytest
 from framework.base.errors import TripodError
 from framework.base.registry import REFINERS, SEEDERS
 from framework.base.status import Status
-from framework.motion.dynamics import duration_bound, polyline_duration, rest_to_rest_time
+from framework.motion.dynamics import (
+    duration_bound,
+    duration_for,
+    polyline_duration,
+    rest_to_rest_time,
+)
 from framework.motion.trajectory import Trajectory
 from framework.problem import Problem, build_problem, load_problem
+from framework.problem.endpoints import attach_endpoints, exact_path
+from framework.problem.evaluate import ends_duration_bound
 from framework.problem.scene import parse_scene
 from framework.space.safety import path_safety
 from framework.space.wavefront import neighbour_steps
@@ -168,9 +175,9 @@ def test_blend_safe_and_faster(amax):
     res = BlendRefiner()(p, src)
     out = res.trajectory
     assert res.status == Status.ok and not out.on_grid and res.info["blended"] >= 1
-    lim = p.limits
-    assert res.info["duration_output"] < polyline_duration(src.lengths, lim)
-    assert res.info["duration_output"] >= 0.98 * duration_bound(p.lower_bound, lim)
+    assert res.info["duration_output"] < duration_for(p, attach_endpoints(p, src))  # the row's input
+    src = exact_path(p, src)  # what blend timed: the input on the requested ends
+    assert res.info["duration_output"] >= 0.98 * ends_duration_bound(p, out.lengths)
     ev = p.evaluate(out)
     assert ev["segment_safe"] and ev["endpoints_match"]
     # the straight parts are pieces of the input's segments (sampled elsewhere: 1 % slack)

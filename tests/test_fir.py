@@ -10,12 +10,13 @@ import pytest
 from framework.base.errors import TripodError
 from framework.base.registry import REFINERS
 from framework.model.drives import DriveLimits
-from framework.motion.dynamics import duration_bound, schedule_for
+from framework.motion.dynamics import schedule_for
 from framework.motion.fir_filter import FirPiece, box_response, fir_motion, reversal_speeds
 from framework.motion.profiles import rest_to_rest_time, trapezoid_at
 from framework.motion.sampling import schedule_limits_ratio
 from framework.planning.pipeline import plan
 from framework.problem import load_problem
+from framework.problem.evaluate import ends_duration_bound
 from optimisers.fir import _fast_reversal, chamfer, subdivide
 from seeders.wave import descend
 
@@ -129,7 +130,7 @@ def test_refiner_output_is_safe_fast_and_within_limits(problem):
         assert ev["min_clearance"] >= c - 1e-6 and ev["min_jacobian"] >= j - 1e-6
     lim = problem.limits
     assert ev["duration_dynamic"] == pytest.approx(res.trajectory.motion.duration)
-    assert duration_bound(problem.lower_bound, lim) <= ev["duration_dynamic"] < res.info["duration_input"]
+    assert ends_duration_bound(problem, res.trajectory.lengths) <= ev["duration_dynamic"] < res.info["duration_input"]
     ratio = schedule_limits_ratio(schedule_for(problem, res.trajectory, 500.0), lim)
     assert ratio["v"] <= 1 + 1e-9 and ratio["a"] <= 1 + 1e-9
 

@@ -67,11 +67,13 @@ def test_wave_has_zero_gap_grid_with_off_grid_ends(seed):
     prob, _ = _random_problem(seed)
     if not prob.reachable:
         pytest.skip("the random ends are not connected")
-    traj = framework.plan(prob, "wave", [], n=1, rng=0).trajectories[0]
+    res = framework.plan(prob, "wave", [], n=1, rng=0)
+    traj = res.seeds.trajectories[0]  # the seeder's grid path; the row's has the exact ends
     on_grid = prob.evaluate(traj, continuous=False)
     assert on_grid["gap_grid"] == 0.0 and on_grid["gap"] == 0.0
     assert on_grid["lower_bound"] == pytest.approx(prob.lower_bound, rel=1e-15)
     exact = attach_endpoints(prob, traj)
+    assert np.array_equal(exact.lengths, res.trajectories[0].lengths)
     assert not np.allclose(exact.lengths[0], traj.lengths[0])  # the ends are off the grid
     ev = prob.evaluate(exact, continuous=False)
     assert ev["gap_grid"] == pytest.approx(0.0, abs=1e-12)

@@ -9,6 +9,7 @@ from framework.base.errors import TripodError
 from framework.base.registry import REFINERS, SEEDERS
 from framework.motion.trajectory import Trajectory
 from framework.problem import load_problem
+from framework.problem.evaluate import ends_duration_bound
 from framework.space.boxes import Boxes, box_cover, box_joins, corridor, face_connect, path_cells
 from framework.space.safety import path_safety
 from seeders.wave import WaveSeeder
@@ -137,7 +138,7 @@ def test_refiner_gives_up_on_an_edge_passage_with_reason():
 def test_refiner_drive_limits_duration(prob, wave_path, search):
     pytest.importorskip("pydrake")
     from framework.model.drives import DriveLimits
-    from framework.motion.dynamics import duration_bound, polyline_duration
+    from framework.motion.dynamics import polyline_duration
 
     res = REFINERS.make("gcs_corridor", amax=0.1, rounds=1, max_lps=80, time_search=search)(prob, wave_path)
     lim = DriveLimits(prob.vmax, 0.1)
@@ -146,7 +147,7 @@ def test_refiner_drive_limits_duration(prob, wave_path, search):
     pt_ok, seg_ok = path_safety(prob.free, pts)
     assert pt_ok.all() and seg_ok.all()
     T = res.info["duration_dynamic"]
-    assert duration_bound(prob.lower_bound, lim) <= T < polyline_duration(wave_path.lengths, lim)
+    assert ends_duration_bound(prob, res.trajectory.lengths) <= T < polyline_duration(wave_path.lengths, lim)
     # the samples keep the speed limit: chord speed between samples never exceeds vmax
     t = res.info["times"]
     v = np.abs(np.diff(res.trajectory.lengths, axis=0)) / np.diff(t)[:, None]

@@ -1,7 +1,8 @@
 """One pipeline call: seed, refine, evaluate (``framework.plan``).
 
 ``plan(problem, seeder, refiners, n, rng)`` calls the seeder once for ``n`` trajectories,
-applies the refiners to each and evaluates every result, like scipy's ``minimize`` with one
+applies the refiners to each and evaluates every result (extended to the requested start
+and goal lengths, ``attach_endpoints``: rows carry the exact ends), like scipy's ``minimize`` with one
 ``OptimizeResult``. The CLI (``tripod plan``), the sweep jobs, ``tripod bench`` and the
 paper's Table 1 all run through it.
 
@@ -25,6 +26,7 @@ from framework.base.errors import TripodError
 from framework.motion.trajectory import Trajectory
 from framework.planning.paths import warm_up
 from framework.problem import Problem
+from framework.problem.endpoints import attach_endpoints
 from framework.problem.evaluate import METRICS
 
 #: statuses of a row; only ``ok`` counts as a success
@@ -211,6 +213,11 @@ def _finish_row(problem: Problem, row: dict, traj: Trajectory | None, err: str |
     gave_up = row.pop("_gave_up", [])
     if err is not None:
         row.update(status="error", error=err)
+        return None
+    try:
+        traj = attach_endpoints(problem, traj)  # every row runs from the requested start to goal
+    except TripodError as e:
+        row.update(status="unsafe", error=str(e))
         return None
     try:
         ev = problem.evaluate(traj, continuous=continuous)

@@ -14,6 +14,7 @@ from framework.base.status import Status
 from framework.motion.dynamics import duration_for
 from framework.motion.trajectory import Trajectory
 from framework.problem import Problem
+from framework.problem.endpoints import attach_endpoints, exact_path
 from framework.space.safety import path_safety
 
 
@@ -54,7 +55,8 @@ def input_problem(problem: Problem, trajectory: Trajectory) -> str:
         return f"input has {bad} point(s) with non-finite lengths"
     fidx = problem.grid.index(L)
     ends = np.rint(fidx[[0, -1]]).astype(np.int64)
-    if len(L) < 2 or tuple(ends[0]) != tuple(problem.start) or tuple(ends[1]) != tuple(problem.goal):
+    rounds = tuple(ends[0]) == tuple(problem.start) and tuple(ends[1]) == tuple(problem.goal)
+    if len(L) < 2 or not (rounds or problem.joins_endpoints(fidx)):
         return "input does not start at C0 and end at CK"
     pt_ok, seg_ok = path_safety(problem.free, fidx)
     if not (pt_ok.all() and seg_ok.all()):
@@ -70,7 +72,11 @@ class Refiner(Plugin, ABC):
     ``refine`` runs ``precheck`` (the input checks every refiner shares) and then the plug-in's
     ``improve``, which may assume a finite, segment-safe input from C0 to CK. A plug-in
     declares what else it needs: ``needs_amax = True`` (a refiner of durations: without an
-    acceleration limit corners cost nothing, so the input comes back ``not_improved``). A
+    acceleration limit corners cost nothing, so the input comes back ``not_improved``);
+    ``exact_ends = True`` (a refiner that times a path: ``improve`` gets the input with the
+    requested start and goal lengths as its first and last points (``exact_path``), so the
+    motion it builds runs through them with no rest near the ends; docs/dynamics.md,
+    "Exact endpoints"). A
     subclass that overrides ``refine`` itself (an older plug-in) has it run as its ``improve``.
     """
 
@@ -78,6 +84,8 @@ class Refiner(Plugin, ABC):
     name: str = "abstract"
     #: without an acceleration limit the input is returned ``not_improved`` before ``improve``
     needs_amax: ClassVar[bool] = False
+    #: ``improve`` gets the input brought to the requested lengths (``exact_path``)
+    exact_ends: ClassVar[bool] = False
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
@@ -90,7 +98,40 @@ class Refiner(Plugin, ABC):
         """Improve ``trajectory`` (never worse in the objective, never unsafe): ``precheck``,
         then ``improve``."""
         early = self.precheck(problem, trajectory)
-        return early if early is not None else self.improve(problem, trajectory)
+        if early is not None:
+            return early
+        if not self.times_exact_ends(problem):
+            return self._no_worse_at_the_ends(problem, trajectory, self.improve(problem, trajectory))
+        res = self.improve(problem, exact_path(problem, trajectory))
+        if res.status != Status.ok:
+            res.trajectory = trajectory  # the input unchanged, as the statuses promise
+        return res
+
+    @staticmethod
+    def _no_worse_at_the_ends(problem: Problem, trajectory: Trajectory, res: RefineResult) -> RefineResult:
+        """A grid refiner's result given an input that already runs from the requested start to
+        goal: the result with the requested ends attached, unless that is worse in the objective
+        than the input (then the input, ``not_improved``): never worse than its input as a row
+        measures it."""
+        att = attach_endpoints(problem, trajectory)
+        if res.status != Status.ok or att is not trajectory or len(trajectory.lengths) < 2:
+            return res
+        if problem.joins_endpoints(problem.grid.index(trajectory.lengths)) and trajectory.on_grid:
+            return res  # the requested ends are the cells C0 and CK
+        out = attach_endpoints(problem, res.trajectory)
+        a = problem.evaluate(out, continuous=False)["objective"]
+        b = problem.evaluate(trajectory, continuous=False)["objective"]
+        if a > b:
+            return RefineResult(trajectory, Status.not_improved, f"{res.message}; with the requested ends "
+                                f"attached its objective {a:.6g} exceeds the input's {b:.6g}: input returned "
+                                "unchanged", info=res.info, iterations=res.iterations)
+        res.trajectory = out
+        return res
+
+    def times_exact_ends(self, problem: Problem) -> bool:
+        """Whether ``improve`` gets the input brought onto the requested lengths
+        (``exact_ends``; a plug-in whose measure depends on its parameters overrides this)."""
+        return self.exact_ends
 
     def precheck(self, problem: Problem, trajectory: Trajectory) -> RefineResult | None:
         """The result that returns the input before any work (None: go on): ``input_unsafe``

@@ -59,6 +59,44 @@ def attach_endpoints(problem, traj: Trajectory) -> Trajectory:
     return Trajectory(np.vstack(pts), None, motion=_extended_motion(traj.motion, pts))
 
 
+#: the bend onto an exact end is spread over this many cells of the path's Chebyshev length
+RAMP_CELLS = 6.0
+
+
+def bent(P: np.ndarray, rs: np.ndarray, rg: np.ndarray, ramp: float) -> np.ndarray:
+    """``P`` with its first point moved to ``rs`` and its last to ``rg``, the offsets fading
+    out with ``(1 + cos(pi s / ramp)) / 2`` of the arc length ``s`` from each end."""
+    s = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(P, axis=0)).max(axis=1))])
+    ramp = max(min(ramp, s[-1] / 2), 1e-300)
+    w0 = np.where(s < ramp, (1 + np.cos(np.pi * s / ramp)) / 2, 0.0)
+    w1 = np.where(s[-1] - s < ramp, (1 + np.cos(np.pi * (s[-1] - s) / ramp)) / 2, 0.0)
+    out = P + w0[:, None] * (rs - P[0]) + w1[:, None] * (rg - P[-1])
+    out[0], out[-1] = rs, rg
+    return out
+
+
+def exact_path(problem, traj: Trajectory) -> Trajectory:
+    """The path a duration refiner times (docs/dynamics.md, "Exact endpoints"): ``traj``
+    *bent* onto the requested lengths (``bent`` over ``RAMP_CELLS`` cells at each end) when
+    that is segment-safe and no slower than ``attach_endpoints``' path (rest-to-rest
+    connectors), else the connectors' path. Either way the first and last points are the
+    requested lengths and the refiner's "never slower than the input" holds against the
+    input as a result row measures it."""
+    from framework.motion.dynamics import duration_for
+
+    att = attach_endpoints(problem, traj)
+    rs, rg = requested_lengths(problem)
+    P = np.asarray(traj.lengths, dtype=float)
+    if len(att.lengths) == len(P) or len(P) < 2:  # nothing attached, or the one-point move
+        return att
+    B = bent(P, rs, rg, RAMP_CELLS * problem.grid.h)
+    pt_ok, seg_ok = problem.space.path_safety(problem.grid.index(B))
+    if not (pt_ok.all() and seg_ok.all()):
+        return att
+    out = Trajectory(B, None)
+    return out if duration_for(problem, out) <= duration_for(problem, att) else att
+
+
 def _extended_motion(motion, pts: list[np.ndarray]):
     """A trajectory's own ``Motion`` with a rest-to-rest run on each connecting segment."""
     from framework.motion.dynamics import Motion

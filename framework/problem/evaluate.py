@@ -72,6 +72,12 @@ def ends_bounds(problem, lengths: np.ndarray) -> tuple[float, float]:
     return float(bound), grid
 
 
+def ends_duration_bound(problem, lengths: np.ndarray) -> float:
+    """The certified duration bound of every safe rest-to-rest motion between the first and
+    last of ``lengths``: Theorems 1-2 (docs/dynamics.md) of the exact-ends length bound."""
+    return duration_bound(ends_bounds(problem, lengths)[0], problem.limits)
+
+
 def _gap(value: float, bound: float) -> float:
     if math.isnan(bound) or math.isnan(value):
         return math.nan
@@ -95,4 +101,4 @@ def dynamics_columns(problem, traj, bound: float) -> dict:
     return {"duration_dynamic": T, "duration_bound": B, "gap_dynamic": _gap(T, B)}
 
 
-__all__ = ["METRICS", "bound_columns", "dynamics_columns", "ends_bounds", "evaluate", "safety_columns"]
+__all__ = ["METRICS", "bound_columns", "dynamics_columns", "ends_bounds", "ends_duration_bound", "evaluate", "safety_columns"]

@@ -21,27 +21,12 @@ import numpy as np
 from framework.motion.dynamics import SMOOTH_TOL_STEPS, Motion, duration_for, path_motion
 from framework.motion.topp import SmoothPiece, spline_deviation
 from framework.motion.trajectory import Trajectory
-from framework.problem.endpoints import attach_endpoints
-
-#: the bend onto an exact end is spread over this many cells of the path's Chebyshev length
-RAMP_CELLS = 6.0
+from framework.problem.endpoints import RAMP_CELLS, attach_endpoints, bent
 
 
 def _safe(problem, lengths: np.ndarray) -> bool:
     pt, seg = problem.space.path_safety(problem.grid.index(lengths))
     return bool(pt.all() and seg.all())
-
-
-def bent(P: np.ndarray, rs: np.ndarray, rg: np.ndarray, ramp: float) -> np.ndarray:
-    """``P`` with its first point moved to ``rs`` and its last to ``rg``, the offsets fading
-    out with ``(1 + cos(pi s / ramp)) / 2`` of the arc length ``s`` from each end."""
-    s = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(P, axis=0)).max(axis=1))])
-    ramp = max(min(ramp, s[-1] / 2), 1e-300)
-    w0 = np.where(s < ramp, (1 + np.cos(np.pi * s / ramp)) / 2, 0.0)
-    w1 = np.where(s[-1] - s < ramp, (1 + np.cos(np.pi * (s[-1] - s) / ramp)) / 2, 0.0)
-    out = P + w0[:, None] * (rs - P[0]) + w1[:, None] * (rg - P[-1])
-    out[0], out[-1] = rs, rg
-    return out
 
 
 #: TOPP-RA's grid points along a bent path (fewer than its default 1000: the bent paths are
@@ -83,4 +68,4 @@ def exact_ends(problem, traj: Trajectory, bound: float = 0.0) -> tuple[Trajector
     return best
 
 
-__all__ = ["RAMP_CELLS", "bent", "exact_ends"]
+__all__ = ["exact_ends"]

@@ -28,11 +28,12 @@ from pydantic import Field
 
 from framework.base.params import Params
 from framework.base.status import Status
-from framework.motion.dynamics import Motion, duration_bound, duration_for, motion_of
+from framework.motion.dynamics import Motion, duration_for, motion_of
 from framework.motion.sampling import RunPiece
 from framework.motion.trajectory import Trajectory
 from framework.planning.refiner import Refiner, RefineResult
 from framework.problem import Problem
+from framework.problem.evaluate import ends_duration_bound
 from framework.space.boxes import corridor
 from optimisers.casadi_time import motion as mo
 from optimisers.casadi_time.ocp import Scaled, solve
@@ -66,6 +67,7 @@ class CasadiTimeRefiner(Refiner):
 
     name = "casadi_time"
     needs_amax = True
+    exact_ends = True
     requires = ("casadi",)
 
     class Params(Params):
@@ -91,7 +93,7 @@ class CasadiTimeRefiner(Refiner):
     def improve(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
         limits = problem.limits
         t_in = duration_for(problem, trajectory)
-        bound = duration_bound(problem.lower_bound, limits)
+        bound = ends_duration_bound(problem, trajectory.lengths)
         info: dict = {"duration_input": t_in, "duration_bound": bound, "safety": self.safety}
 
         def unchanged(status: Status, message: str) -> RefineResult:
