@@ -96,7 +96,7 @@ class GcsCorridorRefiner(Refiner):
 
     def times_exact_ends(self, problem: Problem) -> bool:
         """Exact ends in the real-duration mode (the paper's F is a grid path's measure)."""
-        return self.mode == "duration" or (self.mode == "auto" and self._limits(problem).amax is not None)
+        return self.mode != "paper" and self._limits(problem).amax is not None
 
     def improve(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
         idx = trajectory.index_coords(problem.grid)

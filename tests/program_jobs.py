@@ -42,6 +42,20 @@ def _free_point(rng, space) -> list[float]:
             return [round(float(x), 6) for x in q]
 
 
+def random_problem(seed: int):
+    """A random joint-space problem (``random_scene``) with random off-grid requested ends, and
+    the generator that made it."""
+    from framework.problem import build_problem
+
+    rng = np.random.default_rng(seed)
+    scene = random_scene(rng, L=int(rng.choice([16, 24, 31])))
+    spec = parse_scene({**scene, "start": {"index": [0, 0]}, "goal": {"index": [0, 0]}})
+    space = build_problem(spec, use_cache=False).space
+    a, b = _free_point(rng, space), _free_point(rng, space)
+    spec = parse_scene({**scene, "start": {"lengths": a}, "goal": {"lengths": b}})
+    return build_problem(spec, use_cache=False), rng
+
+
 def random_job(rng: np.random.Generator, n: int, order: str = "free", home: bool = True,
                L: int | None = None, passes: float = 0.3) -> dict:
     """A job on a random scene: ``n`` stages (dwells, and passes with probability ``passes``,

@@ -9,21 +9,8 @@ import pytest
 
 from framework.base.errors import TripodError
 from framework.motion.trajectory import Trajectory
-from framework.problem import build_problem
 from framework.problem.endpoints import attach_endpoints
-from framework.problem.scene import parse_scene
-from tests.program_jobs import _free_point, random_scene
-
-
-def _random_problem(seed: int):
-    """A random joint-space scene with random off-grid requested ends."""
-    rng = np.random.default_rng(seed)
-    scene = random_scene(rng, L=int(rng.choice([16, 24, 31])))
-    spec = parse_scene({**scene, "start": {"index": [0, 0]}, "goal": {"index": [0, 0]}})
-    space = build_problem(spec, use_cache=False).space
-    a, b = _free_point(rng, space), _free_point(rng, space)
-    spec = parse_scene({**scene, "start": {"lengths": a}, "goal": {"lengths": b}})
-    return build_problem(spec, use_cache=False), rng
+from tests.program_jobs import random_problem
 
 
 def _jittered(prob, traj: Trajectory, rng) -> Trajectory:
@@ -37,7 +24,7 @@ def _jittered(prob, traj: Trajectory, rng) -> Trajectory:
 def test_no_segment_safe_path_has_a_negative_gap(seed):
     import framework
 
-    prob, rng = _random_problem(seed)
+    prob, rng = random_problem(seed)
     if not prob.reachable:
         pytest.skip("the random ends are not connected")
     checked = 0
@@ -64,7 +51,7 @@ def test_no_segment_safe_path_has_a_negative_gap(seed):
 def test_wave_has_zero_gap_grid_with_off_grid_ends(seed):
     import framework
 
-    prob, _ = _random_problem(seed)
+    prob, _ = random_problem(seed)
     if not prob.reachable:
         pytest.skip("the random ends are not connected")
     res = framework.plan(prob, "wave", [], n=1, rng=0)

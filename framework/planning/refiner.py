@@ -23,8 +23,10 @@ class RefineResult:
     """Like scipy's ``OptimizeResult``: the new trajectory and how it was obtained.
 
     ``status`` is a ``Status`` code and ``message`` says what happened in words. Unless the
-    status is ``ok``, ``trajectory`` is the input unchanged (a refiner never returns an unsafe
-    trajectory, nor one worse than its input, as a success).
+    status is ``ok``, ``trajectory`` is the input unchanged, or for a refiner with
+    ``exact_ends`` the input brought onto the requested ends (``exact_path``, never slower than
+    the input with rest-to-rest connectors); a refiner never returns an unsafe trajectory, nor
+    one worse than its input, as a success.
     """
 
     trajectory: Trajectory
@@ -102,10 +104,7 @@ class Refiner(Plugin, ABC):
             return early
         if not self.times_exact_ends(problem):
             return self._no_worse_at_the_ends(problem, trajectory, self.improve(problem, trajectory))
-        res = self.improve(problem, exact_path(problem, trajectory))
-        if res.status != Status.ok:
-            res.trajectory = trajectory  # the input unchanged, as the statuses promise
-        return res
+        return self.improve(problem, exact_path(problem, trajectory))
 
     @staticmethod
     def _no_worse_at_the_ends(problem: Problem, trajectory: Trajectory, res: RefineResult) -> RefineResult:

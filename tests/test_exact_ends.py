@@ -1,0 +1,69 @@
+"""Rows carry the exact ends, and the duration refiners time them inside the motion
+(docs/dynamics.md, section 5 "Exact endpoints"), on random joint-space scenes with random
+off-grid requested ends."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import framework
+from framework.motion.dynamics import schedule_for
+from framework.problem.endpoints import requested_lengths
+from framework.problem.evaluate import ends_duration_bound
+from tests.program_jobs import random_problem
+
+PIPES = [[], ["fir"], ["discrete_local"], ["fir", "discrete_local"], ["blend"]]
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_every_row_runs_between_the_requested_lengths(seed):
+    prob, _ = random_problem(seed)
+    if not prob.reachable:
+        pytest.skip("the random ends are not connected")
+    res = framework.plan(prob, "clear", PIPES, n=1, rng=seed, continuous=False)
+    rs, rg = requested_lengths(prob)
+    assert not np.allclose(rs, prob.grid.lengths(np.array(prob.start)))  # off the grid
+    by = {}
+    for row, traj in zip(res.rows, res.trajectories, strict=True):
+        assert row["status"] in ("ok", "refiner_gave_up"), row["error"]
+        assert row["segment_safe"] and row["endpoints_match"]
+        np.testing.assert_allclose(traj.lengths[[0, -1]], np.stack([rs, rg]), atol=1e-12)
+        assert row["duration_bound"] == pytest.approx(ends_duration_bound(prob, traj.lengths), rel=1e-12)
+        assert row["duration_dynamic"] >= row["duration_bound"] * (1 - 1e-9)
+        by[row["pipeline"]] = row
+    # every refiner is never worse than its input as a row measures it (exact ends on both)
+    assert by["fir"]["duration_dynamic"] <= by["none"]["duration_dynamic"] * (1 + 1e-12)
+    assert by["blend"]["duration_dynamic"] <= by["none"]["duration_dynamic"] * (1 + 1e-12)
+    assert by["discrete_local"]["objective"] <= by["none"]["objective"] * (1 + 1e-12)
+    assert by["fir+discrete_local"]["objective"] <= by["fir"]["objective"] * (1 + 1e-12)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_fir_rests_only_at_the_ends(seed):
+    """fir's motion moves at every inner sample: no rest at the requested ends' connectors."""
+    prob, _ = random_problem(seed)
+    if not prob.reachable:
+        pytest.skip("the random ends are not connected")
+    res = framework.plan(prob, "wave", [["fir"]], n=1, rng=seed, continuous=False)
+    assert res.rows[0]["refine_status"] == "fir=ok"
+    traj = res.trajectories[0]
+    df = schedule_for(prob, traj, 200.0)
+    v = np.abs(df[[f"v{j + 1}" for j in range(prob.m)]].to_numpy()).max(axis=1)
+    T = float(df["t"].iloc[-1])
+    inner = (df["t"] > 0.02 * T) & (df["t"] < 0.98 * T)
+    assert v[0] == 0 and v[-1] == 0
+    assert v[inner.to_numpy()].min() > 0
+
+
+def test_a_grid_refiner_after_exact_ends_is_never_worse():
+    """``discrete_local`` on an input that already runs between the requested lengths: its
+    result, with the ends attached, is no worse than that input."""
+    for seed in range(4):
+        prob, _ = random_problem(seed)
+        if not prob.reachable:
+            continue
+        row, best = framework.plan(prob, "wave", ["fir"], n=1, rng=seed, continuous=False).best()
+        again = framework.refine_trajectory(prob, best, ["discrete_local"], continuous=False)
+        assert again.rows[0]["objective"] <= row["objective"] * (1 + 1e-12)
+        np.testing.assert_allclose(again.trajectories[0].lengths[[0, -1]], best.lengths[[0, -1]], atol=1e-12)
