@@ -9,7 +9,9 @@ set to new empty folders), in grid mode and with ``safety: certified`` (a tempor
 the scene). ``seconds_warmup`` is what a first run costs above the warm run of the same
 command (compiling, building B); ``cpu_seconds`` is the process's user + system time, which on
 a shared machine stands for the wall time on an idle one. The commands run as ``sys.executable -m framework.cli`` with
-this checkout first on ``PYTHONPATH`` (a pyenv shim in front of ``tripod`` adds its own start-up).
+this checkout first on ``PYTHONPATH`` (a pyenv shim in front of ``tripod`` adds its own start-up),
+and without ``PYTHONDONTWRITEBYTECODE``: a user's warm process loads its modules' cached bytecode
+(with the variable set, every process compiles about 50 of them again, ~0.1 s).
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ GOALS = {"help": 0.15, "plan": 0.5, "check": 0.6}
 
 def _env(numba_cache: str | None = None, tripod_cache: str | None = None) -> dict:
     env = dict(os.environ)
+    env.pop("PYTHONDONTWRITEBYTECODE", None)  # warm = the bytecode cached too, as for a user
     env["PYTHONPATH"] = str(ROOT) + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
     if numba_cache:
         env["NUMBA_CACHE_DIR"] = numba_cache

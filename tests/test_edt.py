@@ -131,3 +131,22 @@ def test_plan_and_check_do_not_import_scipy_ndimage(tmp_path):
     mods = set(json.loads(r.stdout.strip().splitlines()[-1]))
     assert "framework.space.certified.build" in mods  # the verdict's distance transform ran
     assert "scipy.ndimage" not in mods
+
+
+def test_fine_distance_lattice_cached_on_disk(tmp_path, monkeypatch):
+    """The certified prefilter's lattice is kept in TRIPOD_CACHE: a new process's load equals
+    the computed array bit for bit, and a corrupt file is recomputed, not trusted."""
+    from framework.model.workpiece import Workpiece
+    from framework.space.certified.build import fine_distance
+
+    monkeypatch.setenv("TRIPOD_CACHE", str(tmp_path))
+    rng = np.random.default_rng(3)
+    A = rng.random((23, 31)) < 0.1
+    first = fine_distance(Workpiece(A, (-0.5, 0.5, -0.4, 0.6)), 0.03)
+    files = list((tmp_path / "fine_distance").glob("*.npy"))
+    assert len(files) == 1
+    again = fine_distance(Workpiece(A, (-0.5, 0.5, -0.4, 0.6)), 0.03)  # a fresh workpiece: loaded
+    assert again[1] == first[1] and np.array_equal(again[0], first[0])
+    files[0].write_bytes(b"not an array")
+    third = fine_distance(Workpiece(A, (-0.5, 0.5, -0.4, 0.6)), 0.03)
+    assert np.array_equal(third[0], first[0])

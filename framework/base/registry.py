@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import importlib
 import importlib.util
-from importlib.metadata import entry_points
 from typing import Any
 
 from framework.base.errors import TripodError, did_you_mean
@@ -31,6 +30,8 @@ class Registry:
         if self._plugins_loaded:
             return
         self._plugins_loaded = True
+        from importlib.metadata import entry_points  # ~20 ms: only when a name is not built in
+
         for ep in entry_points(group=self.group):
             self._entries.setdefault(ep.name, ep.value)
 

@@ -111,10 +111,14 @@ def _report(prob, traj, res, args, header: str) -> int:
     endpoints), and its schedule; print what ``check`` prints, and the seconds."""
     from framework.cli.grid import check_report, record_verdict
     from framework.problem.endpoints import attach_endpoints
+    from framework.problem.evaluate import METRICS
 
-    traj = attach_endpoints(prob, traj)
-    path, sched = _write(prob, traj, args.out, args.rate)
-    ev = check_report(prob, traj)
+    exact = attach_endpoints(prob, traj)
+    path, sched = _write(prob, exact, args.out, args.rate)
+    if res.trajectories and res.trajectories[0] is traj is exact:  # the row measured it already
+        ev = {k: res.rows[0][k] for k in METRICS} | {"scene": prob.name, "L": prob.grid.L}
+    else:
+        ev = check_report(prob, exact)
     verdict_line = record_verdict(prob, ev)
     ev["seconds"] = dict(res.seconds)
     s = res.seconds

@@ -4,6 +4,7 @@ of its closed voxel is safe. The argument is in ``docs/certified.md``."""
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 
@@ -72,11 +73,37 @@ def fine_distance(workpiece: Workpiece, R: float, F: int = FINE) -> tuple[np.nda
     if key not in store:
         dx, dy = workpiece.spacing
         pad = int(math.ceil(R / (min(dx, dy) / F))) + 2 * F
-        M, N = workpiece.A.shape
-        feat = np.ones(((M - 1) * F + 1 + 2 * pad, (N - 1) * F + 1 + 2 * pad), dtype=bool)
-        feat[pad : pad + (M - 1) * F + 1 : F, pad : pad + (N - 1) * F + 1 : F] = ~workpiece.A
-        store[key] = (distance_transform(feat, (dx / F, dy / F)), pad)
+        store[key] = (_cached_lattice(workpiece, pad, F), pad)
     return store[key]
+
+
+def _cached_lattice(workpiece: Workpiece, pad: int, F: int) -> np.ndarray:
+    """The distance lattice of ``fine_distance``, kept on disk beside the cached Bs
+    (``cache_dir()/fine_distance``, keyed by the workpiece's digest, ``pad`` and ``F``): a
+    later process loads it instead of computing it (a warm ``tripod plan`` or ``check``)."""
+    from framework.space.grid import cache_dir
+
+    path = cache_dir() / "fine_distance" / f"{workpiece.digest()}_{pad}_{F}.npy"
+    try:
+        D = np.load(path, allow_pickle=False)
+        M, N = workpiece.A.shape
+        if D.shape == ((M - 1) * F + 1 + 2 * pad, (N - 1) * F + 1 + 2 * pad) and D.dtype == np.float64:
+            return D
+    except (OSError, ValueError):
+        pass
+    dx, dy = workpiece.spacing
+    M, N = workpiece.A.shape
+    feat = np.ones(((M - 1) * F + 1 + 2 * pad, (N - 1) * F + 1 + 2 * pad), dtype=bool)
+    feat[pad : pad + (M - 1) * F + 1 : F, pad : pad + (N - 1) * F + 1 : F] = ~workpiece.A
+    D = distance_transform(feat, (dx / F, dy / F))
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(f".{os.getpid()}.tmp.npy")
+        np.save(tmp, D)
+        os.replace(tmp, path)
+    except OSError:
+        pass  # a read-only cache is not an error
+    return D
 
 
 #: no workpiece: empty forbidden-pixel tables (``forbidden_tables`` of a 2 x 2 free A)
