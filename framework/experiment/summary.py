@@ -26,7 +26,7 @@ def group_columns(df: pd.DataFrame) -> list[str]:
 
 
 def summarise(df: pd.DataFrame) -> pd.DataFrame:
-    """count, successes, mean/min objective, mean gap, time per trajectory, per group."""
+    """count, successes, mean/min objective, mean gap and gap_grid, time per trajectory, per group."""
     if df.empty:
         return pd.DataFrame()
     keys = group_columns(df)
@@ -41,6 +41,8 @@ def summarise(df: pd.DataFrame) -> pd.DataFrame:
             "mean_objective": ok["objective"].mean() if len(ok) else math.nan,
             "min_objective": ok["objective"].min() if len(ok) else math.nan,
             "mean_gap_%": 100 * ok["gap"].mean() if len(ok) else math.nan,
+            # against the best grid path between the same ends: the paper's gap (docs/method.md)
+            "mean_gap_grid_%": 100 * ok["gap_grid"].mean() if len(ok) and "gap_grid" in ok else math.nan,
             "mean_euclidean": ok["euclidean_length"].mean() if len(ok) else math.nan,
             "mean_reversals": ok["reversals"].mean() if len(ok) else math.nan,
             "seconds_per_trajectory": g["seconds_per_trajectory"].mean() if "seconds_per_trajectory" in g else math.nan,
