@@ -136,9 +136,14 @@ def fixed_directions(arcs: Arcs, order: list[int]) -> Tour:
     return Tour(tuple(arcs.variants[k] for k in reversed(seq)), cost)
 
 
-def routing(arcs: Arcs, seconds: float = 2.0, initial: Tour | None = None) -> Tour:
+#: solutions of the guided local search (deterministic; ~1.5 s for 30 stages on 2 cores)
+ROUTING_SOLUTIONS = 100
+
+
+def routing(arcs: Arcs, seconds: float = 30.0, initial: Tour | None = None) -> Tour:
     """A tour from OR-Tools' routing solver (cheapest arc, then guided local search for
-    ``seconds``): node 0 is home (or a free depot), node ``1 + k`` is variant ``k``, the
+    ``ROUTING_SOLUTIONS`` solutions, at most ``seconds``; the count, not the clock, ends it,
+    so the tour is reproducible): node 0 is home (or a free depot), node ``1 + k`` is variant ``k``, the
     variants of a stage form a disjunction of which exactly one is visited."""
     from ortools.constraint_solver import pywrapcp, routing_enums_pb2
 
@@ -158,7 +163,8 @@ def routing(arcs: Arcs, seconds: float = 2.0, initial: Tour | None = None) -> To
     params = pywrapcp.DefaultRoutingSearchParameters()
     params.first_solution_strategy = routing_enums_pb2.FirstSolutionStrategy.PATH_CHEAPEST_ARC
     params.local_search_metaheuristic = routing_enums_pb2.LocalSearchMetaheuristic.GUIDED_LOCAL_SEARCH
-    params.time_limit.FromMilliseconds(max(1, int(seconds * 1000)))
+    params.solution_limit = ROUTING_SOLUTIONS  # the same tour on any machine, under any load
+    params.time_limit.FromMilliseconds(max(1, int(seconds * 1000)))  # a cap, rarely reached
     sol = None
     if initial is not None:
         ix = {v: k for k, v in enumerate(arcs.variants)}

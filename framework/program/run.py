@@ -81,7 +81,7 @@ def choose_order(job: Job, arcs: Arcs, solver_seconds: float | None = None) -> t
     if job.n <= EXACT_STAGES:
         t = held_karp(arcs)
         return t, t.cost, "Held-Karp (exact)"
-    secs = solver_seconds if solver_seconds is not None else min(10.0, 0.5 + 0.02 * job.n)
+    secs = solver_seconds if solver_seconds is not None else 30.0 + 0.2 * job.n  # a cap
     start = nearest_neighbour(job, arcs)
     t = routing(arcs, secs, initial=start)
     return t, min(assignment_bound(arcs, job.home is not None), t.cost), "assignment relaxation"
