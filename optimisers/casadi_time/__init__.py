@@ -34,8 +34,8 @@ from framework.motion.trajectory import Trajectory
 from framework.planning.refiner import Refiner, RefineResult
 from framework.problem import Problem
 from framework.problem.evaluate import ends_duration_bound
-from framework.space.boxes import corridor
 from optimisers.casadi_time import motion as mo
+from optimisers.casadi_time.corridor import touch_knots, touch_samples, touching_corridor
 from optimisers.casadi_time.ocp import Scaled, solve
 from optimisers.casadi_time.sequence import box_sequence, regions
 
@@ -127,7 +127,7 @@ class CasadiTimeRefiner(Refiner):
         if T < bound * (1 - 1e-9):
             return unchanged(Status.gave_up, f"the OCP's motion ({T:.6g} s) is below the certified "
                              f"duration bound ({bound:.6g} s): its ends are not those the bound covers")
-        pts = _samples(best, self.samples, trajectory)
+        pts = _samples(best, self.samples, trajectory, problem.grid.h)
         out = Trajectory(pts, motion=Motion((best,), limits))
         return RefineResult(out, Status.ok, f"{T:.6g} s (input {t_in:.6g} s, bound {bound:.6g} s), "
                             f"{len(info['rounds'])} round(s) of IPOPT",
@@ -163,8 +163,9 @@ class CasadiTimeRefiner(Refiner):
         U = mo.exact_ends(L[0], L[-1], sol.U, sol.dt, sc.order)
         info["end_correction"] = float(np.abs(U - sol.U).max() / sc.umax)
         piece = mo.within_limits(mo.PolyPiece(L[0], U, sol.dt, sc.order), limits)
+        piece.crossings = safety["knots"][2] != 0 if "knots" in safety else None  # (N + 1, m)
         info.update(duration_solver=sol.T, duration=piece.duration, time_scale=piece.duration / sol.T)
-        bad = _unsafe(problem, floor, _samples(piece, self.samples, trajectory), info)
+        bad = _unsafe(problem, floor, _samples(piece, self.samples, trajectory, problem.grid.h), info)
         if bad:
             return None, f"the OCP's motion ({piece.duration:.6g} s, IPOPT: {sol.info['solver_status']}) {bad}", failed, info
         return piece, "", Status.ok, info
@@ -181,18 +182,21 @@ class CasadiTimeRefiner(Refiner):
                 problem.space.cache["casadi_grid_field"] = CasadiRefiner._grid_field(problem)
             return {"clearance": (problem.space.cache["casadi_grid_field"], need, upper)}
         if "corridor" not in self._cache:
-            self._cache["corridor"] = corridor(problem.free, trajectory.index_coords(problem.grid))
+            self._cache["corridor"] = touching_corridor(problem.free, trajectory.index_coords(problem.grid))
         boxes, why = self._cache["corridor"]
         if boxes is None:
             return f"no corridor along the input: {why}"
-        seq, misses = box_sequence(boxes, _warm_points(warm, sc), BOX_MARGIN)
+        upper = np.array(problem.free.shape, dtype=float) - 1
+        seq, misses = box_sequence(boxes, _warm_points(warm, sc), BOX_MARGIN, upper)
         if seq is None:
             return "no sequence of overlapping corridor boxes joins the ends"
         info.update(boxes=len(boxes), boxes_used=int(len(np.unique(seq))), warm_outside=misses)
-        lo, hi = regions(boxes, BOX_MARGIN)
+        lo, hi = regions(boxes, BOX_MARGIN, upper)
         if self.times == "per_box":  # one time variable per run of intervals in one box
             sc.seg = np.concatenate([[0], np.cumsum(seq[1:] != seq[:-1])]).astype(np.int64)
-        return {"boxes": (lo[seq], hi[seq])}
+        knots = touch_knots(boxes.lo[seq], boxes.hi[seq], BOX_MARGIN, upper)
+        info["crossings"] = int(knots[2].any(axis=1).sum())
+        return {"boxes": (lo[seq], hi[seq]), "knots": knots}
 
 
 def _warm_start(problem: Problem, trajectory: Trajectory, sc: Scaled) -> dict:
@@ -220,10 +224,17 @@ def _scaled_warm(pos: np.ndarray, vel: np.ndarray, acc: np.ndarray, T: float, sc
     return warm
 
 
-def _samples(piece: mo.PolyPiece, per_interval: int, trajectory: Trajectory) -> np.ndarray:
+def _samples(piece: mo.PolyPiece, per_interval: int, trajectory: Trajectory, h: float) -> np.ndarray:
     """The motion's positions at every knot and ``per_interval - 1`` times inside each
-    interval; the first and last exactly the input's ends."""
-    pts = piece.at(piece.knots(per_interval))[0]
+    interval; the first and last exactly the input's ends. A knot on the plane between two
+    touching boxes is replaced by two times just before and after it (``touch_samples``)."""
+    t = piece.knots(per_interval)
+    cross = getattr(piece, "crossings", None)
+    if cross is not None and cross.any():
+        k = np.flatnonzero(cross.any(axis=1))
+        speed = np.where(cross[k], np.abs(piece.S[k, 1]) / h, np.inf).min(axis=1)
+        t = touch_samples(t, piece.t0[k], speed)
+    pts = piece.at(t)[0]
     L = np.asarray(trajectory.lengths, dtype=float)
     pts[0], pts[-1] = L[0], L[-1]
     return pts

@@ -28,6 +28,9 @@ import numpy as np
 
 from framework.model.drives import DriveLimits
 
+#: least scaled speed (of ``vmax``) at which a knot crosses the plane between touching boxes
+CROSS_SPEED = 0.05
+
 
 @dataclass
 class Scaled:
@@ -177,19 +180,22 @@ def _bounds(sc: Scaled, start_idx: np.ndarray, goal_idx: np.ndarray, safety: dic
     their boxes (or the clearance ``>= need``)."""
     N, m, order = sc.N, sc.m, sc.order
     lbx, ubx = [], []
+    cross = np.zeros((N + 1, m))
     if "boxes" in safety:
         lo, hi = safety["boxes"]
-        klo = np.vstack([lo[:1], np.maximum(lo[:-1], lo[1:]), lo[-1:]])
-        khi = np.vstack([hi[:1], np.minimum(hi[:-1], hi[1:]), hi[-1:]])
+        klo, khi, cross = (x.copy() for x in safety["knots"])
     else:
         klo, khi = np.zeros((N + 1, m)), np.tile(safety["clearance"][2], (N + 1, 1))
     klo[0] = khi[0] = start_idx
     klo[-1] = khi[-1] = goal_idx
     lbx.append(klo.ravel()), ubx.append(khi.ravel())
-    for _ in range(order - 1):  # scaled speed (and acceleration): |.| <= 1, rest at the ends
+    for r in range(order - 1):  # scaled speed (and acceleration): |.| <= 1, rest at the ends
         b = np.ones((N + 1, m))
         b[0] = b[-1] = 0.0
-        lbx.append(-b.ravel()), ubx.append(b.ravel())
+        vlo, vhi = -b, b.copy()
+        if r == 0:  # a knot on a plane between touching boxes crosses it at some speed
+            vlo[cross > 0], vhi[cross < 0] = CROSS_SPEED, -CROSS_SPEED
+        lbx.append(vlo.ravel()), ubx.append(vhi.ravel())
     lbx.append(-np.ones(m * N)), ubx.append(np.ones(m * N))
     # T / T0: up to twice the input's, so a warm start whose boxes leave too little time stays
     # feasible (the next round chooses the boxes again); the refiner keeps only faster motions

@@ -19,9 +19,13 @@ from framework.space.boxes import Boxes
 TIE = 1e-6
 
 
-def regions(boxes: Boxes, margin: float) -> tuple[np.ndarray, np.ndarray]:
-    """The boxes' closed regions in index units shrunk by ``margin``, ``(nb, m)`` each."""
-    return boxes.lo - 0.5 + margin, boxes.hi + 0.5 - margin
+def regions(boxes: Boxes, margin: float, upper: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The boxes' closed regions in index units shrunk by ``margin``, ``(nb, m)`` each, and
+    clipped to the grid's box ``[0, upper]`` (no length beyond ``lmin..lmax``)."""
+    lo, hi = boxes.lo - 0.5 + margin, boxes.hi + 0.5 - margin
+    if upper is None:
+        return lo, hi
+    return np.maximum(lo, 0.0), np.minimum(hi, upper)
 
 
 def _inside(P: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
@@ -29,12 +33,14 @@ def _inside(P: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     return np.all((P[:, None] >= lo[None]) & (P[:, None] <= hi[None]), axis=2)
 
 
-def box_sequence(boxes: Boxes, points: list[np.ndarray], margin: float) -> tuple[np.ndarray | None, int]:
+def box_sequence(boxes: Boxes, points: list[np.ndarray], margin: float,
+                 upper: np.ndarray | None = None) -> tuple[np.ndarray | None, int]:
     """``(b, misses)``: a box per interval and how many intervals' warm-start points lie
     outside their box, or ``(None, -1)`` when no monotone sequence of overlapping boxes joins
     a box holding the start to one holding the goal. ``points``: ``(N, m)`` arrays, the
-    control points of every interval (knots included; index units)."""
-    lo, hi = regions(boxes, margin)
+    control points of every interval (knots included; index units); ``upper``: the grid's
+    largest index per drive."""
+    lo, hi = regions(boxes, margin, upper)
     nb, N = len(lo), len(points[0])
     miss = np.zeros((N, nb), dtype=bool)
     depth = np.full((N, nb), np.inf)
@@ -47,6 +53,11 @@ def box_sequence(boxes: Boxes, points: list[np.ndarray], margin: float) -> tuple
     olo, ohi = np.maximum(lo[:, None], lo[None]), np.minimum(hi[:, None], hi[None])
     order = np.arange(nb)
     joins = np.all(ohi > olo, axis=2) & (order[:, None] <= order[None])  # joins[b', b]: b' -> b
+    # the next box of the chain may only touch this one (an edge or corner crossing of the
+    # input, ``corridor.touching_corridor``): the knot then lies on their common plane
+    ulo, uhi = boxes.lo - 0.5, boxes.hi + 0.5
+    touch = np.all(np.minimum(uhi[:-1], uhi[1:]) >= np.maximum(ulo[:-1], ulo[1:]), axis=1)
+    joins[order[:-1], order[1:]] |= touch
     big = np.inf
     first = _inside(points[0][:1], boxes.lo - 0.5, boxes.hi + 0.5)[0]
     cost = np.where(first, miss[0], big)
