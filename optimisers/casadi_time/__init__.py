@@ -28,7 +28,7 @@ from pydantic import Field
 
 from framework.base.params import Params
 from framework.base.status import Status
-from framework.motion.dynamics import Motion, duration_for, motion_of
+from framework.motion.dynamics import Motion, motion_of
 from framework.motion.sampling import RunPiece
 from framework.motion.trajectory import Trajectory
 from framework.planning.refiner import Refiner, RefineResult
@@ -71,13 +71,13 @@ class CasadiTimeRefiner(Refiner):
     requires = ("casadi",)
 
     class Params(Params):
-        intervals: Annotated[int, Field(ge=10, le=5000)] = 300
+        intervals: Annotated[int, Field(ge=10, le=5000)] = 150
         safety: Literal["boxes", "clearance"] = "boxes"
         max_iter: Annotated[int, Field(ge=1, le=100000)] = 300
         tol: Annotated[float, Field(gt=0, lt=1, allow_inf_nan=False)] = 1e-8
         samples: Annotated[int, Field(ge=1, le=64)] = 4
-        rounds: Annotated[int, Field(ge=1, le=20)] = 3
-        times: Literal["one", "per_box"] = "one"
+        rounds: Annotated[int, Field(ge=1, le=20)] = 2
+        times: Literal["one", "per_box", "interval"] = "per_box"
         verbose: bool = False
 
 
@@ -92,7 +92,8 @@ class CasadiTimeRefiner(Refiner):
 
     def improve(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
         limits = problem.limits
-        t_in = duration_for(problem, trajectory)
+        pieces = motion_of(problem, trajectory)  # timed once (TOPP-RA for a path of points)
+        t_in = float(sum(p.duration for p in pieces))
         bound = ends_duration_bound(problem, trajectory.lengths)
         info: dict = {"duration_input": t_in, "duration_bound": bound, "safety": self.safety}
 
@@ -108,8 +109,10 @@ class CasadiTimeRefiner(Refiner):
         sc = Scaled(self.intervals, grid.m, order, grid.h, grid.lmin, limits, t_in)
         floor = _floor(problem, trajectory)
         info["rounds"] = []
-        self._cache: dict = {}  # the solver and the corridor, shared by the rounds
-        best, why, status = self._rounds(problem, trajectory, sc, _warm_start(problem, trajectory, sc), floor, info)
+        self._cache = {"solvers": getattr(self, "_solvers", {})}  # solvers outlive the call
+        self._solvers = self._cache["solvers"]
+        warm = _warm_start(pieces, trajectory, sc)
+        best, why, status = self._rounds(problem, trajectory, sc, warm, floor, info)
         # an input timed from its points alone (e.g. resting at its corners): its path too
         if (best is None or not best.duration < t_in) and trajectory.motion is None:
             info["warm_path"] = True
@@ -155,7 +158,7 @@ class CasadiTimeRefiner(Refiner):
             return None, safety, Status.gave_up, info
         L = np.asarray(trajectory.lengths, dtype=float)
         ends = problem.grid.index(L[[0, -1]])
-        sol = solve(sc, ends[0], ends[1], warm, safety, self.ipopt_options(), self._cache)
+        sol = solve(sc, ends[0], ends[1], warm, safety, self.ipopt_options(), self._cache["solvers"])
         info.update(sol.info)
         failed = Status.gave_up if sol.info["solver_success"] else Status.solver_failed
         if sol.U is None:
@@ -194,14 +197,16 @@ class CasadiTimeRefiner(Refiner):
         lo, hi = regions(boxes, BOX_MARGIN, upper)
         if self.times == "per_box":  # one time variable per run of intervals in one box
             sc.seg = np.concatenate([[0], np.cumsum(seq[1:] != seq[:-1])]).astype(np.int64)
+        elif self.times == "interval":  # one time variable per interval
+            sc.seg = np.arange(sc.N, dtype=np.int64)
         knots = touch_knots(boxes.lo[seq], boxes.hi[seq], BOX_MARGIN, upper)
         info["crossings"] = int(knots[2].any(axis=1).sum())
         return {"boxes": (lo[seq], hi[seq]), "knots": knots}
 
 
-def _warm_start(problem: Problem, trajectory: Trajectory, sc: Scaled) -> dict:
-    """The input's executable motion sampled at the ``N + 1`` knots, in the NLP's units."""
-    pieces = motion_of(problem, trajectory)
+def _warm_start(pieces: list, trajectory: Trajectory, sc: Scaled) -> dict:
+    """The input's executable motion (``pieces``) sampled at the ``N + 1`` knots, in the
+    NLP's units."""
     t = np.linspace(0.0, sc.T0, sc.N + 1)
     pos, vel, acc = mo.sample_motion(pieces, t)
     pos[[0, -1]] = np.asarray(trajectory.lengths, float)[[0, -1]]

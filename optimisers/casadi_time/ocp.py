@@ -54,25 +54,18 @@ class Scaled:
     def segments(self) -> np.ndarray:
         return np.zeros(self.N, dtype=np.int64) if self.seg is None else self.seg
 
-    @property
-    def nseg(self) -> int:
-        return int(self.segments.max()) + 1
-
-    def spread(self) -> np.ndarray:
-        """``(nseg, N)``: interval ``k``'s length is ``T0 * sum_j T_j S[j, k]`` (``T_j`` the
-        scaled time of its segment, shared equally by the segment's intervals)."""
+    def same(self) -> np.ndarray:
+        """``(N - 1,)``: intervals ``k`` and ``k + 1`` share one length (the same segment)."""
         seg = self.segments
-        S = np.zeros((self.nseg, self.N))
-        S[seg, np.arange(self.N)] = 1.0 / np.bincount(seg)[seg]
-        return S
+        return seg[1:] == seg[:-1]
 
     def interval_times(self, Tn: np.ndarray) -> np.ndarray:
-        """Physical interval lengths ``(N,)`` from the scaled segment times ``Tn``."""
-        return self.T0 * (np.asarray(Tn, dtype=float) @ self.spread())
+        """Physical interval lengths ``(N,)`` from the scaled ones (``T0 / N`` is one)."""
+        return (self.T0 / self.N) * np.asarray(Tn, dtype=float)
 
-    def segment_times(self, dt: np.ndarray) -> np.ndarray:
-        """Scaled segment times from physical interval lengths ``dt (N,)``."""
-        return np.bincount(self.segments, weights=np.asarray(dt, dtype=float), minlength=self.nseg) / self.T0
+    def scaled_times(self, dt: np.ndarray) -> np.ndarray:
+        """Scaled interval lengths from physical ones ``dt (N,)``."""
+        return np.asarray(dt, dtype=float) * (self.N / self.T0)
 
 
 def _unpack(w, sc: Scaled):
@@ -88,18 +81,20 @@ def _unpack(w, sc: Scaled):
     return parts, w[o:]
 
 
-def _dt(T, sc: Scaled):
-    """``m x N``: every interval's length (a row repeated per drive) from the time variables."""
+def _dt(T, T0, sc: Scaled):
+    """``m x N``: every interval's length (a row repeated per drive) from the time variables
+    and the unit ``T0`` (the input's duration, a parameter of the solver)."""
     import casadi as ca
 
-    return ca.repmat(sc.T0 * (T.T @ ca.DM(sc.spread())), sc.m, 1)
+    return ca.repmat((T0 / sc.N) * T.T, sc.m, 1)
 
 
-def _dynamics(parts, T, sc: Scaled):
-    """Equality residuals (scaled) of the exact integration of each interval."""
+def _dynamics(parts, dt, sc: Scaled):
+    """Equality residuals (scaled) of the exact integration of each interval (``dt``: the
+    ``m x N`` interval lengths)."""
     import casadi as ca
 
-    lim, dt = sc.limits, _dt(T, sc)
+    lim = sc.limits
     if sc.order == 2:
         X, V, U = parts
         cx = dt * lim.vmax / sc.h
@@ -115,22 +110,22 @@ def _dynamics(parts, T, sc: Scaled):
     return ca.vertcat(ca.vec(rx), ca.vec(rv), ca.vec(ra))
 
 
-def control_points(parts, T, sc: Scaled) -> list:
+def control_points(parts, dt, sc: Scaled) -> list:
     """The inner Bezier control points of every interval (index units, ``m x N`` each):
     ``x_k + v_k dt / 2`` (quadratic) or ``x_k + v_k dt / 3`` and ``x_{k+1} - v_{k+1} dt / 3``
     (cubic); with the knots they span a convex hull that holds the interval's curve."""
     X, V = parts[0], parts[1]
-    c = _dt(T, sc) * (sc.limits.vmax / sc.h)
+    c = dt * (sc.limits.vmax / sc.h)
     if sc.order == 2:
         return [X[:, :-1] + (c / 2) * V[:, :-1]]
     return [X[:, :-1] + (c / 3) * V[:, :-1], X[:, 1:] - (c / 3) * V[:, 1:]]
 
 
-def midpoints(parts, T, sc: Scaled):
+def midpoints(parts, dt, sc: Scaled):
     """Positions at the middle of every interval (index units, ``m x N``)."""
     X, V, U = parts[0], parts[1], parts[-1]
     lim = sc.limits
-    half = _dt(T, sc) / 2
+    half = dt / 2
     out = X[:, :-1] + (half * (lim.vmax / sc.h)) * V[:, :-1]
     if sc.order == 2:
         return out + (half * half * (lim.amax / (2 * sc.h))) * U
@@ -151,27 +146,32 @@ class Solution:
 
 
 def _solver(sc: Scaled, safety: dict, ipopt: dict):
-    """The IPOPT solver of the NLP (its structure does not depend on the boxes, which enter
-    as bounds only, so one solver serves every round)."""
+    """The IPOPT solver of the NLP. Its structure depends on ``(N, m, order)`` only: the
+    boxes enter as bounds, and which neighbouring intervals share one length as the bounds
+    of the rows ``T_k - T_{k+1}`` (zero or free), so one solver serves every round and
+    every call of the same shape."""
     import casadi as ca
 
     N, m, order = sc.N, sc.m, sc.order
-    nv = m * (N + 1) * order + m * N + sc.nseg
+    nv = m * (N + 1) * order + m * N + N
     sym = ca.SX if "boxes" in safety else ca.MX  # B's bspline field is MX only
     w = sym.sym("w", nv)
     parts, T = _unpack(w, sc)
-    g = [_dynamics(parts, T, sc)]
+    T0 = sym.sym("T0")
+    dt = _dt(T, T0, sc)
+    g = [_dynamics(parts, dt, sc)]
     if "boxes" in safety:
-        g.extend(ca.vec(P) for P in control_points(parts, T, sc))
+        g.extend(ca.vec(P) for P in control_points(parts, dt, sc))
     else:
         sdf = safety["clearance"][0]
-        pts = ca.horzcat(parts[0][:, 1:-1], midpoints(parts, T, sc))
+        pts = ca.horzcat(parts[0][:, 1:-1], midpoints(parts, dt, sc))
         g.append(sdf.map(pts.shape[1])(pts).T)
+    g.append(T[:-1] - T[1:])
     opts = {"ipopt": dict(ipopt), "print_time": False}
     if sym is ca.MX:  # second derivatives of the bspline field are costly: quasi-Newton
         opts["expand"] = False
         opts["ipopt"]["hessian_approximation"] = "limited-memory"
-    return ca.nlpsol("casadi_time", "ipopt", {"x": w, "f": ca.sum1(T), "g": ca.vertcat(*g)}, opts)
+    return ca.nlpsol("casadi_time", "ipopt", {"x": w, "p": T0, "f": ca.sum1(T) / N, "g": ca.vertcat(*g)}, opts)
 
 
 def _bounds(sc: Scaled, start_idx: np.ndarray, goal_idx: np.ndarray, safety: dict):
@@ -197,9 +197,10 @@ def _bounds(sc: Scaled, start_idx: np.ndarray, goal_idx: np.ndarray, safety: dic
             vlo[cross > 0], vhi[cross < 0] = CROSS_SPEED, -CROSS_SPEED
         lbx.append(vlo.ravel()), ubx.append(vhi.ravel())
     lbx.append(-np.ones(m * N)), ubx.append(np.ones(m * N))
-    # T / T0: up to twice the input's, so a warm start whose boxes leave too little time stays
-    # feasible (the next round chooses the boxes again); the refiner keeps only faster motions
-    lbx.append(np.full(sc.nseg, 1e-6)), ubx.append(np.full(sc.nseg, 2.0))
+    # interval lengths in T0 / N: the whole up to twice the input's, so a warm start whose
+    # boxes leave too little time stays feasible (the next round chooses the boxes again); the
+    # refiner keeps only faster motions
+    lbx.append(np.full(N, 1e-6)), ubx.append(np.full(N, 2.0 * N))
     ndyn = m * N * order
     lbg, ubg = [np.zeros(ndyn)], [np.zeros(ndyn)]
     if "boxes" in safety:
@@ -208,6 +209,8 @@ def _bounds(sc: Scaled, start_idx: np.ndarray, goal_idx: np.ndarray, safety: dic
     else:
         n = 2 * N - 1
         lbg.append(np.full(n, safety["clearance"][1])), ubg.append(np.full(n, np.inf))
+    free = np.where(sc.same(), 0.0, np.inf)  # equal lengths within a segment
+    lbg.append(-free), ubg.append(free)
     return tuple(np.concatenate(x) for x in (lbx, ubx, lbg, ubg))
 
 
@@ -219,9 +222,11 @@ def solve(sc: Scaled, start_idx: np.ndarray, goal_idx: np.ndarray, warm: dict, s
     N, m, order = sc.N, sc.m, sc.order
     t0 = time.perf_counter()
     cache = {} if cache is None else cache
-    key = ("solver", sc.segments.tobytes())
+    field = id(safety["clearance"][0]) if "clearance" in safety else None
+    lim = sc.limits
+    key = ("solver", N, m, order, sc.h, lim.vmax, lim.amax, lim.jmax, field, repr(sorted(ipopt.items())))
     if key not in cache:
-        for old in [k for k in cache if isinstance(k, tuple)]:  # one solver at a time
+        for old in [k for k in cache if isinstance(k, tuple)][:-3]:  # a few solvers at most
             del cache[old]
         cache[key] = _solver(sc, safety, ipopt)
     solver = cache[key]
@@ -229,16 +234,16 @@ def solve(sc: Scaled, start_idx: np.ndarray, goal_idx: np.ndarray, warm: dict, s
     lbx, ubx, lbg, ubg = _bounds(sc, start_idx, goal_idx, safety)
     keys = ("X", "V", "U") if order == 2 else ("X", "V", "A", "U")
     x0 = np.concatenate([np.asarray(warm[k], dtype=float).ravel() for k in keys]
-                        + [sc.segment_times(warm["dt"])])
-    res = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+                        + [sc.scaled_times(warm["dt"])])
+    res = solver(x0=x0, p=sc.T0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
     stats = solver.stats()
     info = {"build_seconds": build, "solve_seconds": time.perf_counter() - t0 - build,
             "solver_status": stats.get("return_status", "unknown"),
             "solver_success": bool(stats.get("success", False)),
             "solver_iterations": int(stats.get("iter_count", -1))}
     wv = np.asarray(res["x"]).ravel()
-    Un = wv[m * (N + 1) * order : -sc.nseg].reshape(N, m)  # vec of an m x N matrix: interval-major
-    Tn = wv[-sc.nseg :]
+    Un = wv[m * (N + 1) * order : -N].reshape(N, m)  # vec of an m x N matrix: interval-major
+    Tn = wv[-N:]
     if not np.all(np.isfinite(Tn)):
         return Solution(None, math.nan, info)
     return Solution(Un * sc.umax, sc.interval_times(Tn), info)
