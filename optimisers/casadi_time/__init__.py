@@ -88,6 +88,8 @@ class CasadiTimeRefiner(Refiner):
         return {"max_iter": self.max_iter, "tol": self.tol, "constr_viol_tol": 1e-9,
                 "acceptable_tol": 1e-6, "linear_solver": "mumps", "mu_strategy": "adaptive",
                 "bound_relax_factor": 0.0, "warm_start_init_point": "yes", "mu_init": 1e-4,
+                "warm_start_bound_push": 1e-8, "warm_start_bound_frac": 1e-8,
+                "warm_start_slack_bound_push": 1e-8, "warm_start_slack_bound_frac": 1e-8,
                 "print_level": 5 if self.verbose else 0, "sb": "yes"}
 
     def improve(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
@@ -137,23 +139,27 @@ class CasadiTimeRefiner(Refiner):
                             info=info, iterations=sum(r.get("solver_iterations", 0) for r in info["rounds"]))
 
     def _rounds(self, problem: Problem, trajectory: Trajectory, sc: Scaled, warm: dict, floor, info: dict):
-        """At most ``rounds`` solves, each from the last motion: ``(best piece or None, why,
-        status)``; they stop when a round gains under 1e-6."""
+        """At most ``rounds`` solves, each from the best motion so far: ``(best piece or None,
+        why, status)``; they stop when a round gains under 1e-6."""
         best, why, status = None, "", Status.gave_up
-        for _ in range(self.rounds):
-            piece, why, status, rinfo = self._round(problem, trajectory, sc, warm, floor)
+        for r in range(self.rounds):
+            piece, why_r, status_r, rinfo = self._round(problem, trajectory, sc, warm, floor, r)
             info["rounds"].append(rinfo)
-            if piece is None or (best is not None and not piece.duration < best.duration * (1 - 1e-6)):
+            gain = piece is not None and (best is None or piece.duration < best.duration * (1 - 1e-6))
+            if gain:
+                best, warm = piece, _piece_warm(problem, piece, sc)
+            elif best is None:
+                why, status = why_r, status_r
+            if not gain:
                 break
-            best, warm = piece, _piece_warm(problem, piece, sc)
         return best, why, status
 
-    def _round(self, problem: Problem, trajectory: Trajectory, sc: Scaled, warm: dict, floor):
+    def _round(self, problem: Problem, trajectory: Trajectory, sc: Scaled, warm: dict, floor, r: int = 0):
         """One solve from ``warm``: ``(piece, '', ok, info)`` for a safe motion within the
         limits with the input's ends, else ``(None, why, status, info)``."""
         info: dict = {}
         limits = sc.limits
-        safety = self._safety(problem, trajectory, sc, warm, info)
+        safety = self._safety(problem, trajectory, sc, warm, info, r)
         if isinstance(safety, str):
             return None, safety, Status.gave_up, info
         L = np.asarray(trajectory.lengths, dtype=float)
@@ -173,7 +179,7 @@ class CasadiTimeRefiner(Refiner):
             return None, f"the OCP's motion ({piece.duration:.6g} s, IPOPT: {sol.info['solver_status']}) {bad}", failed, info
         return piece, "", Status.ok, info
 
-    def _safety(self, problem: Problem, trajectory: Trajectory, sc: Scaled, warm: dict, info: dict):
+    def _safety(self, problem: Problem, trajectory: Trajectory, sc: Scaled, warm: dict, info: dict, r: int = 0):
         """The NLP's safety data (``ocp.solve``), or why there is none."""
         if self.safety == "clearance":
             from optimisers.casadi_relaxation import CasadiRefiner
@@ -195,9 +201,12 @@ class CasadiTimeRefiner(Refiner):
             return "no sequence of overlapping corridor boxes joins the ends"
         info.update(boxes=len(boxes), boxes_used=int(len(np.unique(seq))), warm_outside=misses)
         lo, hi = regions(boxes, BOX_MARGIN, upper)
-        if self.times == "per_box":  # one time variable per run of intervals in one box
+        times = self.times
+        info["times"] = times
+        sc.seg = None
+        if times == "per_box":  # one time variable per run of intervals in one box
             sc.seg = np.concatenate([[0], np.cumsum(seq[1:] != seq[:-1])]).astype(np.int64)
-        elif self.times == "interval":  # one time variable per interval
+        elif times == "interval":  # one time variable per interval
             sc.seg = np.arange(sc.N, dtype=np.int64)
         knots = touch_knots(boxes.lo[seq], boxes.hi[seq], BOX_MARGIN, upper)
         info["crossings"] = int(knots[2].any(axis=1).sum())

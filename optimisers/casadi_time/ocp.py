@@ -121,6 +121,14 @@ def control_points(parts, dt, sc: Scaled) -> list:
     return [X[:, :-1] + (c / 3) * V[:, :-1], X[:, 1:] - (c / 3) * V[:, 1:]]
 
 
+def speed_points(parts, dt, sc: Scaled):
+    """The middle Bezier control point of every interval's quadratic speed under a constant
+    jerk (scaled by ``vmax``, ``m x N``): ``v_k + a_k dt / 2``; with the knot speeds it
+    bounds the speed over the whole interval."""
+    V, A = parts[1], parts[2]
+    return V[:, :-1] + (dt * (sc.limits.amax / (2 * sc.limits.vmax))) * A[:, :-1]
+
+
 def midpoints(parts, dt, sc: Scaled):
     """Positions at the middle of every interval (index units, ``m x N``)."""
     X, V, U = parts[0], parts[1], parts[-1]
@@ -166,6 +174,8 @@ def _solver(sc: Scaled, safety: dict, ipopt: dict):
         sdf = safety["clearance"][0]
         pts = ca.horzcat(parts[0][:, 1:-1], midpoints(parts, dt, sc))
         g.append(sdf.map(pts.shape[1])(pts).T)
+    if order == 3:  # the speed's middle Bezier point: the quadratic speed stays within vmax
+        g.append(ca.vec(speed_points(parts, dt, sc)))
     g.append(T[:-1] - T[1:])
     opts = {"ipopt": dict(ipopt), "print_time": False}
     if sym is ca.MX:  # second derivatives of the bspline field are costly: quasi-Newton
@@ -209,6 +219,8 @@ def _bounds(sc: Scaled, start_idx: np.ndarray, goal_idx: np.ndarray, safety: dic
     else:
         n = 2 * N - 1
         lbg.append(np.full(n, safety["clearance"][1])), ubg.append(np.full(n, np.inf))
+    if order == 3:
+        lbg.append(-np.ones(m * N)), ubg.append(np.ones(m * N))
     free = np.where(sc.same(), 0.0, np.inf)  # equal lengths within a segment
     lbg.append(-free), ubg.append(free)
     return tuple(np.concatenate(x) for x in (lbx, ubx, lbg, ubg))
