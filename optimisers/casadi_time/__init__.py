@@ -21,6 +21,7 @@ output carries its exact ``Motion``: rows and schedules use it.
 from __future__ import annotations
 
 import math
+import time
 from typing import Annotated, Literal
 
 import numpy as np
@@ -41,6 +42,10 @@ from optimisers.casadi_time.sequence import box_sequence, regions
 
 #: an input this close to the certified bound (relative) returns at once: nothing to gain
 AT_BOUND = 1e-4
+
+#: the share of ``seconds`` one IPOPT solve may take (``max_wall_time``); a further round
+#: starts only when the last one fits in what is left
+WALL_SHARE = 0.7
 
 #: index units by which an interval keeps off the faces of its box
 BOX_MARGIN = 1e-3
@@ -78,6 +83,7 @@ class CasadiTimeRefiner(Refiner):
         samples: Annotated[int, Field(ge=1, le=64)] = 4
         rounds: Annotated[int, Field(ge=1, le=20)] = 2
         times: Literal["one", "per_box", "interval"] = "per_box"
+        seconds: Annotated[float, Field(gt=0, le=3600, allow_inf_nan=False)] = 1.0
         verbose: bool = False
 
 
@@ -90,9 +96,11 @@ class CasadiTimeRefiner(Refiner):
                 "bound_relax_factor": 0.0, "warm_start_init_point": "yes", "mu_init": 1e-4,
                 "warm_start_bound_push": 1e-8, "warm_start_bound_frac": 1e-8,
                 "warm_start_slack_bound_push": 1e-8, "warm_start_slack_bound_frac": 1e-8,
+                "max_wall_time": WALL_SHARE * self.seconds,
                 "print_level": 5 if self.verbose else 0, "sb": "yes"}
 
     def improve(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
+        self._t0 = time.perf_counter()
         limits = problem.limits
         pieces = motion_of(problem, trajectory)  # timed once (TOPP-RA for a path of points)
         t_in = float(sum(p.duration for p in pieces))
@@ -111,12 +119,13 @@ class CasadiTimeRefiner(Refiner):
         sc = Scaled(self.intervals, grid.m, order, grid.h, grid.lmin, limits, t_in)
         floor = _floor(problem, trajectory)
         info["rounds"] = []
-        self._cache = {"solvers": getattr(self, "_solvers", {})}  # solvers outlive the call
-        self._solvers = self._cache["solvers"]
+        # the solvers of B's problems outlive the call: one per shape and limits, a few at most
+        self._cache = {"solvers": problem.space.cache.setdefault("casadi_time_solvers", {})}
         warm = _warm_start(pieces, trajectory, sc)
         best, why, status = self._rounds(problem, trajectory, sc, warm, floor, info)
         # an input timed from its points alone (e.g. resting at its corners): its path too
-        if (best is None or not best.duration < t_in) and trajectory.motion is None:
+        if (best is None or not best.duration < t_in) and trajectory.motion is None \
+                and self._left() > 0.5 * self.seconds:
             info["warm_path"] = True
             other, why2, status2 = self._rounds(problem, trajectory, sc, _path_warm(trajectory, sc), floor, info)
             if other is not None and (best is None or other.duration < best.duration):
@@ -142,9 +151,15 @@ class CasadiTimeRefiner(Refiner):
         """At most ``rounds`` solves, each from the best motion so far: ``(best piece or None,
         why, status)``; they stop when a round gains under 1e-6."""
         best, why, status = None, "", Status.gave_up
+        last = 0.0
         for r in range(self.rounds):
+            if r and self._left() < last:  # the time budget has no room for another round
+                info["budget_stop"] = True
+                break
+            t0 = time.perf_counter()
             piece, why_r, status_r, rinfo = self._round(problem, trajectory, sc, warm, floor, r)
             info["rounds"].append(rinfo)
+            last = time.perf_counter() - t0
             gain = piece is not None and (best is None or piece.duration < best.duration * (1 - 1e-6))
             if gain:
                 best, warm = piece, _piece_warm(problem, piece, sc)
@@ -153,6 +168,10 @@ class CasadiTimeRefiner(Refiner):
             if not gain:
                 break
         return best, why, status
+
+    def _left(self) -> float:
+        """Seconds left of the budget ``seconds`` of this call."""
+        return self.seconds - (time.perf_counter() - self._t0)
 
     def _round(self, problem: Problem, trajectory: Trajectory, sc: Scaled, warm: dict, floor, r: int = 0):
         """One solve from ``warm``: ``(piece, '', ok, info)`` for a safe motion within the
