@@ -207,3 +207,117 @@ def test_per_box_times_safe_within_limits_faster():
     _check_output(p, inp, res)
     dt = res.trajectory.motion.pieces[0].dt
     assert dt.max() > dt.min() * (1 + 1e-6)
+
+
+# --- corridors through edge and corner crossings, certified B, solver reuse, the budget -----
+
+
+def test_touching_corridor_follows_a_diagonal_staircase():
+    """A slot of cells that share only edges: no face-connected corridor exists, the touching
+    one has a box per step, consecutive boxes touch, and the knot bounds put the crossing
+    knots on the common plane with the crossing sign."""
+    from framework.space.boxes import corridor
+    from optimisers.casadi_time.corridor import touch_knots, touching_corridor
+
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        n, depth = int(rng.integers(4, 9)), int(rng.integers(1, 4))
+        free = np.zeros((n, n, depth), dtype=bool)
+        for i in range(n):
+            free[i, i, :] = True
+        z = float(rng.uniform(0, depth - 1))
+        idx = np.array([[0.0, 0.0, z], [n - 1.0, n - 1.0, z]])
+        assert corridor(free, idx)[0] is None
+        boxes, why = touching_corridor(free, idx)
+        assert boxes is not None, why
+        assert len(boxes) == n and boxes.all_allowed(free)
+        seq = np.repeat(np.arange(n), 3)  # three intervals per box
+        upper = np.array(free.shape, float) - 1
+        klo, khi, cross = touch_knots(boxes.lo[seq], boxes.hi[seq], 1e-3, upper)
+        k = np.flatnonzero(cross.any(axis=1))
+        assert len(k) == n - 1 and np.array_equal(k, 3 * np.arange(1, n))
+        assert np.all(cross[k][:, :2] == 1) and np.all(cross[k][:, 2] == 0)
+        assert np.allclose(klo[k][:, :2], khi[k][:, :2]) and np.allclose(klo[k][:, 0] % 1, 0.5)
+        assert np.all(klo >= 0) and np.all(khi <= upper) and np.all(klo <= khi)
+
+
+@pytest.mark.parametrize("seed,jmax", [(0, None), (6, None), (7, 2.0)])
+def test_random_certified_scenes(seed, jmax):
+    """On certified B (random scenes): safe by the exact test, certified by the verdict,
+    within the limits, faster than the input, not below the bound."""
+    from framework.space.certified.verdict import certified_path_verdict
+
+    base = _scene(seed, L=16, jmax=jmax)
+    p = build_problem(base.spec.model_copy(update={"safety": "certified"}), ".", L=16, use_cache=False)
+    if not p.reachable:
+        pytest.skip("the certified B of this draw does not join the ends")
+    assert p.space.grid_result.safety == "certified"
+    inp = _wave(p)
+    res = REFINERS.make("casadi_time", intervals=80, seconds=10.0)(p, inp)
+    assert res.status == Status.ok, res.message
+    _check_output(p, inp, res)
+    assert certified_path_verdict(p, res.trajectory.lengths)["certified_safe"]
+
+
+def test_narrow_slot_certified_through_edge_crossings():
+    """The narrow scene on certified B at L = 64: its slot is crossed from cell to cell through
+    shared edges (no face-connected corridor), `fir` cannot improve the seed, and
+    `casadi_time` comes within 5 % of the bound from the seed itself, certified."""
+    from pathlib import Path
+
+    from framework.problem import load_problem
+    from framework.space.boxes import corridor
+    from framework.space.certified.verdict import certified_path_verdict
+
+    scene = Path(__file__).resolve().parents[1] / "experiments" / "scenes" / "narrow.yaml"
+    p = load_problem(scene, L=64, overrides={"safety": "certified", "drives.amax": 0.1})
+    from framework.base.registry import SEEDERS
+    from framework.problem.endpoints import exact_path
+
+    inp = SEEDERS.make("clear")(p, 1, np.random.default_rng(0)).trajectories[0]
+    assert corridor(p.free, exact_path(p, inp).index_coords(p.grid))[0] is None
+    assert REFINERS.make("fir")(p, inp).status == Status.not_improved
+    res = REFINERS.make("casadi_time", seconds=20.0)(p, inp)
+    assert res.status == Status.ok, res.message
+    assert res.info["crossings"] > 0
+    _check_output(p, inp, res)
+    assert certified_path_verdict(p, res.trajectory.lengths)["certified_safe"]
+    assert res.trajectory.motion.duration <= 1.05 * res.info["duration_bound"]
+
+
+def test_jerk_limited_speed_does_not_overshoot_between_knots():
+    """Under jmax the speed's Bezier bound keeps every round's motion within vmax before the
+    time scaling (the scale stays at one up to IPOPT's tolerance)."""
+    p = _scene(2, L=16, jmax=2.0)
+    res = REFINERS.make("casadi_time", intervals=80, seconds=10.0)(p, _wave(p))
+    assert res.status == Status.ok, res.message
+    scales = [r["time_scale"] for r in res.info["rounds"] if "time_scale" in r]
+    assert scales and max(scales) <= 1 + 1e-6
+
+
+def test_one_refiner_many_inputs_equals_fresh_refiners():
+    """The solver kept between calls (per shape and limits) gives the same motion as a new
+    refiner: nothing of one input's data is baked into it."""
+    p = _scene(4, L=16, amax=0.1)
+    seeds = [p.trajectory(descend(p, np.random.default_rng(k))) for k in (1, 2)]
+    shared = REFINERS.make("casadi_time", intervals=60, seconds=10.0)
+    for inp in seeds:
+        a = shared(p, inp)
+        p.space.cache.pop("casadi_time_solvers", None)
+        b = REFINERS.make("casadi_time", intervals=60, seconds=10.0)(p, inp)
+        assert a.status == b.status == Status.ok, (a.message, b.message)
+        assert np.array_equal(a.trajectory.lengths, b.trajectory.lengths)
+
+
+def test_tiny_budget_returns_a_checked_motion_or_the_input():
+    """A budget far below one solve: the result is still checked (safe, within the limits,
+    not slower, not below the bound) or it is the input."""
+    p = _scene(0, L=16)
+    inp = _wave(p)
+    res = REFINERS.make("casadi_time", seconds=0.01)(p, inp)
+    if res.status == Status.ok:
+        _check_output(p, inp, res)
+    else:
+        assert res.trajectory is inp
+    with pytest.raises(TripodError, match="seconds"):
+        REFINERS.make("casadi_time", seconds=0)
