@@ -50,6 +50,10 @@ WALL_SHARE = 0.7
 #: index units by which an interval keeps off the faces of its box
 BOX_MARGIN = 1e-3
 
+#: larger margins (index units) for the next round after a motion that broke the FK margins
+#: between grid points (grid-mode B certifies the grid points only)
+WIDER_MARGINS = (0.03, 0.1)
+
 
 class CasadiTimeRefiner(Refiner):
     """Minimum-time OCP (multiple shooting, free final time) inside a corridor of boxes or
@@ -101,6 +105,7 @@ class CasadiTimeRefiner(Refiner):
 
     def improve(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
         self._t0 = time.perf_counter()
+        self._margin = BOX_MARGIN
         limits = problem.limits
         pieces = motion_of(problem, trajectory)  # timed once (TOPP-RA for a path of points)
         t_in = float(sum(p.duration for p in pieces))
@@ -165,6 +170,10 @@ class CasadiTimeRefiner(Refiner):
                 best, warm = piece, _piece_warm(problem, piece, sc)
             elif best is None:
                 why, status = why_r, status_r
+            wider = [w for w in WIDER_MARGINS if w > self._margin]
+            if not gain and rinfo.get("margins_failed") and wider:  # again, further off the faces
+                self._margin = wider[0]
+                continue
             if not gain:
                 break
         return best, why, status
@@ -194,6 +203,7 @@ class CasadiTimeRefiner(Refiner):
         piece.crossings = safety["knots"][2] != 0 if "knots" in safety else None  # (N + 1, m)
         info.update(duration_solver=sol.T, duration=piece.duration, time_scale=piece.duration / sol.T)
         bad = _unsafe(problem, floor, _samples(piece, self.samples, trajectory, problem.grid.h), info)
+        info["margins_failed"] = bad.startswith("breaks the FK margins")
         if bad:
             return None, f"the OCP's motion ({piece.duration:.6g} s, IPOPT: {sol.info['solver_status']}) {bad}", failed, info
         return piece, "", Status.ok, info
@@ -215,11 +225,13 @@ class CasadiTimeRefiner(Refiner):
         if boxes is None:
             return f"no corridor along the input: {why}"
         upper = np.array(problem.free.shape, dtype=float) - 1
-        seq, misses = box_sequence(boxes, _warm_points(warm, sc), BOX_MARGIN, upper)
+        margin = self._margin
+        info["box_margin"] = margin
+        seq, misses = box_sequence(boxes, _warm_points(warm, sc), margin, upper)
         if seq is None:
             return "no sequence of overlapping corridor boxes joins the ends"
         info.update(boxes=len(boxes), boxes_used=int(len(np.unique(seq))), warm_outside=misses)
-        lo, hi = regions(boxes, BOX_MARGIN, upper)
+        lo, hi = regions(boxes, margin, upper)
         times = self.times
         info["times"] = times
         sc.seg = None
@@ -227,7 +239,7 @@ class CasadiTimeRefiner(Refiner):
             sc.seg = np.concatenate([[0], np.cumsum(seq[1:] != seq[:-1])]).astype(np.int64)
         elif times == "interval":  # one time variable per interval
             sc.seg = np.arange(sc.N, dtype=np.int64)
-        knots = touch_knots(boxes.lo[seq], boxes.hi[seq], BOX_MARGIN, upper)
+        knots = touch_knots(boxes.lo[seq], boxes.hi[seq], margin, upper)
         info["crossings"] = int(knots[2].any(axis=1).sum())
         return {"boxes": (lo[seq], hi[seq]), "knots": knots}
 
