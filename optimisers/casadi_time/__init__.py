@@ -2,12 +2,15 @@
 the input's motion (docs/duration_refiners.md, "casadi_time").
 
 Per drive a double integrator (constant acceleration per interval), or a triple one (constant
-jerk) when the scene sets ``jmax``; ``intervals`` equal intervals, one free final time;
-``|v| <= vmax``, ``|a| <= amax``, ``|j| <= jmax``; rest at both ends at the input's own end
+jerk) when the scene sets ``jmax``; ``intervals`` intervals whose lengths are free, equal
+within each box of the corridor (``times: per_box``); ``|v| <= vmax``, ``|a| <= amax``, ``|j| <= jmax``; rest at both ends at the input's own end
 lengths (the exact requested lengths when the input carries them). Safety ``boxes`` holds
 every interval inside one box of a corridor of allowed cells along the input (linear
-constraints, ``ocp``); ``clearance`` uses the smooth signed distance of B of
-``optimisers.casadi_relaxation``.
+constraints, ``ocp``), through edge and corner crossings too (``corridor``); ``clearance``
+uses the smooth signed distance of B of ``optimisers.casadi_relaxation``. One call takes at
+most ``max_iter`` IPOPT iterations per round (deterministic), or about ``seconds`` when a
+wall-clock budget is given (IPOPT's wall-time limit and the rounds); the compiled solver is kept
+in the Space's cache for every call of the same shape.
 
 After IPOPT the motion is rebuilt from its controls with exact ends and scaled in time until
 the limits hold exactly (``motion``); it is sampled (every knot and ``samples`` points per
@@ -61,16 +64,20 @@ class CasadiTimeRefiner(Refiner):
 
     Parameters
     ----------
-    intervals: equal intervals of constant acceleration (jerk with ``jmax``).
+    intervals: intervals of constant acceleration (jerk with ``jmax``).
     safety: ``boxes`` (each interval inside one corridor box, linear) or ``clearance``
         (the smooth signed distance of B at the knots and interval midpoints).
     max_iter, tol: IPOPT's iteration limit and convergence tolerance.
     samples: samples per interval of the output trajectory (the exact test runs on them).
-    rounds: most solves; each next one starts from the last motion, with the box of every
-        interval chosen again from it, and the rounds stop when one gains under 1e-6.
-    times: ``one`` time variable (equal intervals, ``dt = T / N``) or ``per_box``: one per run
-        of intervals held in the same box (equal intervals within a run; ``boxes`` only), so
-        the time spent in each box is free.
+    rounds: most solves; each next one starts from the best motion so far, with the box of
+        every interval chosen again from it, and the rounds stop when one gains under 1e-6
+        (or the budget has no room for one more).
+    times: ``per_box``: one length per run of intervals held in the same box (equal within
+        a run; ``boxes`` only), so the time spent in each box is free; ``one``: all equal
+        (``dt = T / N``); ``interval``: every length free.
+    seconds: an optional wall-clock budget of one call (IPOPT stops at 0.7 of it, a further
+        round starts only when the last one fits); results then depend on the machine's
+        load, so the default is none (deterministic: ``max_iter`` bounds the work).
     verbose: show IPOPT's output.
     """
 
@@ -80,14 +87,14 @@ class CasadiTimeRefiner(Refiner):
     requires = ("casadi",)
 
     class Params(Params):
-        intervals: Annotated[int, Field(ge=10, le=5000)] = 150
+        intervals: Annotated[int, Field(ge=10, le=5000)] = 120
         safety: Literal["boxes", "clearance"] = "boxes"
-        max_iter: Annotated[int, Field(ge=1, le=100000)] = 300
+        max_iter: Annotated[int, Field(ge=1, le=100000)] = 100
         tol: Annotated[float, Field(gt=0, lt=1, allow_inf_nan=False)] = 1e-8
         samples: Annotated[int, Field(ge=1, le=64)] = 4
-        rounds: Annotated[int, Field(ge=1, le=20)] = 2
+        rounds: Annotated[int, Field(ge=1, le=20)] = 1
         times: Literal["one", "per_box", "interval"] = "per_box"
-        seconds: Annotated[float, Field(gt=0, le=3600, allow_inf_nan=False)] = 1.0
+        seconds: Annotated[float, Field(gt=0, le=3600, allow_inf_nan=False)] | None = None
         verbose: bool = False
 
 
@@ -100,8 +107,8 @@ class CasadiTimeRefiner(Refiner):
                 "bound_relax_factor": 0.0, "warm_start_init_point": "yes", "mu_init": 1e-4,
                 "warm_start_bound_push": 1e-8, "warm_start_bound_frac": 1e-8,
                 "warm_start_slack_bound_push": 1e-8, "warm_start_slack_bound_frac": 1e-8,
-                "max_wall_time": WALL_SHARE * self.seconds,
-                "print_level": 5 if self.verbose else 0, "sb": "yes"}
+                "print_level": 5 if self.verbose else 0, "sb": "yes"} | (
+                    {} if self.seconds is None else {"max_wall_time": WALL_SHARE * self.seconds})
 
     def improve(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
         self._t0 = time.perf_counter()
@@ -130,7 +137,7 @@ class CasadiTimeRefiner(Refiner):
         best, why, status = self._rounds(problem, trajectory, sc, warm, floor, info)
         # an input timed from its points alone (e.g. resting at its corners): its path too
         if (best is None or not best.duration < t_in) and trajectory.motion is None \
-                and self._left() > 0.5 * self.seconds:
+                and self._left() > 0.5 * (self.seconds or math.inf):
             info["warm_path"] = True
             other, why2, status2 = self._rounds(problem, trajectory, sc, _path_warm(trajectory, sc), floor, info)
             if other is not None and (best is None or other.duration < best.duration):
@@ -154,11 +161,13 @@ class CasadiTimeRefiner(Refiner):
 
     def _rounds(self, problem: Problem, trajectory: Trajectory, sc: Scaled, warm: dict, floor, info: dict):
         """At most ``rounds`` solves, each from the best motion so far: ``(best piece or None,
-        why, status)``; they stop when a round gains under 1e-6."""
+        why, status)``; they stop when a round gains under 1e-6. A solve whose motion breaks
+        the FK margins is repeated with the boxes shrunk further (``WIDER_MARGINS``; not
+        counted as a round)."""
         best, why, status = None, "", Status.gave_up
-        last = 0.0
-        for r in range(self.rounds):
-            if r and self._left() < last:  # the time budget has no room for another round
+        last, r = 0.0, 0
+        while r < self.rounds:
+            if info["rounds"] and self._left() < last:  # the budget has no room for another solve
                 info["budget_stop"] = True
                 break
             t0 = time.perf_counter()
@@ -176,10 +185,13 @@ class CasadiTimeRefiner(Refiner):
                 continue
             if not gain:
                 break
+            r += 1
         return best, why, status
 
     def _left(self) -> float:
-        """Seconds left of the budget ``seconds`` of this call."""
+        """Seconds left of the budget ``seconds`` of this call (inf without one)."""
+        if self.seconds is None:
+            return math.inf
         return self.seconds - (time.perf_counter() - self._t0)
 
     def _round(self, problem: Problem, trajectory: Trajectory, sc: Scaled, warm: dict, floor, r: int = 0):

@@ -1,20 +1,24 @@
 """The minimum-time NLP of ``casadi_time`` (docs/duration_refiners.md, "casadi_time").
 
-Multiple shooting over ``N`` equal intervals ``dt = T / N`` with one free final time ``T``
-(or, ``times: per_box``, one time variable per run of intervals held in one box, shared
-equally by its intervals).
+Multiple shooting over ``N`` intervals, each with its own length variable ``T_k`` (in units
+of ``T0 / N``, ``T0`` the input's duration, a parameter); linear rows ``T_k - T_{k+1}`` are
+held at zero between intervals that share a length (``times``: all of them, those in one
+box, or none) and free otherwise, so the solver's structure depends on ``(N, m, order)``
+only and one compiled solver serves every call of that shape.
 Per drive the state at the knots is ``(x, v)`` (double integrator, a constant acceleration
 ``u`` per interval) or ``(x, v, a)`` (triple integrator under ``jmax``, a constant jerk).
 Everything is scaled to order one: positions in grid index units, speeds by ``vmax``,
-accelerations by ``amax``, jerks by ``jmax``, ``T`` by the input's duration. The limits are
-simple bounds at the knots (exact for the double integrator, whose speed is linear between
-knots; the triple integrator's speed is checked and scaled afterwards, ``motion``).
+accelerations by ``amax``, jerks by ``jmax``. The limits are simple bounds at the knots
+(exact for the double integrator, whose speed is linear between knots); under a constant
+jerk the speed's middle Bezier point ``v_k + a_k dt / 2`` is bounded too, so the quadratic
+speed stays within ``vmax`` on the whole interval (checked and scaled afterwards, ``motion``).
 
 Safety ``boxes``: interval ``k`` stays inside one box ``b(k)`` of a corridor of allowed cells
 along the input (framework/space/boxes.py): the Bezier control points of its polynomial (convex
 hull property: the whole curve is inside) are bounded by the box. The knot between two
-intervals lies in the intersection of their boxes (simple bounds), the inner control points
-are linear constraints. Safety ``clearance``: the knots and the interval midpoints keep the
+intervals lies in the intersection of their boxes (simple bounds; on their common plane for
+boxes that only touch, crossed at ``CROSS_SPEED`` or more), the inner control points are
+linear constraints. Safety ``clearance``: the knots and the interval midpoints keep the
 smooth signed distance of B (``optimisers.casadi_relaxation``'s ``sd_B >= sqrt(m) / 2``).
 """
 
