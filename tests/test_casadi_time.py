@@ -133,6 +133,7 @@ def _check_output(p: Problem, inp: Trajectory, res) -> None:
         assert r["j"] <= 1 + 1e-9
     v = df.filter(regex=r"^v\d+$").to_numpy()
     assert np.abs(v[[0, -1]]).max() < 1e-9
+    assert np.abs(v[1:-1]).max(axis=1).min() > 0  # rest only at the ends
     ev = p.evaluate(out, continuous=False)
     assert ev["segment_safe"] and ev["endpoints_match"]
     floor = min(p.clearance, p.continuous_check(inp)["min_clearance"])
