@@ -2,12 +2,15 @@
 the input's motion (docs/duration_refiners.md, "casadi_time").
 
 Per drive a double integrator (constant acceleration per interval), or a triple one (constant
-jerk) when the scene sets ``jmax``; ``intervals`` equal intervals, one free final time;
-``|v| <= vmax``, ``|a| <= amax``, ``|j| <= jmax``; rest at both ends at the input's own end
+jerk) when the scene sets ``jmax``; ``intervals`` intervals whose lengths are free, equal
+within each box of the corridor (``times: per_box``); ``|v| <= vmax``, ``|a| <= amax``, ``|j| <= jmax``; rest at both ends at the input's own end
 lengths (the exact requested lengths when the input carries them). Safety ``boxes`` holds
 every interval inside one box of a corridor of allowed cells along the input (linear
-constraints, ``ocp``); ``clearance`` uses the smooth signed distance of B of
-``optimisers.casadi_relaxation``.
+constraints, ``ocp``), through edge and corner crossings too (``corridor``); ``clearance``
+uses the smooth signed distance of B of ``optimisers.casadi_relaxation``. One call takes at
+most ``max_iter`` IPOPT iterations per round (deterministic), or about ``seconds`` when a
+wall-clock budget is given (IPOPT's wall-time limit and the rounds); the compiled solver is kept
+in the Space's cache for every call of the same shape.
 
 After IPOPT the motion is rebuilt from its controls with exact ends and scaled in time until
 the limits hold exactly (``motion``); it is sampled (every knot and ``samples`` points per
@@ -21,6 +24,7 @@ output carries its exact ``Motion``: rows and schedules use it.
 from __future__ import annotations
 
 import math
+import time
 from typing import Annotated, Literal
 
 import numpy as np
@@ -28,22 +32,30 @@ from pydantic import Field
 
 from framework.base.params import Params
 from framework.base.status import Status
-from framework.motion.dynamics import Motion, duration_for, motion_of
+from framework.motion.dynamics import Motion, motion_of
 from framework.motion.sampling import RunPiece
 from framework.motion.trajectory import Trajectory
 from framework.planning.refiner import Refiner, RefineResult
 from framework.problem import Problem
 from framework.problem.evaluate import ends_duration_bound
-from framework.space.boxes import corridor
 from optimisers.casadi_time import motion as mo
+from optimisers.casadi_time.corridor import touch_knots, touch_samples, touching_corridor
 from optimisers.casadi_time.ocp import Scaled, solve
 from optimisers.casadi_time.sequence import box_sequence, regions
 
 #: an input this close to the certified bound (relative) returns at once: nothing to gain
 AT_BOUND = 1e-4
 
+#: the share of ``seconds`` one IPOPT solve may take (``max_wall_time``); a further round
+#: starts only when the last one fits in what is left
+WALL_SHARE = 0.7
+
 #: index units by which an interval keeps off the faces of its box
 BOX_MARGIN = 1e-3
+
+#: larger margins (index units) for the next round after a motion that broke the FK margins
+#: between grid points (grid-mode B certifies the grid points only)
+WIDER_MARGINS = (0.03, 0.1)
 
 
 class CasadiTimeRefiner(Refiner):
@@ -52,16 +64,20 @@ class CasadiTimeRefiner(Refiner):
 
     Parameters
     ----------
-    intervals: equal intervals of constant acceleration (jerk with ``jmax``).
+    intervals: intervals of constant acceleration (jerk with ``jmax``).
     safety: ``boxes`` (each interval inside one corridor box, linear) or ``clearance``
         (the smooth signed distance of B at the knots and interval midpoints).
     max_iter, tol: IPOPT's iteration limit and convergence tolerance.
     samples: samples per interval of the output trajectory (the exact test runs on them).
-    rounds: most solves; each next one starts from the last motion, with the box of every
-        interval chosen again from it, and the rounds stop when one gains under 1e-6.
-    times: ``one`` time variable (equal intervals, ``dt = T / N``) or ``per_box``: one per run
-        of intervals held in the same box (equal intervals within a run; ``boxes`` only), so
-        the time spent in each box is free.
+    rounds: most solves; each next one starts from the best motion so far, with the box of
+        every interval chosen again from it, and the rounds stop when one gains under 1e-6
+        (or the budget has no room for one more).
+    times: ``per_box``: one length per run of intervals held in the same box (equal within
+        a run; ``boxes`` only), so the time spent in each box is free; ``one``: all equal
+        (``dt = T / N``); ``interval``: every length free.
+    seconds: an optional wall-clock budget of one call (IPOPT stops at 0.7 of it, a further
+        round starts only when the last one fits); results then depend on the machine's
+        load, so the default is none (deterministic: ``max_iter`` bounds the work).
     verbose: show IPOPT's output.
     """
 
@@ -71,13 +87,14 @@ class CasadiTimeRefiner(Refiner):
     requires = ("casadi",)
 
     class Params(Params):
-        intervals: Annotated[int, Field(ge=10, le=5000)] = 300
+        intervals: Annotated[int, Field(ge=10, le=5000)] = 120
         safety: Literal["boxes", "clearance"] = "boxes"
-        max_iter: Annotated[int, Field(ge=1, le=100000)] = 300
+        max_iter: Annotated[int, Field(ge=1, le=100000)] = 100
         tol: Annotated[float, Field(gt=0, lt=1, allow_inf_nan=False)] = 1e-8
         samples: Annotated[int, Field(ge=1, le=64)] = 4
-        rounds: Annotated[int, Field(ge=1, le=20)] = 3
-        times: Literal["one", "per_box"] = "one"
+        rounds: Annotated[int, Field(ge=1, le=20)] = 1
+        times: Literal["one", "per_box", "interval"] = "per_box"
+        seconds: Annotated[float, Field(gt=0, le=3600, allow_inf_nan=False)] | None = None
         verbose: bool = False
 
 
@@ -88,11 +105,17 @@ class CasadiTimeRefiner(Refiner):
         return {"max_iter": self.max_iter, "tol": self.tol, "constr_viol_tol": 1e-9,
                 "acceptable_tol": 1e-6, "linear_solver": "mumps", "mu_strategy": "adaptive",
                 "bound_relax_factor": 0.0, "warm_start_init_point": "yes", "mu_init": 1e-4,
-                "print_level": 5 if self.verbose else 0, "sb": "yes"}
+                "warm_start_bound_push": 1e-8, "warm_start_bound_frac": 1e-8,
+                "warm_start_slack_bound_push": 1e-8, "warm_start_slack_bound_frac": 1e-8,
+                "print_level": 5 if self.verbose else 0, "sb": "yes"} | (
+                    {} if self.seconds is None else {"max_wall_time": WALL_SHARE * self.seconds})
 
     def improve(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
+        self._t0 = time.perf_counter()
+        self._margin = BOX_MARGIN
         limits = problem.limits
-        t_in = duration_for(problem, trajectory)
+        pieces = motion_of(problem, trajectory)  # timed once (TOPP-RA for a path of points)
+        t_in = float(sum(p.duration for p in pieces))
         bound = ends_duration_bound(problem, trajectory.lengths)
         info: dict = {"duration_input": t_in, "duration_bound": bound, "safety": self.safety}
 
@@ -108,10 +131,13 @@ class CasadiTimeRefiner(Refiner):
         sc = Scaled(self.intervals, grid.m, order, grid.h, grid.lmin, limits, t_in)
         floor = _floor(problem, trajectory)
         info["rounds"] = []
-        self._cache: dict = {}  # the solver and the corridor, shared by the rounds
-        best, why, status = self._rounds(problem, trajectory, sc, _warm_start(problem, trajectory, sc), floor, info)
+        # the solvers of B's problems outlive the call: one per shape and limits, a few at most
+        self._cache = {"solvers": problem.space.cache.setdefault("casadi_time_solvers", {})}
+        warm = _warm_start(pieces, trajectory, sc)
+        best, why, status = self._rounds(problem, trajectory, sc, warm, floor, info)
         # an input timed from its points alone (e.g. resting at its corners): its path too
-        if (best is None or not best.duration < t_in) and trajectory.motion is None:
+        if (best is None or not best.duration < t_in) and trajectory.motion is None \
+                and self._left() > 0.5 * (self.seconds or math.inf):
             info["warm_path"] = True
             other, why2, status2 = self._rounds(problem, trajectory, sc, _path_warm(trajectory, sc), floor, info)
             if other is not None and (best is None or other.duration < best.duration):
@@ -127,35 +153,58 @@ class CasadiTimeRefiner(Refiner):
         if T < bound * (1 - 1e-9):
             return unchanged(Status.gave_up, f"the OCP's motion ({T:.6g} s) is below the certified "
                              f"duration bound ({bound:.6g} s): its ends are not those the bound covers")
-        pts = _samples(best, self.samples, trajectory)
+        pts = _samples(best, self.samples, trajectory, problem.grid.h)
         out = Trajectory(pts, motion=Motion((best,), limits))
         return RefineResult(out, Status.ok, f"{T:.6g} s (input {t_in:.6g} s, bound {bound:.6g} s), "
                             f"{len(info['rounds'])} round(s) of IPOPT",
                             info=info, iterations=sum(r.get("solver_iterations", 0) for r in info["rounds"]))
 
     def _rounds(self, problem: Problem, trajectory: Trajectory, sc: Scaled, warm: dict, floor, info: dict):
-        """At most ``rounds`` solves, each from the last motion: ``(best piece or None, why,
-        status)``; they stop when a round gains under 1e-6."""
+        """At most ``rounds`` solves, each from the best motion so far: ``(best piece or None,
+        why, status)``; they stop when a round gains under 1e-6. A solve whose motion breaks
+        the FK margins is repeated with the boxes shrunk further (``WIDER_MARGINS``; not
+        counted as a round)."""
         best, why, status = None, "", Status.gave_up
-        for _ in range(self.rounds):
-            piece, why, status, rinfo = self._round(problem, trajectory, sc, warm, floor)
-            info["rounds"].append(rinfo)
-            if piece is None or (best is not None and not piece.duration < best.duration * (1 - 1e-6)):
+        last, r = 0.0, 0
+        while r < self.rounds:
+            if info["rounds"] and self._left() < last:  # the budget has no room for another solve
+                info["budget_stop"] = True
                 break
-            best, warm = piece, _piece_warm(problem, piece, sc)
+            t0 = time.perf_counter()
+            piece, why_r, status_r, rinfo = self._round(problem, trajectory, sc, warm, floor, r)
+            info["rounds"].append(rinfo)
+            last = time.perf_counter() - t0
+            gain = piece is not None and (best is None or piece.duration < best.duration * (1 - 1e-6))
+            if gain:
+                best, warm = piece, _piece_warm(problem, piece, sc)
+            elif best is None:
+                why, status = why_r, status_r
+            wider = [w for w in WIDER_MARGINS if w > self._margin]
+            if not gain and rinfo.get("margins_failed") and wider:  # again, further off the faces
+                self._margin = wider[0]
+                continue
+            if not gain:
+                break
+            r += 1
         return best, why, status
 
-    def _round(self, problem: Problem, trajectory: Trajectory, sc: Scaled, warm: dict, floor):
+    def _left(self) -> float:
+        """Seconds left of the budget ``seconds`` of this call (inf without one)."""
+        if self.seconds is None:
+            return math.inf
+        return self.seconds - (time.perf_counter() - self._t0)
+
+    def _round(self, problem: Problem, trajectory: Trajectory, sc: Scaled, warm: dict, floor, r: int = 0):
         """One solve from ``warm``: ``(piece, '', ok, info)`` for a safe motion within the
         limits with the input's ends, else ``(None, why, status, info)``."""
         info: dict = {}
         limits = sc.limits
-        safety = self._safety(problem, trajectory, sc, warm, info)
+        safety = self._safety(problem, trajectory, sc, warm, info, r)
         if isinstance(safety, str):
             return None, safety, Status.gave_up, info
         L = np.asarray(trajectory.lengths, dtype=float)
         ends = problem.grid.index(L[[0, -1]])
-        sol = solve(sc, ends[0], ends[1], warm, safety, self.ipopt_options(), self._cache)
+        sol = solve(sc, ends[0], ends[1], warm, safety, self.ipopt_options(), self._cache["solvers"])
         info.update(sol.info)
         failed = Status.gave_up if sol.info["solver_success"] else Status.solver_failed
         if sol.U is None:
@@ -163,13 +212,15 @@ class CasadiTimeRefiner(Refiner):
         U = mo.exact_ends(L[0], L[-1], sol.U, sol.dt, sc.order)
         info["end_correction"] = float(np.abs(U - sol.U).max() / sc.umax)
         piece = mo.within_limits(mo.PolyPiece(L[0], U, sol.dt, sc.order), limits)
+        piece.crossings = safety["knots"][2] != 0 if "knots" in safety else None  # (N + 1, m)
         info.update(duration_solver=sol.T, duration=piece.duration, time_scale=piece.duration / sol.T)
-        bad = _unsafe(problem, floor, _samples(piece, self.samples, trajectory), info)
+        bad = _unsafe(problem, floor, _samples(piece, self.samples, trajectory, problem.grid.h), info)
+        info["margins_failed"] = bad.startswith("breaks the FK margins")
         if bad:
             return None, f"the OCP's motion ({piece.duration:.6g} s, IPOPT: {sol.info['solver_status']}) {bad}", failed, info
         return piece, "", Status.ok, info
 
-    def _safety(self, problem: Problem, trajectory: Trajectory, sc: Scaled, warm: dict, info: dict):
+    def _safety(self, problem: Problem, trajectory: Trajectory, sc: Scaled, warm: dict, info: dict, r: int = 0):
         """The NLP's safety data (``ocp.solve``), or why there is none."""
         if self.safety == "clearance":
             from optimisers.casadi_relaxation import CasadiRefiner
@@ -181,23 +232,33 @@ class CasadiTimeRefiner(Refiner):
                 problem.space.cache["casadi_grid_field"] = CasadiRefiner._grid_field(problem)
             return {"clearance": (problem.space.cache["casadi_grid_field"], need, upper)}
         if "corridor" not in self._cache:
-            self._cache["corridor"] = corridor(problem.free, trajectory.index_coords(problem.grid))
+            self._cache["corridor"] = touching_corridor(problem.free, trajectory.index_coords(problem.grid))
         boxes, why = self._cache["corridor"]
         if boxes is None:
             return f"no corridor along the input: {why}"
-        seq, misses = box_sequence(boxes, _warm_points(warm, sc), BOX_MARGIN)
+        upper = np.array(problem.free.shape, dtype=float) - 1
+        margin = self._margin
+        info["box_margin"] = margin
+        seq, misses = box_sequence(boxes, _warm_points(warm, sc), margin, upper)
         if seq is None:
             return "no sequence of overlapping corridor boxes joins the ends"
         info.update(boxes=len(boxes), boxes_used=int(len(np.unique(seq))), warm_outside=misses)
-        lo, hi = regions(boxes, BOX_MARGIN)
-        if self.times == "per_box":  # one time variable per run of intervals in one box
+        lo, hi = regions(boxes, margin, upper)
+        times = self.times
+        info["times"] = times
+        sc.seg = None
+        if times == "per_box":  # one time variable per run of intervals in one box
             sc.seg = np.concatenate([[0], np.cumsum(seq[1:] != seq[:-1])]).astype(np.int64)
-        return {"boxes": (lo[seq], hi[seq])}
+        elif times == "interval":  # one time variable per interval
+            sc.seg = np.arange(sc.N, dtype=np.int64)
+        knots = touch_knots(boxes.lo[seq], boxes.hi[seq], margin, upper)
+        info["crossings"] = int(knots[2].any(axis=1).sum())
+        return {"boxes": (lo[seq], hi[seq]), "knots": knots}
 
 
-def _warm_start(problem: Problem, trajectory: Trajectory, sc: Scaled) -> dict:
-    """The input's executable motion sampled at the ``N + 1`` knots, in the NLP's units."""
-    pieces = motion_of(problem, trajectory)
+def _warm_start(pieces: list, trajectory: Trajectory, sc: Scaled) -> dict:
+    """The input's executable motion (``pieces``) sampled at the ``N + 1`` knots, in the
+    NLP's units."""
     t = np.linspace(0.0, sc.T0, sc.N + 1)
     pos, vel, acc = mo.sample_motion(pieces, t)
     pos[[0, -1]] = np.asarray(trajectory.lengths, float)[[0, -1]]
@@ -220,10 +281,17 @@ def _scaled_warm(pos: np.ndarray, vel: np.ndarray, acc: np.ndarray, T: float, sc
     return warm
 
 
-def _samples(piece: mo.PolyPiece, per_interval: int, trajectory: Trajectory) -> np.ndarray:
+def _samples(piece: mo.PolyPiece, per_interval: int, trajectory: Trajectory, h: float) -> np.ndarray:
     """The motion's positions at every knot and ``per_interval - 1`` times inside each
-    interval; the first and last exactly the input's ends."""
-    pts = piece.at(piece.knots(per_interval))[0]
+    interval; the first and last exactly the input's ends. A knot on the plane between two
+    touching boxes is replaced by two times just before and after it (``touch_samples``)."""
+    t = piece.knots(per_interval)
+    cross = getattr(piece, "crossings", None)
+    if cross is not None and cross.any():
+        k = np.flatnonzero(cross.any(axis=1))
+        speed = np.where(cross[k], np.abs(piece.S[k, 1]) / h, np.inf).min(axis=1)
+        t = touch_samples(t, piece.t0[k], speed)
+    pts = piece.at(t)[0]
     L = np.asarray(trajectory.lengths, dtype=float)
     pts[0], pts[-1] = L[0], L[-1]
     return pts
