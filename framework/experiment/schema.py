@@ -8,7 +8,6 @@ the key path and the bad value, with a close-match suggestion where one exists.
 
 from __future__ import annotations
 
-import itertools
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -19,6 +18,12 @@ from pydantic import Field, field_validator, model_validator
 from framework.base.errors import TripodError, did_you_mean
 from framework.base.registry import REFINERS, SEEDERS, Registry, parse_spec
 from framework.base.validation import Strict, load_yaml, validate
+from framework.experiment.swept import (
+    flat_combination,
+    plugin_key,
+    swept_columns,
+    swept_combinations,
+)
 from framework.problem.scene import SceneSpec, apply_overrides, parse_scene
 
 
@@ -167,9 +172,8 @@ class Sweep:
     warmup_limit: float = 600.0
 
     def combinations(self) -> list[dict[str, Any]]:
-        """The Cartesian product of the ``sweep:`` block, in file order."""
-        keys = list(self.sweep)
-        return [dict(zip(keys, vals, strict=True)) for vals in itertools.product(*(self.sweep[k] for k in keys))]
+        """The product of the ``sweep:`` block, in file order (``swept_combinations``)."""
+        return swept_combinations(self.sweep)
 
     def resolve(self, rel: str) -> Path:
         p = Path(rel)
@@ -183,7 +187,7 @@ class Sweep:
             "name": self.name, "source": os.path.relpath(self.source.resolve(), self.output),
             "seeds": self.seeds, "scenes": [s.label for s in self.scenes],
             "seeders": [s.model_dump() for s in self.seeders],
-            "pipelines": [pipeline_label(p) for p in self.pipelines], "sweep": self.sweep,
+            "pipelines": [pipeline_label(p) for p in self.pipelines], "sweep": swept_columns(self.sweep),
             "executor": self.executor.model_dump(), "time_limit": self.time_limit,
             "warmup_limit": self.warmup_limit, "paper": self.paper.model_dump() if self.paper else None,
             "provenance": self.provenance,
@@ -246,15 +250,6 @@ def _parse_scene(data: dict, source: str) -> SceneSpec:
     return parse_scene(data, source)
 
 
-def plugin_key(key: str) -> tuple[str, str, str] | None:
-    """``seeders.NAME.PARAM`` / ``refiners.NAME.PARAM`` -> (kind, name, param); None for a
-    scene key (the scene schema has no key ``seeders`` or ``refiners``)."""
-    parts = key.split(".")
-    if len(parts) == 3 and parts[0] in ("seeders", "refiners"):
-        return parts[0], parts[1], parts[2]
-    return None
-
-
 def plugin_overrides(combo: dict[str, Any]) -> tuple[dict, dict[str, dict], dict[str, dict]]:
     """A combination of swept values -> (scene keys, {seeder: params}, {refiner: params})."""
     scene: dict = {}
@@ -281,10 +276,9 @@ def load_sweep(path: str | Path) -> Sweep:
     seeders = _load_seeders(spec, src)
     pipelines = _load_pipelines(spec, src)
     for key, values in spec.sweep.items():
-        if plugin_key(key) is None:
-            _check_scene_key(key, values, scenes, src)
-        else:
+        if plugin_key(key) is not None:
             _check_plugin_key(key, values, seeders, pipelines, src)
+    _check_scene_keys({k: v for k, v in spec.sweep.items() if plugin_key(k) is None}, scenes, src)
     if spec.paper is not None:
         _check_paper(spec.paper, path)
     out = Path(spec.output) if spec.output else Path("../results") / spec.name
@@ -323,15 +317,28 @@ def _load_pipelines(spec: SweepSpec, src: str) -> list[tuple[Stage, ...]]:
     return pipelines
 
 
-def _check_scene_key(key: str, values: list, scenes: list[SceneRef], src: str) -> None:
-    """Every swept value must give a valid scene (unknown keys get a suggestion from the scene schema)."""
-    for v in values:
+def _scene_error(sc: SceneRef, values: dict[str, Any], src: str) -> str:
+    """The scene's parse error with ``values`` applied ("" when it fits)."""
+    try:
+        parse_scene(apply_overrides(sc.data, flat_combination(values), src), "scene")
+    except TripodError as e:
+        return str(e).removeprefix("scene: ")
+    return ""
+
+
+def _check_scene_keys(sweep: dict[str, list[Any]], scenes: list[SceneRef], src: str) -> None:
+    """Every combination of swept scene values, all applied, gives a valid scene (a swept
+    ``drives.jmax`` beside ``drives.amax``); a value wrong on its own is named alone."""
+    for combo in swept_combinations(sweep, flat=False):
         for sc in scenes:
-            try:
-                parse_scene(apply_overrides(sc.data, {key: v}, src), "scene")
-            except TripodError as e:
-                msg = str(e).removeprefix("scene: ")
-                raise TripodError(f"{src}: sweep.{key}: value {v!r} does not fit scene '{sc.label}': {msg}") from None
+            msg = _scene_error(sc, combo, src)
+            if not msg:
+                continue
+            for key, v in combo.items():  # the same reason, whatever the other values
+                if _scene_error(sc, {key: v}, src).split(" (got ")[0] == msg.split(" (got ")[0]:
+                    raise TripodError(f"{src}: sweep.{key}: value {v!r} does not fit scene '{sc.label}': {msg}")
+            both = ", ".join(f"{k}={v!r}" for k, v in combo.items())
+            raise TripodError(f"{src}: sweep: the values {both} together do not fit scene '{sc.label}': {msg}")
 
 
 def _check_plugin_key(key: str, values: list, seeders: list[SeederEntry], pipelines: list[tuple[Stage, ...]],
