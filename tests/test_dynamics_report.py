@@ -142,3 +142,49 @@ def test_goal_checks_pick_the_quickest_method_that_meets_the_gap():
     assert g["method"] == "quick" and g["gap_ok"] and g["seconds_ok"]
     g = dyn.goal_checks(best, rows, methods.iloc[[0, 2]]).iloc[0]
     assert g["method"] == "slow" and g["gap_ok"] and not g["seconds_ok"]
+
+
+def _rows(durations: dict[tuple[str, str], list[float]], bound: float, jmax: float | None) -> list[dict]:
+    out = []
+    for (seeder, pipeline), ds in durations.items():
+        for i, d in enumerate(ds):
+            out.append({"scene": "s", "scene_file": "scenes/s.yaml", "L": 64, "drives.amax": 0.1,
+                        "drives.jmax": math.nan if jmax is None else jmax, "seeder": seeder, "pipeline": pipeline,
+                        "status": "ok", "job_id": f"{seeder}{i}", "chebyshev_length": 1.0 + d, "alpha": 0.001,
+                        "euclidean_length": 1.0, "gap": 0.1, "segment_safe": True, "certified_safe": True,
+                        "min_clearance": 1.0, "duration_dynamic": d, "duration_bound": bound,
+                        "gap_dynamic": d / bound - 1, "seconds_per_trajectory": 0.5})
+    return out
+
+
+def test_gap_best_and_the_ocp_columns_by_hand():
+    """gap_best is the median duration over the best any row of the group found, minus 1; the
+    best table names casadi_time's best method, its gaps and its gain over its input, per
+    group, and a jmax group is a group of its own."""
+    durs = {("clear", "fir"): [20.0, 22.0, 21.0], ("clear", "fir+casadi_time"): [19.0, 19.5, 21.0],
+            ("wave", "none"): [30.0], ("wave", "fir+casadi_time"): [19.8]}
+    jerk = {("clear", "fir"): [24.0], ("clear", "fir+casadi_time"): [23.0]}
+    rows = dyn.prepare(pd.DataFrame(_rows(durs, 18.0, None) + _rows(jerk, 18.5, 1.0)))
+    methods = dyn.methods_table(rows)
+    plain = methods[methods["drives.jmax"].isna()].set_index("method")
+    assert (plain["duration_found_best"] == 19.0).all()
+    assert plain.loc["clear + fir", "gap_best"] == pytest.approx(21.0 / 19.0 - 1)
+    assert plain.loc["clear + fir + casadi_time", "gap_best"] == pytest.approx(19.5 / 19.0 - 1)
+    assert plain.loc["wave", "gap_best"] == pytest.approx(30.0 / 19.0 - 1)
+    best = dyn.best_table(methods)
+    assert len(best) == 2
+    b = best[best["drives.jmax"].isna()].iloc[0]
+    assert b["best_method"] == "clear + fir + casadi_time" and b["ocp_method"] == "clear + fir + casadi_time"
+    assert b["ocp_gap_dynamic_median"] == pytest.approx(19.5 / 18.0 - 1)
+    assert b["ocp_vs_input"] == pytest.approx(19.5 / 21.0 - 1)
+    j = best[best["drives.jmax"] == 1.0].iloc[0]
+    assert j["duration_found_best"] == 23.0 and j["ocp_vs_input"] == pytest.approx(23.0 / 24.0 - 1)
+    text = dyn.best_markdown(best)
+    assert "s, L = 64, amax = 0.1, jmax = 1 |" in text and "jmax = nan" not in text
+    assert f"| {100 * (19.5 / 21.0 - 1):.2f} |" in text
+    # a group without casadi_time shows dashes
+    none = dyn.best_table(dyn.methods_table(rows[rows["pipeline"] != "fir+casadi_time"]))
+    assert (none["ocp_method"] == "").all() and none["ocp_vs_input"].isna().all()
+    assert "| - | -, - | - |" in dyn.best_markdown(none)
+    md = dyn.methods_markdown(methods)
+    assert f"| {100 * (21.0 / 19.0 - 1):.2f} |" in md

@@ -4,11 +4,13 @@
 a ``drives.amax`` column, e.g. ``experiments/dynamics.yaml``) writes, beside
 ``results.parquet`` (docs/dynamics.md explains the durations and the bound):
 
-- ``dynamics.md``: per scene x L x amax, each method (seeder + pipeline) with its ok rows,
-  median and best ``gap`` (the paper's Chebyshev measure), ``gap_dynamic``,
-  ``duration_dynamic``, the bound ``duration_bound`` and the seconds per trajectory; its rank
+- ``dynamics.md``: per scene x L x swept limits (amax, jmax), each method (seeder + pipeline)
+  with its ok rows, median and best ``gap`` (the paper's Chebyshev measure), ``gap_dynamic``,
+  ``gap_best`` (its median duration over the best duration any method of the group found,
+  minus 1), ``duration_dynamic``, the bound ``duration_bound`` and the seconds per trajectory; its rank
   under the paper's objective F = S_inf + alpha S_2 and under the drives (``duration_dynamic``)
-  side by side; the best method per group; the goals; the unsafe rows;
+  side by side; the best method per group with the best duration found and ``casadi_time``'s
+  result (its gaps, and how far below its input it gets); the goals; the unsafe rows;
 - ``dynamics_methods.csv``: the per-method table;
 - ``figures/dynamics_rank.png``, ``figures/dynamics_gap.png``, ``figures/dynamics_schedule.png``.
 
@@ -191,14 +193,16 @@ def _group_title(r: pd.Series) -> str:
         parts.append(f"L = {int(r['L'])}")
     for k in (k for k in r.index if "." in k):
         v = r[k]
+        if isinstance(v, float) and math.isnan(v):
+            continue  # a swept key this group leaves to the scene (no jerk limit)
         parts.append(f"{k.removeprefix('drives.')} = {v:g}" if isinstance(v, (int, float)) else f"{k} = {v}")
     return ", ".join(parts)
 
 
 def methods_markdown(methods: pd.DataFrame) -> str:
     head = ["| method | ok / rows | rank paper | rank drives | gap % (median, best) | gap_dynamic % "
-            "(median, best) | duration_dynamic s (median, best) | bound s | s / trajectory |",
-            "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+            "(median, best) | gap_best % | duration_dynamic s (median, best) | bound s | s / trajectory |",
+            "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     parts = []
     keys = group_keys(methods)
     for _, g in methods.groupby(keys, sort=False, dropna=False):
@@ -206,8 +210,8 @@ def methods_markdown(methods: pd.DataFrame) -> str:
         for _, r in g.sort_values(["rank_drives", "rank_paper"], na_position="last").iterrows():
             lines.append(
                 f"| {r['method']} | {r['ok_rows']} / {r['rows']} | {_rank(r['rank_paper'])} | "
-                f"{_rank(r['rank_drives'])} | {_pct(r['gap_median'])}, {_pct(r['gap_best'])} | "
-                f"{_pct(r['gap_dynamic_median'])}, {_pct(r['gap_dynamic_best'])} | "
+                f"{_rank(r['rank_drives'])} | {_pct(r['gap_median'])}, {_pct(r['gap_min'])} | "
+                f"{_pct(r['gap_dynamic_median'])}, {_pct(r['gap_dynamic_best'])} | {_pct(r['gap_best'])} | "
                 f"{_f(r['duration_dynamic_median'])}, {_f(r['duration_dynamic_best'])} | "
                 f"{_f(r['duration_bound'])} | {_f(r['seconds_per_trajectory_median'], 4)} |")
         parts.append("\n".join(lines))
@@ -216,14 +220,17 @@ def methods_markdown(methods: pd.DataFrame) -> str:
 
 def best_markdown(best: pd.DataFrame) -> str:
     lines = ["| group | fastest on the drives | gap_dynamic % (median, max) | duration s (median) | bound s "
-             "| s / trajectory | best under the paper's F | its rank on the drives | its gap_dynamic % |",
-             "|---|---|---:|---:|---:|---:|---|---:|---:|"]
+             "| s / trajectory | best under the paper's F | its rank on the drives | its gap_dynamic % "
+             "| best found s | casadi_time | its gap_dynamic %, gap_best % | vs its input % |",
+             "|---|---|---:|---:|---:|---:|---|---:|---:|---:|---|---:|---:|"]
     for _, b in best.iterrows():
         lines.append(
             f"| {_group_title(b)} | {b['best_method']} | {_pct(b['gap_dynamic_median'])}, "
             f"{_pct(b['gap_dynamic_max'])} | {_f(b['duration_dynamic_median'])} | {_f(b['duration_bound'])} "
             f"| {_f(b['seconds_per_trajectory_median'], 4)} | {b['paper_best_method']} "
-            f"| {_rank(b['paper_best_rank_drives'])} | {_pct(b['paper_best_gap_dynamic_median'])} |")
+            f"| {_rank(b['paper_best_rank_drives'])} | {_pct(b['paper_best_gap_dynamic_median'])} "
+            f"| {_f(b['duration_found_best'])} | {b['ocp_method'] or '-'} | {_pct(b['ocp_gap_dynamic_median'])}, "
+            f"{_pct(b['ocp_gap_best'])} | {_pct(b['ocp_vs_input'])} |")
     return "\n".join(lines) + "\n"
 
 
@@ -262,8 +269,9 @@ Sweep `{name}` ({rows} rows, {ok} ok). The paper scores a trajectory by F = S_in
 acceleration limit amax, and their duration `duration_dynamic` is that of the executable
 schedule (rest at every corner of a polyline, TOPP-RA along blended curves; docs/dynamics.md).
 `duration_bound` is the certified lower bound on any rest-to-rest motion from C0 to CK and
-`gap_dynamic = duration_dynamic / duration_bound - 1`; `gap` = S_inf / (d h) - 1 is the paper's.
-Per group (scene, L, amax), each method's **rank paper** is that of its median F over its ok
+`gap_dynamic = duration_dynamic / duration_bound - 1`; `gap` = S_inf / (d h) - 1 is the paper's;
+`gap_best` is a method's median duration over the best duration any method of the group found,
+minus 1. Per group (scene, L, amax, jmax), each method's **rank paper** is that of its median F over its ok
 rows, **rank drives** that of its median `duration_dynamic` (1 = best, ties share a rank).
 Seconds per trajectory: the seeder's seconds / n plus the refining seconds (building B and the
 wavefront not counted). Regenerate with `tripod figures {folder}`.

@@ -83,7 +83,7 @@ def _method_row(g: pd.DataFrame) -> dict:
         "seeder": g["seeder"].iloc[0], "pipeline": g["pipeline"].iloc[0],
         "rows": int(len(g)), "ok_rows": int(len(ok)), "unsafe": int(g["unsafe"].sum()),
         "objective_paper_median": _median(ok["objective_paper"]),
-        "gap_median": _median(_num(ok, "gap")), "gap_best": _best(_num(ok, "gap")),
+        "gap_median": _median(_num(ok, "gap")), "gap_min": _best(_num(ok, "gap")),
         "gap_dynamic_median": _median(_num(ok, "gap_dynamic")),
         "gap_dynamic_best": _best(_num(ok, "gap_dynamic")),
         "gap_dynamic_max": float(_num(ok, "gap_dynamic").max()) if len(ok) else math.nan,
@@ -95,7 +95,9 @@ def _method_row(g: pd.DataFrame) -> dict:
 
 
 def methods_table(rows: pd.DataFrame) -> pd.DataFrame:
-    """Per (scene, L, amax) and method: the ``_method_row`` numbers and the two ranks."""
+    """Per (scene, L, amax) and method: the ``_method_row`` numbers, the two ranks and
+    ``gap_best``: the median duration over the best duration any row of the group found
+    (``duration_found_best``), minus 1."""
     keys = group_keys(rows)
     out = []
     for k, g in rows.groupby([*keys, "method"], sort=False, dropna=False):
@@ -107,7 +109,29 @@ def methods_table(rows: pd.DataFrame) -> pd.DataFrame:
     m["rank_paper"] = by["objective_paper_median"].rank(method="min")
     m["rank_drives"] = by["duration_dynamic_median"].rank(method="min")
     m["rank_change"] = m["rank_paper"] - m["rank_drives"]
+    m["duration_found_best"] = by["duration_dynamic_best"].transform("min")
+    m["gap_best"] = m["duration_dynamic_median"] / m["duration_found_best"] - 1
     return m
+
+
+#: the minimum-time OCP refiner whose result the best table shows per group
+OCP = "casadi_time"
+
+
+def ocp_columns(g: pd.DataFrame) -> dict:
+    """The OCP's best method of a group (least median duration among the pipelines that end in
+    ``casadi_time``), its gaps, and its median duration over that of the same seeder's
+    pipeline without it (its input), minus 1: how far below its input it gets."""
+    ocp = g[g["pipeline"].str.split("+").str[-1] == OCP].sort_values("duration_dynamic_median")
+    if ocp.empty:
+        return {"ocp_method": "", "ocp_gap_dynamic_median": math.nan, "ocp_gap_best": math.nan,
+                "ocp_vs_input": math.nan}
+    o = ocp.iloc[0]
+    before = "+".join(o["pipeline"].split("+")[:-1]) or "none"
+    src = g[(g["seeder"] == o["seeder"]) & (g["pipeline"] == before)]
+    vs = o["duration_dynamic_median"] / src["duration_dynamic_median"].iloc[0] - 1 if len(src) else math.nan
+    return {"ocp_method": o["method"], "ocp_gap_dynamic_median": o["gap_dynamic_median"],
+            "ocp_gap_best": o["gap_best"], "ocp_vs_input": vs}
 
 
 def best_table(methods: pd.DataFrame) -> pd.DataFrame:
@@ -128,7 +152,8 @@ def best_table(methods: pd.DataFrame) -> pd.DataFrame:
                      "duration_bound": fast["duration_bound"],
                      "seconds_per_trajectory_median": fast["seconds_per_trajectory_median"],
                      "paper_best_method": paper["method"], "paper_best_rank_drives": paper["rank_drives"],
-                     "paper_best_gap_dynamic_median": paper["gap_dynamic_median"]})
+                     "paper_best_gap_dynamic_median": paper["gap_dynamic_median"],
+                     "duration_found_best": fast["duration_found_best"], **ocp_columns(g)})
     return pd.DataFrame(rows)
 
 
@@ -146,6 +171,8 @@ def goal_checks(best: pd.DataFrame, rows: pd.DataFrame, methods: pd.DataFrame | 
     keys = group_keys(best)
     out = []
     for _, b in best.iterrows():
+        if math.isfinite(float(pd.to_numeric(b.get("drives.jmax", math.nan), errors="coerce"))):
+            continue  # the goals are set without a jerk limit
         key = (_scene_stem(rows, b["scene"]), int(b["L"]) if "L" in b else -1, float(b.get(AMAX, math.nan)))
         goal = next((v for (s, L, a), v in GOALS.items() if (s, L) == key[:2] and math.isclose(a, key[2])), None)
         if goal is None:
