@@ -55,7 +55,10 @@ class GcsCorridorRefiner(Refiner):
         the real duration (an acceleration limit is then required). "Never worse" is in the
         mode's measure. A jerk limit is not imposed (the input comes back with that reason).
     order: Bezier order of the pieces under an acceleration limit (>= 3).
-    pieces: pieces per corridor box.
+    pieces: pieces per corridor box; None: with SNOPT one, or more in a short corridor so that
+        it has at least ``min_pieces`` (SNOPT's time grows fast with the pieces, docs/gcs.md);
+        two with the convex search alone.
+    min_pieces: the fewest pieces of a corridor when ``pieces`` is None.
     sample_rate: samples per second of the output trajectory (evenly spaced in time, every
         join point included).
     rounds: failures after which a piece's time is final in the coordinate descent.
@@ -66,6 +69,10 @@ class GcsCorridorRefiner(Refiner):
         times; the linear programme checks and scales them (the convex search runs instead
         when SNOPT gives nothing shorter).
     snopt_seconds: SNOPT's time limit.
+    snopt_iterations: SNOPT's major iteration limit; at the limit its last times are still
+        proposed (the linear programme checks and scales them).
+    split: after SNOPT, split every piece in two (the same curve) and run SNOPT again from it;
+        kept when shorter.
     margin: index units by which join points keep off the edges of their join regions.
     """
 
@@ -77,12 +84,15 @@ class GcsCorridorRefiner(Refiner):
         amax: Annotated[float, Field(gt=0, allow_inf_nan=False)] | None = None
         mode: Literal["auto", "paper", "duration"] = "auto"
         order: Annotated[int, Field(ge=3)] = 3
-        pieces: Annotated[int, Field(ge=1)] = 2
+        pieces: Annotated[int, Field(ge=1)] | None = None
+        min_pieces: Annotated[int, Field(ge=1)] = 16
         sample_rate: Annotated[float, Field(gt=0, allow_inf_nan=False)] = 30.0
         rounds: Annotated[int, Field(ge=0)] = 4
         max_lps: Annotated[int, Field(ge=1)] = 600
         time_search: Literal["descent", "snopt"] = "snopt"
         snopt_seconds: Annotated[float, Field(gt=0)] = 60.0
+        snopt_iterations: Annotated[int, Field(ge=1)] = 50
+        split: bool = True
         margin: Annotated[float, Field(gt=0, lt=0.25)] = MARGIN
 
 
@@ -158,26 +168,49 @@ class GcsCorridorRefiner(Refiner):
                info: dict) -> bz.LPResult:
         """The pieces' times and curve: with ``time_search="snopt"``, SNOPT started from the
         curve of the bisection on a common scale, its times checked and scaled by the linear
-        programme; the convex search (bisection and coordinate descent) otherwise, and when
+        programme, then (``split``) again with every piece split in two, started from the
+        first curve; the convex search (bisection and coordinate descent) otherwise, and when
         SNOPT gives nothing shorter."""
         v, a = limits.vmax / problem.grid.h, limits.amax / problem.grid.h  # index units
-        seq = np.repeat(np.arange(len(boxes)), self.pieces).tolist()
+        auto = max(1, math.ceil(self.min_pieces / len(boxes))) if self.time_search == "snopt" else 2
+        pieces = self.pieces or auto
+        seq = np.repeat(np.arange(len(boxes)), pieces).tolist()
+        info["pieces"] = len(seq)
         cor = bz.Corridor(boxes, seq, idx[0], idx[-1], self.order, self.margin)
-        w0 = _initial_times(problem, boxes, idx, self.pieces, v, a, self.margin)
+        w0 = _initial_times(problem, boxes, idx, pieces, v, a, self.margin)
         if self.time_search == "snopt":
             start = bz.min_time(cor, w0, v, a, rounds=0)
             if start.ctrl is None:
                 return start
-            guess, note = snopt_times(boxes, seq, idx[0], idx[-1], v, a, self.order, self.margin,
-                                      (start.ctrl, start.h), self.snopt_seconds)
-            info["snopt"] = note if guess is None else f"{note}: {float(guess.sum()):.6g} s"
-            if guess is not None:
-                counter = [start.solves]
-                scale, ctrl = bz.bisect(cor, guess, v, a, 1e-4, counter)
-                if ctrl is not None and scale * guess.sum() < start.h.sum():
-                    history = [*start.info["history"], float(scale * guess.sum())]
-                    return bz.LPResult(ctrl, scale * guess, counter[0], {"history": history})
+            res = self._snopt(cor, v, a, start, info, "snopt")
+            if res is not None and self.split:
+                seq2 = np.repeat(seq, 2).tolist()
+                cor2 = bz.Corridor(boxes, seq2, idx[0], idx[-1], self.order, self.margin)
+                fine = bz.LPResult(bz.split_pieces(res.ctrl), np.repeat(res.h / 2, 2), res.solves, res.info)
+                res2 = self._snopt(cor2, v, a, fine, info, "snopt_split")
+                if res2 is not None:
+                    info["pieces"] = len(seq2)
+                    return res2
+            if res is not None:
+                return res
         return bz.min_time(cor, w0, v, a, self.rounds, max_solves=self.max_lps)
+
+    def _snopt(self, cor: bz.Corridor, v: float, a: float, start: bz.LPResult, info: dict,
+               key: str) -> bz.LPResult | None:
+        """SNOPT's times started from ``start``, scaled until the linear programme finds their
+        curve; None when that is not shorter than ``start``."""
+        guess, note = snopt_times(cor.boxes, cor.seq, cor.start, cor.goal, v, a, self.order, self.margin,
+                                  (start.ctrl, start.h), self.snopt_seconds, self.snopt_iterations,
+                                  accept_limit=True)
+        info[key] = note if guess is None else f"{note}: {float(guess.sum()):.6g} s"
+        if guess is None:
+            return None
+        counter = [start.solves]
+        scale, ctrl = bz.scale_up(cor, guess, v, a, 1e-4, counter)
+        if ctrl is None or not scale * guess.sum() < start.h.sum():
+            return None
+        history = [*start.info.get("history", []), float(scale * guess.sum())]
+        return bz.LPResult(ctrl, scale * guess, counter[0], {"history": history})
 
 
 def _initial_times(problem: Problem, boxes: Boxes, idx: np.ndarray, pieces: int, v: float,

@@ -255,3 +255,71 @@ def test_rows_time_the_curve_itself_under_scene_drives():
     assert ratio["v"] <= 1 + 1e-9 and ratio["a"] <= 1 + 1e-9
     assert np.allclose(df.filter(regex=r"^l\d").to_numpy()[[0, -1]], full.lengths[[0, -1]], atol=1e-12)
     assert df["t"].iloc[-1] >= traj.motion.duration
+
+
+def test_split_pieces_is_the_same_curve_in_the_same_hulls():
+    """Splitting every piece at its middle keeps the curve and its velocity (each half has
+    half the time), and each half's control points stay in the convex hull of its piece's."""
+    from framework.planning.bezier_corridor import evaluate, split_pieces
+
+    rng = np.random.default_rng(5)
+    for order, m in ((3, 2), (4, 3), (5, 3)):
+        ctrl = rng.normal(size=(4, order + 1, m))
+        h = rng.uniform(0.2, 2.0, size=4)
+        half = split_pieces(ctrl)
+        assert half.shape == (8, order + 1, m)
+        t = np.linspace(0.0, h.sum(), 501)
+        a, b = evaluate(ctrl, h, t), evaluate(half, np.repeat(h / 2, 2), t)
+        assert np.abs(a[0] - b[0]).max() < 1e-12 and np.abs(a[1] - b[1]).max() < 1e-10
+        for i in range(4):  # the box of each piece's control points holds both halves'
+            lo, hi = ctrl[i].min(axis=0), ctrl[i].max(axis=0)
+            assert (half[2 * i: 2 * i + 2] >= lo - 1e-12).all() and (half[2 * i: 2 * i + 2] <= hi + 1e-12).all()
+
+
+def test_scale_up_matches_the_bisection_with_fewer_programmes(prob, wave_path):
+    """Times a little too short (SNOPT's, within its tolerances) scale up to the bisection's
+    answer (relative 1e-4) in fewer linear programmes; feasible times stay as they are."""
+    from framework.planning import bezier_corridor as bz
+    from optimisers.gcs_corridor import _initial_times
+
+    idx = wave_path.index_coords(prob.grid)
+    boxes, _ = corridor(prob.free, idx)
+    v, a = prob.vmax / prob.grid.h, 0.1 / prob.grid.h
+    cor = bz.Corridor(boxes, list(range(len(boxes))), idx[0], idx[-1])
+    w = _initial_times(prob, boxes, idx, 1, v, a, 1e-6)
+    c1 = [0]
+    s, ctrl = bz.bisect(cor, w, v, a, 1e-4, c1)
+    assert ctrl is not None
+    for shrink in (1.0, 1 - 3e-4, 0.99):
+        c2 = [0]
+        s2, ctrl2 = bz.scale_up(cor, s * w * shrink, v, a, 1e-4, c2)
+        assert ctrl2 is not None and (c2[0] < c1[0] or shrink < 0.999)
+        assert s2 * shrink == pytest.approx(1.0, abs=2e-4)
+    assert bz.scale_up(cor, s * w, v, a, 1e-4, [0])[0] == 1.0
+
+
+def test_defaults_pieces_split_and_iteration_limit(prob, wave_path):
+    """The defaults: one piece per box (at least ``min_pieces`` in all), then SNOPT again with
+    every piece split in two, kept only when shorter; SNOPT stopped by its iteration limit
+    still proposes its times, and every result keeps the limits (the linear programme's)."""
+    pytest.importorskip("pydrake")
+    from framework.planning.bezier_corridor import schedule
+
+    idx = wave_path.index_coords(prob.grid)
+    n_boxes = len(corridor(prob.free, idx)[0])
+    runs = {}
+    for name, params in {"split": {}, "one": {"split": False}, "short": {"snopt_iterations": 2, "split": False},
+                         "four": {"min_pieces": 4 * n_boxes, "split": False}}.items():
+        res = REFINERS.make("gcs_corridor", amax=0.1, **params)(prob, wave_path)
+        assert res.status == "ok", (name, res.message)
+        runs[name] = res
+        curve = res.info["curve"]
+        df = schedule(curve["control_points"], curve["piece_times"], rate=100.0)
+        assert np.abs(df.filter(regex=r"^v\d").to_numpy()).max() <= prob.vmax * (1 + 1e-9)
+        assert np.abs(df.filter(regex=r"^a\d").to_numpy()).max() <= 0.1 * (1 + 1e-9)
+        assert res.info["duration_dynamic"] >= res.info["duration_bound"]
+    assert runs["one"].info["pieces"] == max(n_boxes, 16 if n_boxes < 16 else n_boxes)
+    assert runs["four"].info["pieces"] == 4 * n_boxes
+    assert runs["split"].info["duration_dynamic"] <= runs["one"].info["duration_dynamic"] + 1e-9
+    assert "iteration limit" in runs["short"].info["snopt"] or "SNOPT" in runs["short"].info["snopt"]
+    assert runs["short"].info["duration_dynamic"] >= runs["one"].info["duration_dynamic"] - 1e-6

@@ -154,6 +154,32 @@ def bisect(cor: Corridor, w: np.ndarray, vmax: float, amax: float, tol: float,
     return hi, best
 
 
+def scale_up(cor: Corridor, w: np.ndarray, vmax: float, amax: float, tol: float,
+             counter: list[int]) -> tuple[float, np.ndarray | None]:
+    """Like ``bisect`` for times ``w`` that are nearly feasible (a local solver's, within its
+    tolerances): scales ``1, 1 + 1e-6, 1 + 1e-5, ...`` up to 2 first, then ``bisect`` within
+    the bracket found, so a feasible or nearly feasible ``w`` costs a few linear programmes."""
+    lo = 0.0
+    for step in (0.0, *(10.0 ** -k for k in range(6, -1, -1))):
+        counter[0] += 1
+        best = feasible(cor, (1 + step) * w, vmax, amax)
+        if best is not None:
+            break
+        lo = 1 + step
+    else:
+        return bisect(cor, w, vmax, amax, tol, counter, hi_scale=2.0)
+    hi = 1 + step
+    while lo > 0 and hi - lo > tol * hi:
+        mid = 0.5 * (lo + hi)
+        counter[0] += 1
+        c = feasible(cor, mid * w, vmax, amax)
+        if c is None:
+            lo = mid
+        else:
+            hi, best = mid, c
+    return hi, best
+
+
 def min_time(cor: Corridor, w0: np.ndarray, vmax: float, amax: float, rounds: int = 4,
              tol: float = 1e-3, max_solves: int = 600) -> LPResult:
     """The shortest total time found: a bisection on a common scale ``s w0``, then coordinate
@@ -244,6 +270,21 @@ def polish(ctrl: np.ndarray, h: np.ndarray, start: np.ndarray, goal: np.ndarray,
     a = (n * (n - 1) * np.abs(np.diff(c, n=2, axis=1)).max(axis=(1, 2)) / h**2).max()
     k = max(1.0, v / vmax, math.sqrt(a / amax))
     return c, h * k
+
+
+def split_pieces(ctrl: np.ndarray) -> np.ndarray:
+    """Every piece ``(N, n + 1, m)`` split at its middle (de Casteljau): ``(2 N, n + 1, m)``
+    control points of the same curve, each half taking half its piece's time."""
+    c = np.array(ctrl, dtype=float)
+    n = c.shape[1] - 1
+    left, right = [c[:, 0]], [c[:, n]]
+    level = c
+    for _ in range(n):
+        level = 0.5 * (level[:, :-1] + level[:, 1:])
+        left.append(level[:, 0])
+        right.append(level[:, -1])
+    halves = np.stack([np.stack(left, axis=1), np.stack(right[::-1], axis=1)], axis=1)
+    return halves.reshape(-1, n + 1, c.shape[2])
 
 
 @dataclass

@@ -20,11 +20,15 @@ from framework.space.boxes import Boxes
 
 def snopt_times(boxes: Boxes, seq: list[int], start: np.ndarray, goal: np.ndarray, v: float,
                 a: float, order: int, margin: float, init: tuple[np.ndarray, np.ndarray],
-                seconds: float = 60.0, major_iterations: int = 10_000) -> tuple[np.ndarray | None, str]:
+                seconds: float = 60.0, major_iterations: int = 10_000,
+                accept_limit: bool = False) -> tuple[np.ndarray | None, str]:
     """Times ``(len(seq),)`` of a rest-to-rest curve through the pieces (index units, limits
     ``v``, ``a``), SNOPT started from the curve ``init = (control points (N, order + 1, m),
-    times (N,))``; or ``(None, reason)`` when SNOPT finds none within ``seconds``."""
+    times (N,))``; or ``(None, reason)`` when SNOPT finds none within ``seconds``. With
+    ``accept_limit``, the last times of a run stopped by ``major_iterations`` are proposed
+    too (the caller's linear programme checks and scales them)."""
     from pydrake.geometry.optimization import GraphOfConvexSetsOptions
+    from pydrake.solvers import SolutionResult
 
     gcs, verts = _program(boxes, seq, start, goal, v, a, order, margin)
     graph = gcs.graph_of_convex_sets()
@@ -47,9 +51,11 @@ def snopt_times(boxes: Boxes, seq: list[int], start: np.ndarray, goal: np.ndarra
     except RuntimeError as e:
         return None, f"drake: {e}"
     solver = res.get_solver_id().name() if res.get_solver_id() is not None else "?"
-    if not res.is_success():
+    if not res.is_success() and not (accept_limit and res.get_solution_result() == SolutionResult.kIterationLimit):
         return None, f"{solver} ended with {res.get_solution_result()}"
     h = np.array([res.GetSolution(vx.x())[-1] for vx in verts[1:-1]])
+    if not res.is_success():
+        solver = f"{solver} (iteration limit)"
     if not np.all(h > 0):
         return None, f"{solver}: a piece of non-positive time"
     return h, solver
