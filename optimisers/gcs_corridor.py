@@ -71,6 +71,7 @@ class GcsCorridorRefiner(Refiner):
     snopt_seconds: SNOPT's time limit.
     snopt_iterations: SNOPT's major iteration limit; at the limit its last times are still
         proposed (the linear programme checks and scales them).
+    snopt_minor: SNOPT's minor iterations per major one ("Minor iterations limit").
     split: after SNOPT, split every piece in two (the same curve) and run SNOPT again from it;
         kept when shorter.
     margin: index units by which join points keep off the edges of their join regions.
@@ -92,6 +93,7 @@ class GcsCorridorRefiner(Refiner):
         time_search: Literal["descent", "snopt"] = "snopt"
         snopt_seconds: Annotated[float, Field(gt=0)] = 60.0
         snopt_iterations: Annotated[int, Field(ge=1)] = 50
+        snopt_minor: Annotated[int, Field(ge=1)] = 100
         split: bool = True
         margin: Annotated[float, Field(gt=0, lt=0.25)] = MARGIN
 
@@ -201,7 +203,7 @@ class GcsCorridorRefiner(Refiner):
         curve; None when that is not shorter than ``start``."""
         guess, note = snopt_times(cor.boxes, cor.seq, cor.start, cor.goal, v, a, self.order, self.margin,
                                   (start.ctrl, start.h), self.snopt_seconds, self.snopt_iterations,
-                                  accept_limit=True)
+                                  accept_limit=True, minor_iterations=self.snopt_minor)
         info[key] = note if guess is None else f"{note}: {float(guess.sum()):.6g} s"
         if guess is None:
             return None

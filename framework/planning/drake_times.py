@@ -21,12 +21,14 @@ from framework.space.boxes import Boxes
 def snopt_times(boxes: Boxes, seq: list[int], start: np.ndarray, goal: np.ndarray, v: float,
                 a: float, order: int, margin: float, init: tuple[np.ndarray, np.ndarray],
                 seconds: float = 60.0, major_iterations: int = 10_000,
-                accept_limit: bool = False) -> tuple[np.ndarray | None, str]:
+                accept_limit: bool = False, minor_iterations: int = 500) -> tuple[np.ndarray | None, str]:
     """Times ``(len(seq),)`` of a rest-to-rest curve through the pieces (index units, limits
     ``v``, ``a``), SNOPT started from the curve ``init = (control points (N, order + 1, m),
     times (N,))``; or ``(None, reason)`` when SNOPT finds none within ``seconds``. With
     ``accept_limit``, the last times of a run stopped by ``major_iterations`` are proposed
-    too (the caller's linear programme checks and scales them)."""
+    too (the caller's linear programme checks and scales them). ``minor_iterations`` bounds
+    the minor iterations of each major one (SNOPT's "Minor iterations limit", 500 by
+    default): 100 made it converge in fewer seconds on the corridors measured (docs/gcs.md)."""
     from pydrake.geometry.optimization import GraphOfConvexSetsOptions
     from pydrake.solvers import SolutionResult
 
@@ -46,7 +48,8 @@ def snopt_times(boxes: Boxes, seq: list[int], start: np.ndarray, goal: np.ndarra
         for vx, val in zip(verts, values, strict=True):
             for var, x in zip(vx.x()[: len(val)], val, strict=True):  # an end point's own
                 guess.SetSolution(var, float(x))  # time variable keeps its value
-        opts.restriction_solver_options = _snopt_options(major_iterations, seconds, 100 * major_iterations)
+        opts.restriction_solver_options = _snopt_options(major_iterations, seconds, 100 * major_iterations,
+                                                         minor_iterations)
         res = graph.SolveConvexRestriction(edges, opts, guess)
     except RuntimeError as e:
         return None, f"drake: {e}"
@@ -61,7 +64,7 @@ def snopt_times(boxes: Boxes, seq: list[int], start: np.ndarray, goal: np.ndarra
     return h, solver
 
 
-def _snopt_options(major: int, seconds: float, minor: int):
+def _snopt_options(major: int, seconds: float, minor: int, minor_per_major: int = 500):
     from pydrake.solvers import SnoptSolver, SolverOptions
 
     so = SolverOptions()
@@ -69,6 +72,7 @@ def _snopt_options(major: int, seconds: float, minor: int):
     so.SetOption(sid, "Major iterations limit", int(major))
     so.SetOption(sid, "Iterations limit", int(minor))
     so.SetOption(sid, "Time limit", float(seconds))
+    so.SetOption(sid, "Minor iterations limit", int(minor_per_major))
     return so
 
 
