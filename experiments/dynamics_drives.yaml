@@ -12,8 +12,10 @@
 # `fir`, `fir` then `casadi_time` (the minimum-time OCP warm-started from fir's motion; pip
 # install -e '.[casadi]'), and `blend`. `blend` does not take a jerk limit (its rows there are
 # refiner_gave_up, in no time). One seed: `clear` and `turn_wavefront` do not use it.
-# Estimated run time on 2 cores: about 20-25 minutes (measured on a subset; see the
-# comment below the executor).
+# Run time on 2 cores, estimated from two subsets of 12 of its 126 jobs (default L64 and
+# narrow L128 at amax 0.1 and amax 0.5 jmax 1.0: 98 s serial; default and two-rod L128 at
+# amax 2.0 and amax 0.1 jmax 5.0: 104 s with 2 workers; 6-9 s per job on a shared machine,
+# certified B from the cache): about 12 minutes, 15-20 with B built fresh.
 name: dynamics_drives
 output: ../results/dynamics_drives
 seeds: [0]
