@@ -11,7 +11,7 @@ at corners; ``clear``: the wall-avoiding paths, one per wall weight) and its ref
 its paths) apart from the refiners' on the kept path (``seconds_refine``; ``seconds_refine_all``
 over every path), whether the output is segment-safe, its smallest clearance and
 ``aspect * J`` along dense samples and whether it is certified. B and the wavefront are built
-before any clock starts. Then the best pipeline per scene and limits. Not collected by pytest.
+before any clock starts, and each pipeline runs once untimed first (imports, compilation). Then the best pipeline per scene and limits. Not collected by pytest.
 
 Scenes are the named ones (``default``, ``narrow``, ``two_rod``) or scene files: a file keeps
 its own L, safety mode and limits unless ``--L``, ``--safety``, ``--amax`` or ``--jmax`` is
@@ -103,12 +103,15 @@ def main() -> None:
                     help="B's safety mode (named scenes: grid; files: their own)")
     ap.add_argument("--out", type=Path, default=None, help="also write the rows as CSV")
     args = ap.parse_args()
-    rows = []
+    rows, warm = [], set()
     for scene in args.scenes:
         for label, p in scene_problems(scene, args):
             lim = p.limits
             for seed in args.seeds:
                 for name in args.pipelines:
+                    if name not in warm:  # imports (pydrake, casadi) and first compilations: no row counts them
+                        run(p, PIPELINES[name], seed)
+                        warm.add(name)
                     r = run(p, PIPELINES[name], seed)
                     rows.append({"scene": label, "L": p.grid.L, "amax": lim.amax, "jmax": lim.jmax,
                                  "seed": seed, "pipeline": name, **r})
