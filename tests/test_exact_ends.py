@@ -67,3 +67,20 @@ def test_a_grid_refiner_after_exact_ends_is_never_worse():
         again = framework.refine_trajectory(prob, best, ["discrete_local"], continuous=False)
         assert again.rows[0]["objective"] <= row["objective"] * (1 + 1e-12)
         np.testing.assert_allclose(again.trajectories[0].lengths[[0, -1]], best.lengths[[0, -1]], atol=1e-12)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_rows_carry_the_schedule_limit_ratios(seed):
+    """Every row's executed 1 kHz schedule stays within vmax and amax to 1e-9 relative; the
+    columns are what ``schedule_limits_ratio`` finds on the written schedule."""
+    from framework.motion.sampling import schedule_limits_ratio
+
+    prob, _ = random_problem(seed)
+    if not prob.reachable:
+        pytest.skip("the random ends are not connected")
+    res = framework.plan(prob, "wave", [[], ["fir"], ["blend"]], n=1, rng=seed)
+    for row, traj in zip(res.rows, res.trajectories, strict=True):
+        assert 0.5 < row["schedule_v_ratio"] <= 1 + 1e-9 and 0.5 < row["schedule_a_ratio"] <= 1 + 1e-9
+        assert np.isnan(row["schedule_j_ratio"])  # no jerk limit
+        ratio = schedule_limits_ratio(schedule_for(prob, traj, 1000.0), prob.limits)
+        assert ratio["v"] == row["schedule_v_ratio"] and ratio["a"] == row["schedule_a_ratio"]

@@ -27,9 +27,11 @@ DYNAMICS_COLUMNS = ("duration_dynamic", "duration_bound", "gap_dynamic")
 #: the continuous check's and the certified verdict's columns
 CONTINUOUS_COLUMNS = ("min_clearance", "min_jacobian", "certified_safe", "certified_min_clearance",
                       "certified_min_jacobian")
+#: the executed schedule's largest ratios to the limits (``limit_columns``)
+LIMIT_COLUMNS = ("schedule_v_ratio", "schedule_a_ratio", "schedule_j_ratio")
 #: every metric column of a row, NaN where there is no trajectory
 METRICS = list(METRIC_COLUMNS + SAFETY_COLUMNS + BOUND_COLUMNS + CONTINUOUS_COLUMNS[:2]
-               + DYNAMICS_COLUMNS + CONTINUOUS_COLUMNS[2:])
+               + DYNAMICS_COLUMNS + CONTINUOUS_COLUMNS[2:] + LIMIT_COLUMNS)
 
 
 def evaluate(problem, traj, continuous: bool = True) -> dict:
@@ -46,6 +48,26 @@ def evaluate(problem, traj, continuous: bool = True) -> dict:
 
         out.update(problem.continuous_check(traj))
         out.update(certified_path_verdict(problem, traj.lengths))
+        out.update(limit_columns(problem, traj))
+    return out
+
+
+def limit_columns(problem, traj, rate: float = 1000.0) -> dict:
+    """The largest ``|v| / vmax``, ``|a| / amax`` and ``|j| / jmax`` over every drive of the
+    executed schedule at ``rate`` Hz (``framework.motion.dynamics.schedule_arrays``, what
+    ``tripod plan`` writes): at most 1 + 1e-9 for every motion (docs/dynamics.md, section 6).
+    NaN without an acceleration limit (no schedule is executed), ``j`` NaN without ``jmax``."""
+    lim = problem.limits
+    out = dict.fromkeys(LIMIT_COLUMNS, math.nan)
+    if lim.amax is None or len(traj.lengths) < 2:
+        return out
+    from framework.motion.dynamics import schedule_arrays
+
+    _, _, vel, acc, jrk = schedule_arrays(problem, traj, rate)
+    out["schedule_v_ratio"] = float(np.abs(vel).max() / lim.vmax)
+    out["schedule_a_ratio"] = float(np.abs(acc).max() / lim.amax)
+    if lim.jmax is not None and jrk is not None:
+        out["schedule_j_ratio"] = float(np.abs(jrk).max() / lim.jmax)
     return out
 
 
@@ -101,4 +123,4 @@ def dynamics_columns(problem, traj, bound: float) -> dict:
     return {"duration_dynamic": T, "duration_bound": B, "gap_dynamic": _gap(T, B)}
 
 
-__all__ = ["METRICS", "bound_columns", "dynamics_columns", "ends_bounds", "ends_duration_bound", "evaluate", "safety_columns"]
+__all__ = ["METRICS", "bound_columns", "dynamics_columns", "ends_bounds", "ends_duration_bound", "evaluate", "limit_columns", "safety_columns"]
