@@ -11,10 +11,10 @@ import json
 import os
 import time
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
+from framework.base.cache import cache_dir
 from framework.base.errors import TripodError
 from framework.model.mechanisms import JointSpace, Mechanism, Planar3RPR
 from framework.model.workpiece import Workpiece
@@ -260,11 +260,6 @@ def warm_up(mech: Mechanism) -> float:
     kernels.load()
     _WARM.add(mech.kind)
     return time.perf_counter() - t0
-
-
-def cache_dir() -> Path:
-    """``$TRIPOD_CACHE`` or ``~/.cache/tripod``."""
-    return Path(os.environ.get("TRIPOD_CACHE", Path.home() / ".cache" / "tripod"))
 
 
 def grid_key(

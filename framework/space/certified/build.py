@@ -81,7 +81,7 @@ def _cached_lattice(workpiece: Workpiece, pad: int, F: int) -> np.ndarray:
     """The distance lattice of ``fine_distance``, kept on disk beside the cached Bs
     (``cache_dir()/fine_distance``, keyed by the workpiece's digest, ``pad`` and ``F``): a
     later process loads it instead of computing it (a warm ``tripod plan`` or ``check``)."""
-    from framework.space.grid import cache_dir
+    from framework.base.cache import cache_dir
 
     path = cache_dir() / "fine_distance" / f"{workpiece.digest()}_{pad}_{F}.npy"
     try:
