@@ -24,15 +24,18 @@ exact motion attached (``framework.motion.dynamics.Motion``): rows and schedules
 
 from __future__ import annotations
 
+import time
 from typing import Annotated
 
 import numpy as np
 from pydantic import Field
 
+from framework.base.errors import TripodError
 from framework.base.params import Params
 from framework.base.status import Status
 from framework.motion.dynamics import Motion
 from framework.motion.fir_filter import FirPiece, cruise_speed, fir_motion
+from framework.motion.retime import SCHEDULE_RATE, limits_ratio, retimed_motion
 from framework.motion.trajectory import Trajectory
 from framework.planning.duration_common import duration
 from framework.planning.refiner import Refiner, RefineResult
@@ -195,6 +198,8 @@ class FirRefiner(Refiner):
     rounds: most rebuilds before the input is returned unchanged.
     slide_growth: most grid steps by which sliding a corner may lengthen the path.
     compensate: rounds of local deconvolution before speeds are lowered.
+    retime: re-time the final curve optimally (``framework.motion.retime``; docs/dynamics.md,
+        section 4c) and keep that motion when it is faster, safe and within the limits.
     """
 
     name = "fir"
@@ -208,6 +213,7 @@ class FirRefiner(Refiner):
         rounds: Annotated[int, Field(ge=1, le=1000)] = 60
         slide_growth: Annotated[float, Field(ge=0, le=64, allow_inf_nan=False)] = 1.0
         compensate: Annotated[int, Field(ge=0, le=100)] = 3
+        retime: bool = True
 
     def setup(self) -> None:
         self.per_cell = self.samples_per_cell
@@ -227,7 +233,11 @@ class FirRefiner(Refiner):
         if not T < t_in:
             return RefineResult(trajectory, Status.not_improved, f"the filtered motion ({T:.6g} s) is not faster "
                                 f"than the input ({t_in:.6g} s)", info=info)
-        out = Trajectory(info.pop("points"), motion=Motion((piece,), limits))
+        points = info.pop("points")
+        if self.retime:
+            piece, points = self._retimed(problem, piece, points, best["floor"], info)
+            T = piece.duration
+        out = Trajectory(points, motion=Motion((piece,), limits))
         return RefineResult(out, Status.ok, f"{T:.6g} s (input {t_in:.6g} s), {best['rounds']} build(s), "
                             f"{best['slowed']:.1%} of the raw segments slowed", info=info, iterations=best["rounds"])
 
@@ -264,6 +274,32 @@ class FirRefiner(Refiner):
                 continue
             sigma = self._slowed(piece, sigma, t, bad)
         return out
+
+    def _retimed(self, problem: Problem, piece: FirPiece, points: np.ndarray, floor, info: dict) -> tuple:
+        """``(piece, points)``: the re-timed motion of the filtered curve and its dense samples
+        when it is faster than ``piece``, within the limits on the 1 kHz schedule and its
+        samples pass the exact segment test and the FK margins (``floor``); else the input's.
+        ``info`` gets ``duration_fir``, ``retimed``, ``retime_seconds`` and ``retime_why``."""
+        t0 = time.perf_counter()
+        info.update(duration_fir=piece.duration, retimed=False)
+        try:
+            cand = retimed_motion(piece, problem.limits)
+        except TripodError as e:
+            cand, info["retime_why"] = None, str(e)
+        ends = points[[0, -1]]
+        if cand is not None:
+            ratio = limits_ratio(cand, ends[0], ends[1], problem.limits, SCHEDULE_RATE)
+            dt = problem.grid.h / (problem.limits.vmax * self.per_cell)
+            pts = cand.at(np.linspace(0.0, cand.duration, max(2, int(np.ceil(cand.duration / dt)) + 1)))[0]
+            pts[[0, -1]] = ends
+            why = ("no faster" if not cand.duration < piece.duration else
+                   f"over a limit ({ratio})" if max(ratio.values()) > 1 + 1e-9 else
+                   "unsafe samples" if self._unsafe_chords(problem, pts, floor).any() else "")
+            if not why:
+                piece, points = cand, pts
+            info.update(retimed=not why, retime_why=why or "faster", duration_retimed=cand.duration)
+        info["retime_seconds"] = time.perf_counter() - t0
+        return piece, points
 
     def _slowed(self, piece: FirPiece, sigma: np.ndarray, t: np.ndarray, bad: np.ndarray) -> np.ndarray:
         """The raw speeds times ``shrink`` on the segments active in ``[t_i - span, t_{i+1}]``

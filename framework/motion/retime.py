@@ -1,0 +1,229 @@
+"""Optimal re-timing of a motion's curve under the drive limits (docs/dynamics.md, section 4c).
+
+A motion (a piece with ``duration`` and ``at(t) -> (pos, vel, acc)``, e.g. the FIR-filtered
+``FirPiece``) also defines its curve exactly: the positions ``q(tau)`` with the derivatives
+``q'(tau)`` and ``q''(tau)`` that are its own speeds and accelerations. TOPP-RA then finds the
+fastest rest-to-rest law ``tau(t)`` along that very curve under ``vmax`` and ``amax``
+(``retime_curve``): no spline is fitted through samples, so the curve cannot overshoot them.
+Under ``jmax`` the re-timed motion is passed through one more moving average of width
+``b = amax / jmax`` (``JerkFiltered``): speeds and accelerations are averages, so they stay
+within the limits, and the jerk is ``(a(t) - a(t - b)) / b``; where that breaks ``jmax``
+the width is doubled, which bounds it by ``2 amax / b = jmax``.
+
+TOPP-RA holds the limits at its grid points; between them the motion is measured on a dense
+sampling and slowed down uniformly (``slow_down``). Callers check the sampled schedule and
+safety again (optimisers/fir.py), and keep the input's motion when anything fails.
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+
+from framework.base.errors import TripodError
+from framework.model.drives import DriveLimits
+from framework.motion.fir_filter import FirPiece
+from framework.motion.sampling import assemble_arrays
+from framework.motion.topp import CHECK_PER_INTERVAL, SmoothPiece
+
+#: even TOPP-RA grid steps besides the curve's own breakpoints
+N_GRID = 3000
+#: a curve breakpoint enters TOPP-RA's grid twice, this far apart (relative to the duration),
+#: so the constraints hold on both sides of a jump of ``q''``
+SIDE = 1e-5
+#: samples per second of the schedule on which the limits are checked (rows and `tripod plan`)
+SCHEDULE_RATE = 1000.0
+#: points per TOPP-RA interval where the jerk of ``amax / jmax``'s window is read
+JERK_PER_INTERVAL = 4
+#: time step (seconds) of the quadrature behind ``JerkFiltered``'s positions
+QUAD_DT = 2.5e-4
+
+
+class CurvePath:
+    """A piece's curve as a TOPP-RA geometric path: ``q(tau)``, ``q'(tau)``, ``q''(tau)``
+    for ``tau`` in ``[0, duration]`` (toppra's path interface, by duck typing)."""
+
+    def __init__(self, piece) -> None:
+        self.piece = piece
+        self.dof = int(np.asarray(piece.at(np.zeros(1))[0]).shape[1])
+        self.path_interval = np.array([0.0, float(piece.duration)])
+        self.waypoints = None
+
+    def __call__(self, s, order: int = 0) -> np.ndarray:
+        s = np.atleast_1d(np.asarray(s, dtype=float))
+        if order > 2:
+            raise TripodError(f"curve path: derivative of order {order} is not available")
+        return np.asarray(self.piece.at(s)[order])
+
+
+class RetimedPiece(SmoothPiece):
+    """The curve of ``path`` run with TOPP-RA's law: path speeds ``sd`` at ``grid``, constant
+    path acceleration between grid points, slowed by ``k >= 1``. A ``SmoothPiece``: the
+    schedule's sample-by-sample re-check (``framework.motion.sampling.assemble``) may slow
+    it further."""
+
+    def __init__(self, path: CurvePath, grid: np.ndarray, sd: np.ndarray, limits: DriveLimits) -> None:  # noqa: D107
+        self.limits, self.path, self.grid = limits, path, np.asarray(grid, float)
+        self.sd = np.maximum(np.asarray(sd, float), 0.0)
+        ds = np.diff(self.grid)
+        self.u = (self.sd[1:] ** 2 - self.sd[:-1] ** 2) / (2 * ds)
+        self.t_grid = np.concatenate([[0.0], np.cumsum(2 * ds / (self.sd[:-1] + self.sd[1:]))])
+        self.first, self.last = path(self.grid[:1])[0], path(self.grid[-1:])[0]
+        self.traj, self.T0, self.k = self, float(self.t_grid[-1]), 1.0
+        self.duration = self.T0
+
+    def law(self, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Curve parameter ``s``, path speed and path acceleration at TOPP-RA times ``tau``."""
+        tau = np.clip(np.asarray(tau, float), 0.0, self.T0)
+        i = np.clip(np.searchsorted(self.t_grid, tau, side="right") - 1, 0, len(self.u) - 1)
+        d = tau - self.t_grid[i]
+        sd = np.maximum(self.sd[i] + self.u[i] * d, 0.0)
+        s = np.minimum(self.grid[i] + self.sd[i] * d + 0.5 * self.u[i] * d * d, self.grid[i + 1])
+        return s, sd, self.u[i]
+
+    def param(self, t: np.ndarray) -> np.ndarray:
+        """The curve parameter at the motion's times ``t``."""
+        return self.law(np.asarray(t, float) / self.k)[0]
+
+    def at(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        s, sd, u = self.law(np.asarray(t, float) / self.k)
+        q, d1, d2 = self.path.piece.at(s)[:3]
+        k = self.k
+        return q, d1 * (sd / k)[:, None], (d1 * u[:, None] + d2 * (sd * sd)[:, None]) / (k * k)
+
+    def dense_times(self, per_interval: int = CHECK_PER_INTERVAL) -> np.ndarray:
+        """``per_interval`` times in every TOPP-RA interval and just inside both of its ends."""
+        w = np.linspace(0.0, 1.0, per_interval + 1)[None, :]
+        t = self.t_grid[:-1, None] + w * np.diff(self.t_grid)[:, None]
+        eps = 1e-9 * max(self.T0, 1e-300)
+        return np.unique(np.clip(np.concatenate([t.ravel(), self.t_grid[1:] - eps]), 0, self.T0)) * self.k
+
+
+def _grid(piece, n_grid: int) -> np.ndarray:
+    """TOPP-RA's grid along ``[0, duration]``: ``n_grid`` even steps and each breakpoint of
+    the curve (``piece.breakpoints()`` when it has them) on both of its sides."""
+    T = float(piece.duration)
+    g = [np.linspace(0.0, T, max(int(n_grid), 2) + 1)]
+    if hasattr(piece, "breakpoints"):
+        bp = np.asarray(piece.breakpoints(), float)
+        g += [bp - SIDE * T, bp]
+    grid = np.unique(np.clip(np.concatenate(g), 0.0, T))
+    return grid[np.concatenate([[True], np.diff(grid) > 0.5 * SIDE * T])]
+
+
+def _solve(path: CurvePath, grid: np.ndarray, limits: DriveLimits) -> RetimedPiece:
+    """TOPP-RA's fastest law on ``grid`` (path speeds at the grid points)."""
+    import toppra.algorithm as algo  # start-up cost: toppra only where a curve is re-timed
+    import toppra.constraint as constraint
+
+    logging.getLogger("toppra").setLevel(logging.WARNING)
+    m = path.dof
+    cons = [constraint.JointVelocityConstraint(np.tile([-limits.vmax, limits.vmax], (m, 1))),
+            constraint.JointAccelerationConstraint(np.tile([-limits.amax, limits.amax], (m, 1)))]
+    inst = algo.TOPPRA(cons, path, gridpoints=grid, parametrizer="ParametrizeConstAccel")
+    sd = inst.compute_parameterization(0.0, 0.0)[1]
+    if sd is None or not np.all(np.isfinite(sd)):
+        raise TripodError("TOPP-RA found no feasible law along the curve (limits cannot be met)")
+    return RetimedPiece(path, grid, sd, limits)
+
+
+def _excess(piece: RetimedPiece) -> float:
+    """The slow-down factor (``>= 1``) that brings the dense sampling within the limits."""
+    _, v, a = piece.at(piece.dense_times())
+    lim = piece.limits
+    return max(1.0, float(np.abs(v).max()) / lim.vmax, float(np.sqrt(np.abs(a).max() / lim.amax)))
+
+
+def retime_curve(piece, limits: DriveLimits, n_grid: int = N_GRID) -> RetimedPiece:
+    """The time-optimal rest-to-rest motion under ``vmax`` and ``amax`` along the curve of
+    ``piece`` (TOPP-RA on ``CurvePath``), slowed down uniformly so that a dense sampling of
+    every grid interval is within the limits."""
+    if limits.amax is None:
+        raise TripodError("re-timing a curve needs drives.amax (without it the paper's model applies)")
+    out = _solve(CurvePath(piece), _grid(piece, n_grid), limits)
+    out.slow_down(_excess(out))
+    return out
+
+
+class JerkFiltered:
+    """``inner`` (at rest before 0 and after its end) averaged over a moving window of ``b``
+    seconds: duration ``inner.duration + b``; speed, acceleration and jerk are differences of
+    the inner position, speed and acceleration across the window, divided by ``b``; the
+    position is the window's mean, by Hermite quadrature of the inner motion (``QUAD_DT``)."""
+
+    def __init__(self, inner, b: float) -> None:
+        self.inner, self.b = inner, float(b)
+        self.duration = float(inner.duration) + self.b
+        T = float(inner.duration)
+        self.tq = np.linspace(0.0, T, max(2, int(np.ceil(T / QUAD_DT)) + 1))
+        self.q, self.v = inner.at(self.tq)[:2]
+        h = np.diff(self.tq)[:, None]
+        part = h * (self.q[:-1] + self.q[1:]) / 2 + h * h * (self.v[:-1] - self.v[1:]) / 12  # exact for cubics
+        self.cum = np.vstack([np.zeros((1, self.q.shape[1])), np.cumsum(part, axis=0)])
+        self.first, self.last = self.q[0], self.q[-1]
+
+    def _inner(self, x: np.ndarray) -> tuple[np.ndarray, ...]:
+        """Inner position, speed, acceleration at ``x`` (at rest outside ``[0, T]``) and the
+        integral of the inner position from 0 to ``x``."""
+        T = float(self.inner.duration)
+        xc = np.clip(x, 0.0, T)
+        q, v, a = self.inner.at(xc)[:3]
+        out = ((x < 0) | (x > T))[:, None]
+        v, a = np.where(out, 0.0, v), np.where(out, 0.0, a)
+        i = np.clip(np.searchsorted(self.tq, xc, side="right") - 1, 0, len(self.tq) - 2)
+        h = (xc - self.tq[i])[:, None]
+        integral = self.cum[i] + h * (self.q[i] + q) / 2 + h * h * (self.v[i] - v) / 12
+        integral += np.minimum(x, 0.0)[:, None] * self.first + np.maximum(x - T, 0.0)[:, None] * self.last
+        return q, v, a, integral
+
+    def at(self, t: np.ndarray, jerk: bool = False):
+        t = np.clip(np.asarray(t, float), 0.0, self.duration)
+        n, b = len(t), self.b
+        q, v, a, integral = (x[:n] - x[n:] for x in self._inner(np.concatenate([t, t - b])))
+        pos, vel, acc, jrk = integral / b, q / b, v / b, a / b
+        return (pos, vel, acc, jrk) if jerk else (pos, vel, acc)
+
+    def slow_down(self, factor: float) -> None:
+        """Run ``factor`` times slower: the inner motion and the window both stretched."""
+        self.inner.slow_down(factor)
+        self.__init__(self.inner, self.b * float(factor))
+
+
+def _jerk_peak(piece: JerkFiltered) -> float:
+    """Largest ``|jerk|`` on the inner motion's dense times and those shifted by the window."""
+    t = piece.inner.dense_times(JERK_PER_INTERVAL)
+    return float(np.abs(piece.at(np.concatenate([t, t + piece.b]), jerk=True)[3]).max())
+
+
+def retimed_motion(piece, limits: DriveLimits, n_grid: int = N_GRID):
+    """The re-timed motion of ``piece``'s curve: ``retime_curve`` without ``jmax``; with it,
+    the curve of the first box alone (a ``FirPiece`` of two boxes) re-timed and then
+    averaged over ``amax / jmax``, or twice that where the jerk breaks ``jmax``."""
+    if limits.jmax is None:
+        return retime_curve(piece, limits, n_grid)
+    boxes = tuple(getattr(piece, "boxes", ()))
+    inner = FirPiece(piece.points, piece.times, boxes[:1]) if len(boxes) > 1 else piece
+    rp = retime_curve(inner, limits, n_grid)
+    out = JerkFiltered(rp, limits.amax / limits.jmax)
+    if _jerk_peak(out) > limits.jmax:
+        out = JerkFiltered(rp, 2 * limits.amax / limits.jmax * (1 + 1e-12))
+    return out
+
+
+def limits_ratio(piece, first: np.ndarray, last: np.ndarray, limits: DriveLimits,
+                 rate: float = SCHEDULE_RATE, tries: int = 4) -> dict:
+    """Largest ``|v| / vmax``, ``|a| / amax`` (and ``|j| / jmax``) on the schedule of
+    ``piece`` alone at ``rate`` Hz, after slowing it down (``slow_down``) by the excess,
+    at most ``tries`` times: what `schedule_for` will write for a motion of this one piece."""
+    out: dict = {}
+    for _ in range(tries):
+        _, _, vel, acc, jrk = assemble_arrays([piece], first, last, rate, True, limits)
+        out = {"v": float(np.abs(vel).max()) / limits.vmax, "a": float(np.abs(acc).max()) / limits.amax}
+        if jrk is not None:
+            out["j"] = float(np.abs(jrk).max()) / limits.jmax
+        over = max(out["v"], np.sqrt(out["a"]), np.cbrt(out.get("j", 0.0)))
+        if over <= 1.0:
+            break
+        piece.slow_down(over * (1 + 1e-10))
+    return out
