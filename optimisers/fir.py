@@ -163,8 +163,7 @@ def chamfer(free: np.ndarray, grid, V: np.ndarray, length: float, most: float = 
 
 
 def distinct(points: np.ndarray) -> np.ndarray:
-    """The polyline without repeated consecutive points (a zero-length segment has no
-    direction for ``chamfer``)."""
+    """The polyline without repeated consecutive points (no direction for ``chamfer``)."""
     P = np.asarray(points, dtype=float)
     keep = np.concatenate([[True], np.abs(np.diff(P, axis=0)).max(axis=1) > 0])
     return P[keep]
@@ -176,6 +175,45 @@ def curve_times(piece: FirPiece, dt: float) -> np.ndarray:
     n = max(2, int(np.ceil(piece.duration / dt)) + 1)
     t = np.concatenate([np.linspace(0.0, piece.duration, n), piece.times + piece.span / 2])
     return np.unique(np.clip(t, 0.0, piece.duration))
+
+
+def _corners(P: np.ndarray) -> np.ndarray:
+    """Per vertex: the direction changes there (the ends count as no corner)."""
+    d = np.diff(P, axis=0)
+    u = d / np.maximum(np.linalg.norm(d, axis=1), 1e-300)[:, None]
+    out = np.zeros(len(P), dtype=bool)
+    out[1:-1] = np.linalg.norm(u[1:] - u[:-1], axis=1) > 1e-9
+    return out
+
+
+def _shaping(raw: FirPiece, t: np.ndarray, bad: np.ndarray, n: int) -> np.ndarray:
+    """Per vertex: its raw time lies in ``[t_i - span, t_{i+1}]`` of a failing chord ``i``
+    (raw clock), so it shapes that part of the curve."""
+    k0 = np.searchsorted(raw.times, t[:-1][bad] - raw.span, side="left")
+    k1 = np.searchsorted(raw.times, t[1:][bad], side="right")
+    return np.cumsum(np.bincount(k0, minlength=n + 1) - np.bincount(k1, minlength=n + 1))[:-1] > 0
+
+
+def with_dwells(raw: FirPiece, dwell: np.ndarray) -> FirPiece:
+    """The raw schedule resting at the vertices where ``dwell`` for the filter's whole span
+    (a little more): the filtered curve then runs along both sides of such a corner and
+    through the corner itself, at rest there at the departure times ``times[k + j + 1]``
+    (``k`` the ``j``-th resting vertex; docs/dynamics.md, section 4c)."""
+    if not dwell.any():
+        return raw
+    k = np.flatnonzero(dwell)
+    rest = raw.span * (1 + 1e-9)
+    arrive = raw.times + rest * np.concatenate([[0], np.cumsum(dwell)[:-1]])
+    times = np.insert(arrive + rest * dwell, k, arrive[k])
+    return FirPiece(np.insert(raw.points, k, raw.points[k], axis=0), times, raw.boxes)
+
+
+def raw_clock(piece: FirPiece, raw: FirPiece, dwell: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Times ``t`` of ``with_dwells(raw, dwell)`` on the clock of ``raw`` (rests removed)."""
+    if not dwell.any():
+        return t
+    k = np.flatnonzero(dwell)
+    return np.interp(t - raw.span, piece.times, np.insert(raw.times, k, raw.times[k])) + raw.span
 
 
 class FirRefiner(Refiner):
@@ -198,6 +236,8 @@ class FirRefiner(Refiner):
     rounds: most rebuilds before the input is returned unchanged.
     slide_growth: most grid steps by which sliding a corner may lengthen the path.
     compensate: rounds of local deconvolution before speeds are lowered.
+    dwell: rest at the corners that shape failing chords (the curve then passes exactly
+        through them) before lowering speeds.
     retime: re-time the final curve optimally (``framework.motion.retime``; docs/dynamics.md,
         section 4c) and keep that motion when it is faster, safe and within the limits.
     """
@@ -214,10 +254,10 @@ class FirRefiner(Refiner):
         slide_growth: Annotated[float, Field(ge=0, le=64, allow_inf_nan=False)] = 1.0
         compensate: Annotated[int, Field(ge=0, le=100)] = 3
         retime: bool = True
+        dwell: bool = True
 
     def setup(self) -> None:
         self.per_cell = self.samples_per_cell
-
 
     def improve(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
         t_in, limits = duration(problem, trajectory), problem.limits
@@ -233,9 +273,9 @@ class FirRefiner(Refiner):
         if not T < t_in:
             return RefineResult(trajectory, Status.not_improved, f"the filtered motion ({T:.6g} s) is not faster "
                                 f"than the input ({t_in:.6g} s)", info=info)
-        points = info.pop("points")
+        points, times = info.pop("points"), info.pop("times")
         if self.retime:
-            piece, points = self._retimed(problem, piece, points, best["floor"], info)
+            piece, points = self._retimed(problem, piece, points, times, best["floor"], info)
             T = piece.duration
         out = Trajectory(points, motion=Motion((piece,), limits))
         return RefineResult(out, Status.ok, f"{T:.6g} s (input {t_in:.6g} s), {best['rounds']} build(s), "
@@ -253,33 +293,44 @@ class FirRefiner(Refiner):
         sigma = np.full(len(cheb), v_c)
         out: dict = {"raw_segments": len(cheb), "chamfered_points": len(base), "piece": None,
                      "duration": np.inf, "floor": floor}
-        P0, comp = P.copy(), 0
+        P0, comp, dwell = P.copy(), 0, np.zeros(len(P), dtype=bool)
         for rnd in range(1, self.rounds + 1):
-            piece = fir_motion(P, sigma, limits)
+            raw = fir_motion(P, sigma, limits)
+            piece = with_dwells(raw, dwell)
             if piece.duration >= t_max:
                 out["why"] = f"slowed down to {piece.duration:.6g} s, no faster than the input"
                 return out
-            sigma = cheb / np.diff(piece.times)  # with the reversal caps
-            t = curve_times(piece, h / (v_c * self.per_cell))
+            sigma = cheb / np.diff(raw.times)  # with the reversal caps
+            at_rest = piece.times[np.flatnonzero(dwell) + np.arange(int(dwell.sum())) + 1]
+            t = np.union1d(curve_times(piece, h / (v_c * self.per_cell)), at_rest)
             pts = piece.at(t)[0]
             bad = self._unsafe_chords(problem, pts, floor)
-            out.update(rounds=rnd, slowed=float(np.mean(sigma < v_c * (1 - 1e-9))), unsafe_chords=int(bad.sum()))
+            out.update(rounds=rnd, slowed=float(np.mean(sigma < v_c * (1 - 1e-9))), unsafe_chords=int(bad.sum()),
+                       dwells=int(dwell.sum()))
             if not bad.any():
-                out.update(piece=piece, duration=piece.duration, points=pts, boxes=list(piece.boxes))
+                out.update(piece=piece, duration=piece.duration, points=pts, times=t, boxes=list(piece.boxes))
                 return out
-            if comp < self.compensate:  # move the raw vertices near the failing chords
+            if comp < self.compensate and not dwell.any():  # move the raw vertices near the failing chords
                 comp += 1
                 P = self._compensate(piece, P, P0, t, bad)
                 cheb = np.abs(np.diff(P, axis=0)).max(axis=1)
                 continue
-            sigma = self._slowed(piece, sigma, t, bad)
+            t = raw_clock(piece, raw, dwell, t)
+            more = self.dwell and _corners(P0) & ~dwell & _shaping(raw, t, bad, len(P))
+            if np.any(more):  # rest at the corners that shape the failing chords (on P0 itself)
+                dwell |= more
+                P, cheb = P0.copy(), np.abs(np.diff(P0, axis=0)).max(axis=1)
+                continue
+            sigma = self._slowed(raw, sigma, t, bad)
         return out
 
-    def _retimed(self, problem: Problem, piece: FirPiece, points: np.ndarray, floor, info: dict) -> tuple:
+    def _retimed(self, problem: Problem, piece: FirPiece, points: np.ndarray, times: np.ndarray, floor,
+                 info: dict) -> tuple:
         """``(piece, points)``: the re-timed motion of the filtered curve and its dense samples
         when it is faster than ``piece``, within the limits on the 1 kHz schedule and its
-        samples pass the exact segment test and the FK margins (``floor``); else the input's.
-        ``info`` gets ``duration_fir``, ``retimed``, ``retime_seconds`` and ``retime_why``."""
+        samples (even in time, and where it passes the curve points at ``times`` of the input's
+        samples) pass the exact segment test and the FK margins (``floor``); else the input's
+        (``info``: ``duration_fir``, ``retimed``, ``retime_seconds``, ``retime_why``)."""
         t0 = time.perf_counter()
         info.update(duration_fir=piece.duration, retimed=False)
         try:
@@ -290,7 +341,10 @@ class FirRefiner(Refiner):
         if cand is not None:
             ratio = limits_ratio(cand, ends[0], ends[1], problem.limits, SCHEDULE_RATE)
             dt = problem.grid.h / (problem.limits.vmax * self.per_cell)
-            pts = cand.at(np.linspace(0.0, cand.duration, max(2, int(np.ceil(cand.duration / dt)) + 1)))[0]
+            tc = np.linspace(0.0, cand.duration, max(2, int(np.ceil(cand.duration / dt)) + 1))
+            if hasattr(cand, "time_of"):  # the same curve: its checked points too (corners it rests at)
+                tc = np.union1d(tc, cand.time_of(times))
+            pts = cand.at(tc)[0]
             pts[[0, -1]] = ends
             why = ("no faster" if not cand.duration < piece.duration else
                    f"over a limit ({ratio})" if max(ratio.values()) > 1 + 1e-9 else

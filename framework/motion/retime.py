@@ -32,6 +32,11 @@ N_GRID = 3000
 #: a curve breakpoint enters TOPP-RA's grid twice, this far apart (relative to the duration),
 #: so the constraints hold on both sides of a jump of ``q''``
 SIDE = 1e-5
+#: grid intervals over a limit by more than this get their path speeds capped (``retime_curve``)
+CAP_TOL = 1e-4
+CAP_ROUNDS = 3
+#: offsets (relative to the duration) of the grid points beside a point where the curve rests
+REST_STEPS = np.geomspace(1e-2, 1e-7, 11)
 #: samples per second of the schedule on which the limits are checked (rows and `tripod plan`)
 SCHEDULE_RATE = 1000.0
 #: points per TOPP-RA interval where the jerk of ``amax / jmax``'s window is read
@@ -86,6 +91,11 @@ class RetimedPiece(SmoothPiece):
         """The curve parameter at the motion's times ``t``."""
         return self.law(np.asarray(t, float) / self.k)[0]
 
+    def time_of(self, s: np.ndarray) -> np.ndarray:
+        """The motion's times at curve parameters ``s`` (the law inverted on a dense table)."""
+        t = self.dense_times()
+        return np.interp(np.asarray(s, float), self.param(t), t)
+
     def at(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         s, sd, u = self.law(np.asarray(t, float) / self.k)
         q, d1, d2 = self.path.piece.at(s)[:3]
@@ -102,18 +112,25 @@ class RetimedPiece(SmoothPiece):
 
 def _grid(piece, n_grid: int) -> np.ndarray:
     """TOPP-RA's grid along ``[0, duration]``: ``n_grid`` even steps and each breakpoint of
-    the curve (``piece.breakpoints()`` when it has them) on both of its sides."""
+    the curve (``piece.breakpoints()`` when it has them) on both of its sides; around an
+    inner breakpoint where the curve is at rest (a corner it stops at), ``REST_STEPS`` more
+    on either side, geometrically closer, so that the path speed TOPP-RA allows there
+    (unbounded by ``vmax`` where ``q' = 0``) is bounded by the grid points beside it."""
     T = float(piece.duration)
     g = [np.linspace(0.0, T, max(int(n_grid), 2) + 1)]
     if hasattr(piece, "breakpoints"):
         bp = np.asarray(piece.breakpoints(), float)
         g += [bp - SIDE * T, bp]
-    grid = np.unique(np.clip(np.concatenate(g), 0.0, T))
-    return grid[np.concatenate([[True], np.diff(grid) > 0.5 * SIDE * T])]
+        inner = bp[(bp > 0) & (bp < T)]
+        rest = inner[np.abs(piece.at(inner)[1]).max(axis=1) <= 1e-12 * max(T, 1.0)] if len(inner) else inner
+        g += [rest[:, None] + sign * T * REST_STEPS[None, :] for sign in (-1.0, 1.0)]
+    grid = np.unique(np.clip(np.concatenate([x.ravel() for x in g]), 0.0, T))
+    return grid[np.concatenate([[True], np.diff(grid) > 0.5 * SIDE * T * 1e-3])]
 
 
-def _solve(path: CurvePath, grid: np.ndarray, limits: DriveLimits) -> RetimedPiece:
-    """TOPP-RA's fastest law on ``grid`` (path speeds at the grid points)."""
+def _solve(path: CurvePath, grid: np.ndarray, limits: DriveLimits, xmax: np.ndarray | None = None) -> RetimedPiece:
+    """TOPP-RA's fastest law on ``grid`` (path speeds at the grid points), with the squared
+    path speed at most ``xmax`` per grid point when given."""
     import toppra.algorithm as algo  # start-up cost: toppra only where a curve is re-timed
     import toppra.constraint as constraint
 
@@ -121,6 +138,11 @@ def _solve(path: CurvePath, grid: np.ndarray, limits: DriveLimits) -> RetimedPie
     m = path.dof
     cons = [constraint.JointVelocityConstraint(np.tile([-limits.vmax, limits.vmax], (m, 1))),
             constraint.JointAccelerationConstraint(np.tile([-limits.amax, limits.amax], (m, 1)))]
+    if xmax is not None:
+        cap = constraint.LinearConstraint()  # a bound on x = sd^2 alone, per grid point
+        bound = np.column_stack([np.zeros(len(grid)), xmax])
+        cap.compute_constraint_params = lambda *_a, **_k: (None, None, None, None, None, None, bound)
+        cons.append(cap)
     inst = algo.TOPPRA(cons, path, gridpoints=grid, parametrizer="ParametrizeConstAccel")
     sd = inst.compute_parameterization(0.0, 0.0)[1]
     if sd is None or not np.all(np.isfinite(sd)):
@@ -128,21 +150,41 @@ def _solve(path: CurvePath, grid: np.ndarray, limits: DriveLimits) -> RetimedPie
     return RetimedPiece(path, grid, sd, limits)
 
 
-def _excess(piece: RetimedPiece) -> float:
-    """The slow-down factor (``>= 1``) that brings the dense sampling within the limits."""
-    _, v, a = piece.at(piece.dense_times())
+def _excess(piece: RetimedPiece) -> tuple[float, np.ndarray]:
+    """The slow-down factor (``>= 1``) that brings the dense sampling within the limits, and
+    per grid interval the largest factor its samples need."""
+    t = piece.dense_times()
+    _, v, a = piece.at(t)
     lim = piece.limits
-    return max(1.0, float(np.abs(v).max()) / lim.vmax, float(np.sqrt(np.abs(a).max() / lim.amax)))
+    over = np.maximum(np.abs(v).max(axis=1) / lim.vmax, np.sqrt(np.abs(a).max(axis=1) / lim.amax))
+    i = np.clip(np.searchsorted(piece.t_grid, t / piece.k, side="right") - 1, 0, len(piece.u) - 1)
+    per = np.ones(len(piece.u))
+    np.maximum.at(per, i, over)
+    return max(1.0, float(over.max())), per
 
 
-def retime_curve(piece, limits: DriveLimits, n_grid: int = N_GRID) -> RetimedPiece:
+def retime_curve(piece, limits: DriveLimits, n_grid: int = N_GRID, rounds: int = CAP_ROUNDS) -> RetimedPiece:
     """The time-optimal rest-to-rest motion under ``vmax`` and ``amax`` along the curve of
-    ``piece`` (TOPP-RA on ``CurvePath``), slowed down uniformly so that a dense sampling of
-    every grid interval is within the limits."""
+    ``piece`` (TOPP-RA on ``CurvePath``). Where the dense samples of a grid interval exceed a
+    limit by more than ``CAP_TOL``, the squared path speed at both its grid points is capped
+    below what it was, by the square of the excess, and TOPP-RA runs again (at most
+    ``rounds`` times; this matters beside a point where the curve rests, where ``vmax`` does
+    not bound the path speed); then the motion is slowed down uniformly by what is left."""
     if limits.amax is None:
         raise TripodError("re-timing a curve needs drives.amax (without it the paper's model applies)")
-    out = _solve(CurvePath(piece), _grid(piece, n_grid), limits)
-    out.slow_down(_excess(out))
+    path, grid = CurvePath(piece), _grid(piece, n_grid)
+    out, xmax = _solve(path, grid, limits), None
+    for _ in range(rounds):
+        k, per = _excess(out)
+        if k <= 1 + CAP_TOL:
+            break
+        need = np.ones(len(grid))
+        np.maximum.at(need, np.arange(len(per)), per)
+        np.maximum.at(need, np.arange(1, len(per) + 1), per)
+        x = np.where(need > 1 + CAP_TOL, out.sd ** 2 / need ** 2, np.inf)
+        xmax = x if xmax is None else np.minimum(xmax, x)
+        out = _solve(path, grid, limits, xmax)
+    out.slow_down(_excess(out)[0])
     return out
 
 
