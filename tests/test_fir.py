@@ -20,7 +20,7 @@ from framework.problem.evaluate import ends_duration_bound
 from optimisers.fir import _fast_reversal, chamfer, subdivide
 from seeders.wave import descend
 
-from .conftest import DEFAULT
+from .conftest import DEFAULT, SCENES
 
 
 def test_box_response_matches_numerical_convolution():
@@ -164,3 +164,49 @@ def test_eroded_is_the_cube_erosion():
         f = rng.random(shape) > 0.2
         want = binary_erosion(f, np.ones((3,) * len(shape), dtype=bool), border_value=0)
         assert np.array_equal(eroded(f), want)
+
+
+def test_dwells_put_the_curve_through_its_corners():
+    """A rest of the filter's span at a raw vertex: the filtered curve is at that corner at
+    the departure time, on the polyline's segments on both sides (no corner cut there), the
+    limits still hold exactly, and the raw clock maps back onto the motion without rests."""
+    from optimisers.fir import raw_clock, with_dwells
+
+    rng = np.random.default_rng(4)
+    lim = DriveLimits(0.05, 0.2)
+    P = np.cumsum(np.vstack([np.zeros(3), rng.uniform(-0.05, 0.05, (6, 3))]), axis=0)
+    raw = fir_motion(P, np.full(len(P) - 1, lim.vmax), lim)
+    dwell = np.zeros(len(P), dtype=bool)
+    dwell[[2, 4]] = True
+    piece = with_dwells(raw, dwell)
+    assert piece.duration == pytest.approx(raw.duration + 2 * raw.span, rel=1e-8)
+    at_rest = piece.times[np.flatnonzero(dwell) + np.arange(2) + 1]
+    pos, vel, _ = piece.at(at_rest)
+    assert np.allclose(pos, P[[2, 4]], atol=1e-12) and np.abs(vel).max() < 1e-9
+    pk = piece.peaks()
+    assert pk["v"] <= lim.vmax * (1 + 1e-9) and pk["a"] <= lim.amax * (1 + 1e-9)
+    # just before the rest the curve lies on the segment into vertex 2 (collinear points)
+    q = piece.at(np.array([at_rest[0] - 0.3 * raw.span]))[0][0]
+    a, b = P[1], P[2]
+    w = np.dot(q - a, b - a) / np.dot(b - a, b - a)
+    assert 0 < w < 1 and np.linalg.norm(a + w * (b - a) - q) < 1e-9 * np.linalg.norm(b - a)
+    t = np.linspace(0.0, piece.duration, 50)
+    r = raw_clock(piece, raw, dwell, t)
+    assert np.all(np.diff(r) >= -1e-12) and r[-1] == pytest.approx(raw.duration)
+
+
+def test_narrow_slot_certified_improves_through_rests():
+    """The narrow slot at L = 64 on certified B (a passage one or two cells thick): ``fir``
+    rests at the corners whose chords fail instead of returning its input; the result is
+    faster than the input and certified safe."""
+    p = load_problem(SCENES / "narrow.yaml", L=64, overrides={"drives.amax": 0.5, "safety": "certified"})
+    seed = plan(p, "clear", [], n=1, rng=0).seeds.trajectories[0]
+    res = REFINERS.make("fir")(p, seed)
+    assert res.status == "ok", res.message
+    assert res.info["dwells"] >= 1
+    ev = p.evaluate(res.trajectory)
+    assert ev["certified_safe"] and ev["segment_safe"]
+    assert ev["duration_dynamic"] < res.info["duration_input"]
+    assert ev["gap_dynamic"] < 0.05
+    ratio = schedule_limits_ratio(schedule_for(p, res.trajectory, 1000.0), p.limits)
+    assert max(ratio.values()) <= 1 + 1e-9
