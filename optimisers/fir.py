@@ -17,9 +17,10 @@ between samples passes the exact segment test against B and every sample the
 forward-kinematics check (clearance ``>= R``, ``aspect * J >= jmin``; or the chamfered
 input's own smallest values where those are lower). Where a chord fails, the raw vertices
 near it are first moved by local deconvolution (``compensate`` rounds), then the raw speeds
-that shape it are multiplied by ``shrink`` (the curve follows the polyline more closely, by
-the square of the speed), at most ``rounds`` builds. The output is the samples with their
-exact motion attached (``framework.motion.dynamics.Motion``): rows and schedules use that motion.
+that shape it are multiplied by ``shrink`` (by the square of the speed the curve follows
+the polyline more closely), at most ``rounds`` builds; if none is safe and faster, again with
+rests at the corners shaping failing chords. The motion is then re-timed along its curve
+(``framework.motion.retime``). Rows and schedules use the exact motion attached to the samples.
 """
 
 from __future__ import annotations
@@ -181,9 +182,7 @@ def _corners(P: np.ndarray) -> np.ndarray:
     """Per vertex: the direction changes there (the ends count as no corner)."""
     d = np.diff(P, axis=0)
     u = d / np.maximum(np.linalg.norm(d, axis=1), 1e-300)[:, None]
-    out = np.zeros(len(P), dtype=bool)
-    out[1:-1] = np.linalg.norm(u[1:] - u[:-1], axis=1) > 1e-9
-    return out
+    return np.concatenate([[False], np.linalg.norm(u[1:] - u[:-1], axis=1) > 1e-9, [False]])
 
 
 def _shaping(raw: FirPiece, t: np.ndarray, bad: np.ndarray, n: int) -> np.ndarray:
@@ -236,8 +235,8 @@ class FirRefiner(Refiner):
     rounds: most rebuilds before the input is returned unchanged.
     slide_growth: most grid steps by which sliding a corner may lengthen the path.
     compensate: rounds of local deconvolution before speeds are lowered.
-    dwell: rest at the corners that shape failing chords (the curve then passes exactly
-        through them) before lowering speeds.
+    dwell: when lowering speeds gives no safe motion faster than the input, build again with
+        rests at the corners that shape failing chords (the curve then runs through them).
     retime: re-time the final curve optimally (``framework.motion.retime``; docs/dynamics.md,
         section 4c) and keep that motion when it is faster, safe and within the limits.
     """
@@ -263,6 +262,8 @@ class FirRefiner(Refiner):
         t_in, limits = duration(problem, trajectory), problem.limits
         info: dict = {"duration_input": t_in}
         best = self._timed(problem, limits, distinct(trajectory.lengths), t_in)
+        if best["piece"] is None and self.dwell:  # rests at the failing corners, slowing after
+            best = self._timed(problem, limits, distinct(trajectory.lengths), t_in, rests=True)
         piece = best.pop("piece")
         info.update(best, duration_bound=ends_duration_bound(problem, trajectory.lengths))
         if piece is None:
@@ -281,9 +282,10 @@ class FirRefiner(Refiner):
         return RefineResult(out, Status.ok, f"{T:.6g} s (input {t_in:.6g} s), {best['rounds']} build(s), "
                             f"{best['slowed']:.1%} of the raw segments slowed", info=info, iterations=best["rounds"])
 
-    def _timed(self, problem: Problem, limits, path: np.ndarray, t_max: float) -> dict:
-        """The filtered motion along ``path`` (lengths): chamfered, then built and slowed
-        where a chord fails, at most ``rounds`` times. ``piece`` is None when it never passes."""
+    def _timed(self, problem: Problem, limits, path: np.ndarray, t_max: float, rests: bool = False) -> dict:
+        """The filtered motion along ``path`` (lengths): chamfered, then built and slowed (after
+        ``rests`` at the corners shaping them, if asked) where a chord fails, at most
+        ``rounds`` times. ``piece`` is None when it never passes."""
         h = problem.grid.h
         v_c = cruise_speed(float(np.abs(np.diff(path, axis=0)).max(axis=1).sum()), limits)
         base = chamfer(problem.free, problem.grid, path, v_c * v_c / limits.amax * (1 + 1e-9), self.slide_growth * h)
@@ -316,7 +318,7 @@ class FirRefiner(Refiner):
                 cheb = np.abs(np.diff(P, axis=0)).max(axis=1)
                 continue
             t = raw_clock(piece, raw, dwell, t)
-            more = self.dwell and _corners(P0) & ~dwell & _shaping(raw, t, bad, len(P))
+            more = rests and _corners(P0) & ~dwell & _shaping(raw, t, bad, len(P))
             if np.any(more):  # rest at the corners that shape the failing chords (on P0 itself)
                 dwell |= more
                 P, cheb = P0.copy(), np.abs(np.diff(P0, axis=0)).max(axis=1)
