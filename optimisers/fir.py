@@ -326,8 +326,7 @@ class FirRefiner(Refiner):
             sigma = self._slowed(raw, sigma, t, bad)
         return out
 
-    def _retimed(self, problem: Problem, piece: FirPiece, points: np.ndarray, times: np.ndarray, floor,
-                 info: dict) -> tuple:
+    def _retimed(self, problem: Problem, piece: FirPiece, points, times, floor, info: dict) -> tuple:
         """``(piece, points)``: the re-timed motion of the filtered curve and its dense samples
         when it is faster than ``piece``, within the limits on the 1 kHz schedule and its
         samples (even in time, and where it passes the curve points at ``times`` of the input's
@@ -339,15 +338,14 @@ class FirRefiner(Refiner):
             cand = retimed_motion(piece, problem.limits)
         except TripodError as e:
             cand, info["retime_why"] = None, str(e)
-        ends = points[[0, -1]]
         if cand is not None:
-            ratio = limits_ratio(cand, ends[0], ends[1], problem.limits, SCHEDULE_RATE)
+            ratio = limits_ratio(cand, points[0], points[-1], problem.limits, SCHEDULE_RATE)
             dt = problem.grid.h / (problem.limits.vmax * self.per_cell)
             tc = np.linspace(0.0, cand.duration, max(2, int(np.ceil(cand.duration / dt)) + 1))
             if hasattr(cand, "time_of"):  # the same curve: its checked points too (corners it rests at)
                 tc = np.union1d(tc, cand.time_of(times))
             pts = cand.at(tc)[0]
-            pts[[0, -1]] = ends
+            pts[[0, -1]] = points[[0, -1]]
             why = ("no faster" if not cand.duration < piece.duration else
                    f"over a limit ({ratio})" if max(ratio.values()) > 1 + 1e-9 else
                    "unsafe samples" if self._unsafe_chords(problem, pts, floor).any() else "")
