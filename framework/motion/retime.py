@@ -33,7 +33,7 @@ N_GRID = 3000
 #: so the constraints hold on both sides of a jump of ``q''``
 SIDE = 1e-5
 #: grid intervals over a limit by more than this get their path speeds capped (``retime_curve``)
-CAP_TOL = 1e-4
+CAP_TOL = 1e-3
 CAP_ROUNDS = 3
 #: offsets (relative to the duration) of the grid points beside a point where the curve rests
 REST_STEPS = np.geomspace(1e-2, 1e-7, 11)
