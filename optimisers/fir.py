@@ -166,13 +166,11 @@ def chamfer(free: np.ndarray, grid, V: np.ndarray, length: float, most: float = 
 def distinct(points: np.ndarray) -> np.ndarray:
     """The polyline without repeated consecutive points (no direction for ``chamfer``)."""
     P = np.asarray(points, dtype=float)
-    keep = np.concatenate([[True], np.abs(np.diff(P, axis=0)).max(axis=1) > 0])
-    return P[keep]
+    return P[np.concatenate([[True], np.abs(np.diff(P, axis=0)).max(axis=1) > 0])]
 
 
 def curve_times(piece: FirPiece, dt: float) -> np.ndarray:
-    """Times ``0 .. duration`` at most ``dt`` apart, every raw vertex time shifted by the
-    filter's lag included (where the curve passes closest to the input's vertices)."""
+    """Times ``0 .. duration`` at most ``dt`` apart and each raw vertex time plus the lag."""
     n = max(2, int(np.ceil(piece.duration / dt)) + 1)
     t = np.concatenate([np.linspace(0.0, piece.duration, n), piece.times + piece.span / 2])
     return np.unique(np.clip(t, 0.0, piece.duration))
@@ -193,18 +191,20 @@ def _shaping(raw: FirPiece, t: np.ndarray, bad: np.ndarray, n: int) -> np.ndarra
     return np.cumsum(np.bincount(k0, minlength=n + 1) - np.bincount(k1, minlength=n + 1))[:-1] > 0
 
 
-def with_dwells(raw: FirPiece, dwell: np.ndarray) -> FirPiece:
+def with_dwells(raw: FirPiece, dwell: np.ndarray, jmax: float | None = None) -> FirPiece:
     """The raw schedule resting at the vertices where ``dwell`` for the filter's whole span
     (a little more): the filtered curve then runs along both sides of such a corner and
     through the corner itself, at rest there at the departure times ``times[k + j + 1]``
-    (``k`` the ``j``-th resting vertex; docs/dynamics.md, section 4c)."""
-    if not dwell.any():
-        return raw
+    (``k`` the ``j``-th resting vertex; docs/dynamics.md, section 4c). Where the exact jerk
+    exceeds ``jmax``, the second box is doubled (``fir_motion``'s rule)."""
     k = np.flatnonzero(dwell)
     rest = raw.span * (1 + 1e-9)
     arrive = raw.times + rest * np.concatenate([[0], np.cumsum(dwell)[:-1]])
     times = np.insert(arrive + rest * dwell, k, arrive[k])
-    return FirPiece(np.insert(raw.points, k, raw.points[k], axis=0), times, raw.boxes)
+    out = FirPiece(np.insert(raw.points, k, raw.points[k], axis=0), times, raw.boxes) if len(k) else raw
+    if len(k) and jmax is not None and len(raw.boxes) > 1 and out.peaks()["j"] > jmax:
+        return with_dwells(FirPiece(raw.points, raw.times, (raw.boxes[0], 2 * raw.boxes[1])), dwell)
+    return out
 
 
 def raw_clock(piece: FirPiece, raw: FirPiece, dwell: np.ndarray, t: np.ndarray) -> np.ndarray:
@@ -298,7 +298,7 @@ class FirRefiner(Refiner):
         P0, comp, dwell = P.copy(), 0, np.zeros(len(P), dtype=bool)
         for rnd in range(1, self.rounds + 1):
             raw = fir_motion(P, sigma, limits)
-            piece = with_dwells(raw, dwell)
+            piece = with_dwells(raw, dwell, limits.jmax)
             if piece.duration >= t_max:
                 out["why"] = f"slowed down to {piece.duration:.6g} s, no faster than the input"
                 return out

@@ -193,6 +193,10 @@ def test_dwells_put_the_curve_through_its_corners():
     t = np.linspace(0.0, piece.duration, 50)
     r = raw_clock(piece, raw, dwell, t)
     assert np.all(np.diff(r) >= -1e-12) and r[-1] == pytest.approx(raw.duration)
+    for jmax in (0.5, 2.0, 8.0):  # two boxes: the exact jerk stays within jmax with rests too
+        jl = DriveLimits(0.05, 0.2, jmax)
+        pk = with_dwells(fir_motion(P, np.full(len(P) - 1, jl.vmax), jl), dwell, jmax).peaks()
+        assert pk["j"] <= jmax * (1 + 1e-9) and pk["a"] <= jl.amax * (1 + 1e-9)
 
 
 def test_narrow_slot_certified_improves_through_rests():
