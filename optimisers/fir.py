@@ -19,9 +19,8 @@ input's own smallest values where those are lower). Where a chord fails, the raw
 near it are first moved by local deconvolution (``compensate`` rounds), then the raw speeds
 that shape it are multiplied by ``shrink`` (by the square of the speed the curve follows
 the polyline more closely), at most ``rounds`` builds; if none is safe and faster, again with
-rests at the corners shaping failing chords. The motion is then re-timed along its curve
-(``framework.motion.retime``). Rows and schedules use the exact motion attached to the samples.
-"""
+rests at the corners shaping failing chords; then re-timed (``framework.motion.retime``).
+Rows and schedules use the exact motion attached to the samples."""
 
 from __future__ import annotations
 
@@ -178,8 +177,8 @@ def curve_times(piece: FirPiece, dt: float) -> np.ndarray:
 
 def _corners(P: np.ndarray) -> np.ndarray:
     """Per vertex: the direction changes there (the ends count as no corner)."""
-    d = np.diff(P, axis=0)
-    u = d / np.maximum(np.linalg.norm(d, axis=1), 1e-300)[:, None]
+    u = np.diff(P, axis=0)
+    u /= np.maximum(np.linalg.norm(u, axis=1), 1e-300)[:, None]
     return np.concatenate([[False], np.linalg.norm(u[1:] - u[:-1], axis=1) > 1e-9, [False]])
 
 
@@ -237,8 +236,7 @@ class FirRefiner(Refiner):
     compensate: rounds of local deconvolution before speeds are lowered.
     dwell: when lowering speeds gives no safe motion faster than the input, build again with
         rests at the corners that shape failing chords (the curve then runs through them).
-    retime: re-time the final curve optimally (``framework.motion.retime``; docs/dynamics.md,
-        section 4c) and keep that motion when it is faster, safe and within the limits.
+    retime: re-time the final curve (``framework.motion.retime``), kept when faster and safe.
     """
 
     name = "fir"
@@ -257,6 +255,8 @@ class FirRefiner(Refiner):
 
     def setup(self) -> None:
         self.per_cell = self.samples_per_cell
+        if self.retime:
+            import toppra.algorithm  # noqa: F401 - start-up cost: loaded with the plug-in, once
 
     def improve(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
         t_in, limits = duration(problem, trajectory), problem.limits
