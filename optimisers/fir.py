@@ -182,12 +182,13 @@ def _corners(P: np.ndarray) -> np.ndarray:
     return np.concatenate([[False], np.linalg.norm(u[1:] - u[:-1], axis=1) > 1e-9, [False]])
 
 
-def _shaping(raw: FirPiece, t: np.ndarray, bad: np.ndarray, n: int) -> np.ndarray:
-    """Per vertex: its raw time lies in ``[t_i - span, t_{i+1}]`` of a failing chord ``i``
-    (raw clock), so it shapes that part of the curve."""
-    k0 = np.searchsorted(raw.times, t[:-1][bad] - raw.span, side="left")
-    k1 = np.searchsorted(raw.times, t[1:][bad], side="right")
-    return np.cumsum(np.bincount(k0, minlength=n + 1) - np.bincount(k1, minlength=n + 1))[:-1] > 0
+def _nearest(raw: FirPiece, t: np.ndarray, bad: np.ndarray, corners: np.ndarray) -> np.ndarray:
+    """Per vertex: the corner whose lagged raw time is nearest each failing chord (raw clock)."""
+    c, out = np.flatnonzero(corners), np.zeros(len(corners), dtype=bool)
+    mid = 0.5 * (t[:-1][bad] + t[1:][bad]) - raw.span / 2
+    if len(c):
+        out[c[np.abs(raw.times[c][None, :] - mid[:, None]).argmin(axis=1)]] = True
+    return out
 
 
 def with_dwells(raw: FirPiece, dwell: np.ndarray, jmax: float | None = None) -> FirPiece:
@@ -283,9 +284,8 @@ class FirRefiner(Refiner):
                             f"{best['slowed']:.1%} of the raw segments slowed", info=info, iterations=best["rounds"])
 
     def _timed(self, problem: Problem, limits, path: np.ndarray, t_max: float, rests: bool = False) -> dict:
-        """The filtered motion along ``path`` (lengths): chamfered, then built and slowed (after
-        ``rests`` at the corners shaping them, if asked) where a chord fails, at most
-        ``rounds`` times. ``piece`` is None when it never passes."""
+        """The filtered motion along ``path``: chamfered, built and slowed (after ``rests`` at the
+        corners nearest them, if asked) where chords fail, ``rounds`` times at most, or None."""
         h = problem.grid.h
         v_c = cruise_speed(float(np.abs(np.diff(path, axis=0)).max(axis=1).sum()), limits)
         base = chamfer(problem.free, problem.grid, path, v_c * v_c / limits.amax * (1 + 1e-9), self.slide_growth * h)
@@ -318,7 +318,7 @@ class FirRefiner(Refiner):
                 cheb = np.abs(np.diff(P, axis=0)).max(axis=1)
                 continue
             t = raw_clock(piece, raw, dwell, t)
-            more = rests and _corners(P0) & ~dwell & _shaping(raw, t, bad, len(P))
+            more = rests and _nearest(raw, t, bad, _corners(P0) & ~dwell)
             if np.any(more):  # rest at the corners that shape the failing chords (on P0 itself)
                 dwell |= more
                 P, cheb = P0.copy(), np.abs(np.diff(P0, axis=0)).max(axis=1)
