@@ -11,8 +11,10 @@ within the limits, and the jerk is ``(a(t) - a(t - b)) / b``; where that breaks 
 the width is doubled, which bounds it by ``2 amax / b = jmax``.
 
 TOPP-RA holds the limits at its grid points; between them the motion is measured on a dense
-sampling and slowed down uniformly (``slow_down``). Callers check the sampled schedule and
-safety again (optimisers/fir.py), and keep the input's motion when anything fails.
+sampling: where an interval exceeds them the path speed is capped there and TOPP-RA runs
+again, and what is left is a uniform slow-down (``slow_down``). Callers check the sampled
+schedule and safety again (optimisers/fir.py), and keep the input's motion when anything
+fails.
 """
 
 from __future__ import annotations
