@@ -17,22 +17,25 @@ between samples passes the exact segment test against B and every sample the
 forward-kinematics check (clearance ``>= R``, ``aspect * J >= jmin``; or the chamfered
 input's own smallest values where those are lower). Where a chord fails, the raw vertices
 near it are first moved by local deconvolution (``compensate`` rounds), then the raw speeds
-that shape it are multiplied by ``shrink`` (the curve follows the polyline more closely, by
-the square of the speed), at most ``rounds`` builds. The output is the samples with their
-exact motion attached (``framework.motion.dynamics.Motion``): rows and schedules use that motion.
-"""
+that shape it are multiplied by ``shrink`` (by the square of the speed the curve follows
+the polyline more closely), at most ``rounds`` builds; if none is safe and faster, again with
+rests at the corners shaping failing chords; then re-timed (``framework.motion.retime``).
+Rows and schedules use the exact motion attached to the samples."""
 
 from __future__ import annotations
 
+import time
 from typing import Annotated
 
 import numpy as np
 from pydantic import Field
 
+from framework.base.errors import TripodError
 from framework.base.params import Params
 from framework.base.status import Status
 from framework.motion.dynamics import Motion
 from framework.motion.fir_filter import FirPiece, cruise_speed, fir_motion
+from framework.motion.retime import SCHEDULE_RATE, limits_ratio, retimed_motion
 from framework.motion.trajectory import Trajectory
 from framework.planning.duration_common import duration
 from framework.planning.refiner import Refiner, RefineResult
@@ -160,19 +163,56 @@ def chamfer(free: np.ndarray, grid, V: np.ndarray, length: float, most: float = 
 
 
 def distinct(points: np.ndarray) -> np.ndarray:
-    """The polyline without repeated consecutive points (a zero-length segment has no
-    direction for ``chamfer``)."""
+    """The polyline without repeated consecutive points (no direction for ``chamfer``)."""
     P = np.asarray(points, dtype=float)
-    keep = np.concatenate([[True], np.abs(np.diff(P, axis=0)).max(axis=1) > 0])
-    return P[keep]
+    return P[np.concatenate([[True], np.abs(np.diff(P, axis=0)).max(axis=1) > 0])]
 
 
 def curve_times(piece: FirPiece, dt: float) -> np.ndarray:
-    """Times ``0 .. duration`` at most ``dt`` apart, every raw vertex time shifted by the
-    filter's lag included (where the curve passes closest to the input's vertices)."""
+    """Times ``0 .. duration`` at most ``dt`` apart and each raw vertex time plus the lag."""
     n = max(2, int(np.ceil(piece.duration / dt)) + 1)
     t = np.concatenate([np.linspace(0.0, piece.duration, n), piece.times + piece.span / 2])
     return np.unique(np.clip(t, 0.0, piece.duration))
+
+
+def _corners(P: np.ndarray) -> np.ndarray:
+    """Per vertex: the direction changes there (the ends count as no corner)."""
+    u = np.diff(P, axis=0)
+    u /= np.maximum(np.linalg.norm(u, axis=1), 1e-300)[:, None]
+    return np.concatenate([[False], np.linalg.norm(u[1:] - u[:-1], axis=1) > 1e-9, [False]])
+
+
+def _nearest(raw: FirPiece, t: np.ndarray, bad: np.ndarray, corners: np.ndarray) -> np.ndarray:
+    """Per vertex: the corner whose lagged raw time is nearest each failing chord (raw clock)."""
+    c, out = np.flatnonzero(corners), np.zeros(len(corners), dtype=bool)
+    mid = 0.5 * (t[:-1][bad] + t[1:][bad]) - raw.span / 2
+    if len(c):
+        out[c[np.abs(raw.times[c][None, :] - mid[:, None]).argmin(axis=1)]] = True
+    return out
+
+
+def with_dwells(raw: FirPiece, dwell: np.ndarray, jmax: float | None = None) -> FirPiece:
+    """The raw schedule resting at the vertices where ``dwell`` for the filter's whole span
+    (a little more): the filtered curve then runs along both sides of such a corner and
+    through the corner itself, at rest there at the departure times ``times[k + j + 1]``
+    (``k`` the ``j``-th resting vertex; docs/dynamics.md, section 4c). Where the exact jerk
+    exceeds ``jmax``, the second box is doubled (``fir_motion``'s rule)."""
+    k = np.flatnonzero(dwell)
+    rest = raw.span * (1 + 1e-9)
+    arrive = raw.times + rest * np.concatenate([[0], np.cumsum(dwell)[:-1]])
+    times = np.insert(arrive + rest * dwell, k, arrive[k])
+    out = FirPiece(np.insert(raw.points, k, raw.points[k], axis=0), times, raw.boxes) if len(k) else raw
+    if len(k) and jmax is not None and len(raw.boxes) > 1 and out.peaks()["j"] > jmax:
+        return with_dwells(FirPiece(raw.points, raw.times, (raw.boxes[0], 2 * raw.boxes[1])), dwell)
+    return out
+
+
+def raw_clock(piece: FirPiece, raw: FirPiece, dwell: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Times ``t`` of ``with_dwells(raw, dwell)`` on the clock of ``raw`` (rests removed)."""
+    if not dwell.any():
+        return t
+    k = np.flatnonzero(dwell)
+    return np.interp(t - raw.span, piece.times, np.insert(raw.times, k, raw.times[k])) + raw.span
 
 
 class FirRefiner(Refiner):
@@ -195,6 +235,9 @@ class FirRefiner(Refiner):
     rounds: most rebuilds before the input is returned unchanged.
     slide_growth: most grid steps by which sliding a corner may lengthen the path.
     compensate: rounds of local deconvolution before speeds are lowered.
+    dwell: when lowering speeds gives no safe motion faster than the input, build again with
+        rests at the corners that shape failing chords (the curve then runs through them).
+    retime: re-time the final curve (``framework.motion.retime``), kept when faster and safe.
     """
 
     name = "fir"
@@ -208,15 +251,20 @@ class FirRefiner(Refiner):
         rounds: Annotated[int, Field(ge=1, le=1000)] = 60
         slide_growth: Annotated[float, Field(ge=0, le=64, allow_inf_nan=False)] = 1.0
         compensate: Annotated[int, Field(ge=0, le=100)] = 3
+        retime: bool = True
+        dwell: bool = True
 
     def setup(self) -> None:
         self.per_cell = self.samples_per_cell
-
+        if self.retime:
+            import toppra.algorithm  # noqa: F401 - start-up cost: loaded with the plug-in, once
 
     def improve(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
         t_in, limits = duration(problem, trajectory), problem.limits
         info: dict = {"duration_input": t_in}
         best = self._timed(problem, limits, distinct(trajectory.lengths), t_in)
+        if best["piece"] is None and self.dwell:  # rests at the failing corners, slowing after
+            best = self._timed(problem, limits, distinct(trajectory.lengths), t_in, rests=True)
         piece = best.pop("piece")
         info.update(best, duration_bound=ends_duration_bound(problem, trajectory.lengths))
         if piece is None:
@@ -227,13 +275,17 @@ class FirRefiner(Refiner):
         if not T < t_in:
             return RefineResult(trajectory, Status.not_improved, f"the filtered motion ({T:.6g} s) is not faster "
                                 f"than the input ({t_in:.6g} s)", info=info)
-        out = Trajectory(info.pop("points"), motion=Motion((piece,), limits))
+        points, times = info.pop("points"), info.pop("times")
+        if self.retime:
+            piece, points = self._retimed(problem, piece, points, times, best["floor"], info)
+            T = piece.duration
+        out = Trajectory(points, motion=Motion((piece,), limits))
         return RefineResult(out, Status.ok, f"{T:.6g} s (input {t_in:.6g} s), {best['rounds']} build(s), "
                             f"{best['slowed']:.1%} of the raw segments slowed", info=info, iterations=best["rounds"])
 
-    def _timed(self, problem: Problem, limits, path: np.ndarray, t_max: float) -> dict:
-        """The filtered motion along ``path`` (lengths): chamfered, then built and slowed
-        where a chord fails, at most ``rounds`` times. ``piece`` is None when it never passes."""
+    def _timed(self, problem: Problem, limits, path: np.ndarray, t_max: float, rests: bool = False) -> dict:
+        """The filtered motion along ``path``: chamfered, built and slowed (after ``rests`` at the
+        corners nearest them, if asked) where chords fail, ``rounds`` times at most, or None."""
         h = problem.grid.h
         v_c = cruise_speed(float(np.abs(np.diff(path, axis=0)).max(axis=1).sum()), limits)
         base = chamfer(problem.free, problem.grid, path, v_c * v_c / limits.amax * (1 + 1e-9), self.slide_growth * h)
@@ -243,27 +295,65 @@ class FirRefiner(Refiner):
         sigma = np.full(len(cheb), v_c)
         out: dict = {"raw_segments": len(cheb), "chamfered_points": len(base), "piece": None,
                      "duration": np.inf, "floor": floor}
-        P0, comp = P.copy(), 0
+        P0, comp, dwell = P.copy(), 0, np.zeros(len(P), dtype=bool)
         for rnd in range(1, self.rounds + 1):
-            piece = fir_motion(P, sigma, limits)
+            raw = fir_motion(P, sigma, limits)
+            piece = with_dwells(raw, dwell, limits.jmax)
             if piece.duration >= t_max:
                 out["why"] = f"slowed down to {piece.duration:.6g} s, no faster than the input"
                 return out
-            sigma = cheb / np.diff(piece.times)  # with the reversal caps
-            t = curve_times(piece, h / (v_c * self.per_cell))
+            sigma = cheb / np.diff(raw.times)  # with the reversal caps
+            at_rest = piece.times[np.flatnonzero(dwell) + np.arange(int(dwell.sum())) + 1]
+            t = np.union1d(curve_times(piece, h / (v_c * self.per_cell)), at_rest)
             pts = piece.at(t)[0]
             bad = self._unsafe_chords(problem, pts, floor)
-            out.update(rounds=rnd, slowed=float(np.mean(sigma < v_c * (1 - 1e-9))), unsafe_chords=int(bad.sum()))
+            out.update(rounds=rnd, slowed=float(np.mean(sigma < v_c * (1 - 1e-9))), unsafe_chords=int(bad.sum()),
+                       dwells=int(dwell.sum()))
             if not bad.any():
-                out.update(piece=piece, duration=piece.duration, points=pts, boxes=list(piece.boxes))
+                out.update(piece=piece, duration=piece.duration, points=pts, times=t, boxes=list(piece.boxes))
                 return out
-            if comp < self.compensate:  # move the raw vertices near the failing chords
+            if comp < self.compensate and not dwell.any():  # move the raw vertices near the failing chords
                 comp += 1
                 P = self._compensate(piece, P, P0, t, bad)
                 cheb = np.abs(np.diff(P, axis=0)).max(axis=1)
                 continue
-            sigma = self._slowed(piece, sigma, t, bad)
+            t = raw_clock(piece, raw, dwell, t)
+            more = rests and _nearest(raw, t, bad, _corners(P0) & ~dwell)
+            if np.any(more):  # rest at the corners that shape the failing chords (on P0 itself)
+                dwell |= more
+                P, cheb = P0.copy(), np.abs(np.diff(P0, axis=0)).max(axis=1)
+                continue
+            sigma = self._slowed(raw, sigma, t, bad)
         return out
+
+    def _retimed(self, problem: Problem, piece: FirPiece, points, times, floor, info: dict) -> tuple:
+        """``(piece, points)``: the re-timed motion of the filtered curve and its dense samples
+        when it is faster than ``piece``, within the limits on the 1 kHz schedule and its
+        samples (even in time, and where it passes the curve points at ``times`` of the input's
+        samples) pass the exact segment test and the FK margins (``floor``); else the input's
+        (``info``: ``duration_fir``, ``retimed``, ``retime_seconds``, ``retime_why``)."""
+        t0 = time.perf_counter()
+        info.update(duration_fir=piece.duration, retimed=False)
+        try:
+            cand = retimed_motion(piece, problem.limits)
+        except TripodError as e:
+            cand, info["retime_why"] = None, str(e)
+        if cand is not None:
+            ratio = limits_ratio(cand, points[0], points[-1], problem.limits, SCHEDULE_RATE)
+            dt = problem.grid.h / (problem.limits.vmax * self.per_cell)
+            tc = np.linspace(0.0, cand.duration, max(2, int(np.ceil(cand.duration / dt)) + 1))
+            if hasattr(cand, "time_of"):  # the same curve: its checked points too (corners it rests at)
+                tc = np.union1d(tc, cand.time_of(times))
+            pts = cand.at(tc)[0]
+            pts[[0, -1]] = points[[0, -1]]
+            why = ("no faster" if not cand.duration < piece.duration else
+                   f"over a limit ({ratio})" if max(ratio.values()) > 1 + 1e-9 else
+                   "unsafe samples" if self._unsafe_chords(problem, pts, floor).any() else "")
+            if not why:
+                piece, points = cand, pts
+            info.update(retimed=not why, retime_why=why or "faster", duration_retimed=cand.duration)
+        info["retime_seconds"] = time.perf_counter() - t0
+        return piece, points
 
     def _slowed(self, piece: FirPiece, sigma: np.ndarray, t: np.ndarray, bad: np.ndarray) -> np.ndarray:
         """The raw speeds times ``shrink`` on the segments active in ``[t_i - span, t_{i+1}]``
