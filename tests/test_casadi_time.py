@@ -262,8 +262,8 @@ def test_random_certified_scenes(seed, jmax):
 
 def test_narrow_slot_certified_through_edge_crossings():
     """The narrow scene on certified B at L = 64: its slot is crossed from cell to cell through
-    shared edges (no face-connected corridor), `fir` cannot improve the seed, and
-    `casadi_time` comes within 5 % of the bound from the seed itself, certified."""
+    shared edges (no face-connected corridor), and `casadi_time` comes within 5 % of the
+    bound from the seed itself, certified, and below `fir`'s motion of the same seed."""
     from pathlib import Path
 
     from framework.problem import load_problem
@@ -277,13 +277,14 @@ def test_narrow_slot_certified_through_edge_crossings():
 
     inp = SEEDERS.make("clear")(p, 1, np.random.default_rng(0)).trajectories[0]
     assert corridor(p.free, exact_path(p, inp).index_coords(p.grid))[0] is None
-    assert REFINERS.make("fir")(p, inp).status == Status.not_improved
+    fir = REFINERS.make("fir")(p, inp)
     res = REFINERS.make("casadi_time", seconds=20.0)(p, inp)
     assert res.status == Status.ok, res.message
     assert res.info["crossings"] > 0
     _check_output(p, inp, res)
     assert certified_path_verdict(p, res.trajectory.lengths)["certified_safe"]
     assert res.trajectory.motion.duration <= 1.05 * res.info["duration_bound"]
+    assert res.trajectory.motion.duration < fir.trajectory.motion.duration  # fir rests in the slot
 
 
 def test_jerk_limited_speed_does_not_overshoot_between_knots():
