@@ -16,8 +16,8 @@ from pydantic import BaseModel, ConfigDict, ValidationError
 from framework.base.errors import TripodError, did_you_mean
 
 
-class Loader(yaml.SafeLoader):
-    """PyYAML's SafeLoader with YAML 1.2 numbers: ``1e-3``, ``1E5``, ``.5`` and ``+2.0e+1`` are
+class Loader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):
+    """PyYAML's SafeLoader (its libyaml parser where installed, ~10x faster) with YAML 1.2 numbers: ``1e-3``, ``1E5``, ``.5`` and ``+2.0e+1`` are
     floats (YAML 1.1, PyYAML's default, needs a dot and a signed exponent: ``1.0e-3``), ``012``
     is twelve and ``1:30`` a string."""
 

@@ -268,8 +268,10 @@ Sweep `{name}` ({rows} rows, {ok} ok). The paper scores a trajectory by F = S_in
 (its duration is S_inf / vmax, drives that change speed instantly); real drives have an
 acceleration limit amax, and their duration `duration_dynamic` is that of the executable
 schedule (rest at every corner of a polyline, TOPP-RA along blended curves; docs/dynamics.md).
-`duration_bound` is the certified lower bound on any rest-to-rest motion from C0 to CK and
-`gap_dynamic = duration_dynamic / duration_bound - 1`; `gap` = S_inf / (d h) - 1 is the paper's;
+`duration_bound` is the certified lower bound on any safe rest-to-rest motion between the
+row's own ends, the requested start and goal lengths (docs/dynamics.md, section 5), and
+`gap_dynamic = duration_dynamic / duration_bound - 1`; `gap` is S_inf over the exact-ends
+length bound, minus 1;
 `gap_best` is a method's median duration over the best duration any method of the group found,
 minus 1. Per group (scene, L, amax, jmax), each method's **rank paper** is that of its median F over its ok
 rows, **rank drives** that of its median `duration_dynamic` (1 = best, ties share a rank).
