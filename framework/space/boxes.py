@@ -246,30 +246,34 @@ def path_cells(idx: np.ndarray, tol: float = TOL) -> np.ndarray:
     return cells[keep]
 
 
+def face_route(free: np.ndarray, a: np.ndarray, b: np.ndarray) -> list[np.ndarray] | None:
+    """Unit moves from the cell ``a`` to its neighbour ``b`` through allowed cells (``[b]`` for
+    a face step; the first order of the differing coordinates that works), or None when every
+    route passes a forbidden cell (``a`` and ``b`` share only an edge or a corner there)."""
+    dims = np.nonzero(a != b)[0]
+    if len(dims) <= 1:
+        return [b]
+    for order in itertools.permutations(dims.tolist()):
+        cur, route = a.copy(), []
+        for d in order[:-1]:
+            cur = cur.copy()
+            cur[d] = b[d]
+            route.append(cur)
+        if all(free[tuple(c)] for c in route):
+            return route + [b]
+    return None
+
+
 def face_connect(free: np.ndarray, cells: np.ndarray) -> np.ndarray | None:
     """Cells made face-connected: between two cells that differ in k > 1 coordinates, the
-    first order of unit moves whose intermediate cells are allowed. None when there is none
-    (the path passes between cells that share only an edge or a corner)."""
+    first order of unit moves whose intermediate cells are allowed (``face_route``). None when
+    there is none (the path passes between cells that share only an edge or a corner)."""
     out = [cells[0]]
     for a, b in zip(cells[:-1], cells[1:], strict=True):
-        dims = np.nonzero(a != b)[0]
-        if np.any(np.abs(b - a) > 1):
+        route = None if np.any(np.abs(b - a) > 1) else face_route(free, a, b)
+        if route is None:
             return None
-        if len(dims) == 1:
-            out.append(b)
-            continue
-        for order in itertools.permutations(dims.tolist()):
-            cur, route = a.copy(), []
-            for d in order[:-1]:
-                cur = cur.copy()
-                cur[d] = b[d]
-                route.append(cur)
-            if all(free[tuple(c)] for c in route):
-                out.extend(route)
-                out.append(b)
-                break
-        else:
-            return None
+        out.extend(route)
     return np.array(out, dtype=np.int64)
 
 

@@ -13,29 +13,10 @@ rather than on it, so that every chord crosses the edge within the exact test's 
 
 from __future__ import annotations
 
-import itertools
-
 import numpy as np
 
-from framework.space.boxes import Boxes, corridor, grow_box, path_cells
+from framework.space.boxes import Boxes, corridor, face_route, grow_box, path_cells
 from framework.space.safety import path_safety
-
-
-def _route(free: np.ndarray, a: np.ndarray, b: np.ndarray) -> list[np.ndarray] | None:
-    """Unit moves from ``a`` to its neighbour ``b`` through allowed cells (``[b]`` for a face
-    step), or None when every route passes a forbidden cell (an edge or corner crossing)."""
-    dims = np.nonzero(a != b)[0]
-    if len(dims) <= 1:
-        return [b]
-    for order in itertools.permutations(dims.tolist()):
-        cur, route = a.copy(), []
-        for d in order[:-1]:
-            cur = cur.copy()
-            cur[d] = b[d]
-            route.append(cur)
-        if all(free[tuple(c)] for c in route):
-            return route + [b]
-    return None
 
 
 def touching_corridor(free: np.ndarray, idx: np.ndarray) -> tuple[Boxes | None, str]:
@@ -53,7 +34,7 @@ def touching_corridor(free: np.ndarray, idx: np.ndarray) -> tuple[Boxes | None, 
     lo, hi = grow_box(free, cells[0])
     los.append(lo), his.append(hi)
     for prev, nxt in zip(cells[:-1], cells[1:], strict=True):
-        route = _route(free, prev, nxt)
+        route = face_route(free, prev, nxt)
         for a, c in zip([prev] + (route or [nxt])[:-1], route or [nxt], strict=True):
             if np.all((c >= lo) & (c <= hi)):
                 continue
