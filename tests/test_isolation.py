@@ -162,7 +162,7 @@ def test_alarm_inside_run_jobs_leaves_no_ompl_child(mark):
 
 def test_child_dies_with_a_killed_parent(mark):
     # kill -9 of the parent runs no handler: the kernel's parent-death signal ends the child
-    child = ("import os, sys, time; from framework import isolation; "
+    child = ("import os, sys, time; from framework.base import isolation; "
              "isolation.die_with_parent(os.getppid()); time.sleep(120)")
     parent = ("import subprocess, sys, time; "
               f"subprocess.Popen([sys.executable, '-c', {child!r}]); time.sleep(120)")
