@@ -1,6 +1,6 @@
 """Speed of B and of the wavefront (the performance goals). Deselected by default; run with
 
-    pytest -m benchmark --benchmark-enable tests/test_bench_grid.py -s
+    pytest -m benchmark --benchmark-enable -n 0 tests/test_bench_grid.py -s
 
 No wall-clock assertions: the machine is shared, the numbers are printed and compared by
 people (and by ``tripod bench``, which writes results/bench/bench.md).
