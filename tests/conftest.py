@@ -37,6 +37,20 @@ def two_link_problem():
     return load_problem(TWO_LINK)
 
 
+def block_problem(L: int = 16, **drives):
+    """2-D joint space, one block between C0 and CK (vmax 1 per unit length)."""
+    from framework.problem.build import build_problem
+    from framework.problem.scene import parse_scene
+
+    spec = parse_scene({
+        "name": "block", "mechanism": {"kind": "joint_space", "m": 2, "lmin": 0.0, "lmax": 16.0},
+        "forbidden": {"shapes": [{"rect": [5.0, 9.0, 2.0, 12.0]}]},
+        "grid": {"L": L}, "start": {"lengths": [1.0, 7.0]}, "goal": {"lengths": [14.0, 9.0]},
+        "alpha": 0.001, "drives": {"vmax": 1.0, **drives},
+    })
+    return build_problem(spec, ".", L=L, use_cache=False)
+
+
 TINY_SWEEP = """\
 name: tiny
 output: {out}

@@ -18,10 +18,9 @@ from framework.motion.dynamics import (
     rest_to_rest_time,
 )
 from framework.motion.trajectory import Trajectory
-from framework.problem import Problem, build_problem, load_problem
+from framework.problem import Problem, load_problem
 from framework.problem.endpoints import attach_endpoints, exact_path
 from framework.problem.evaluate import ends_duration_bound
-from framework.problem.scene import parse_scene
 from framework.space.safety import path_safety
 from framework.space.wavefront import neighbour_steps
 from optimisers.blend import (
@@ -35,22 +34,11 @@ from optimisers.blend import (
 )
 from seeders.turn_wavefront import TurnWavefrontSeeder, corner_penalty, run_increments
 from seeders.wave import descend
-from tests.conftest import SCENES
+from tests.conftest import SCENES, block_problem
 
 
 def _tripod(L: int, **drives) -> Problem:
     return load_problem(SCENES / "default.yaml", L=L, overrides={f"drives.{k}": v for k, v in drives.items()})
-
-
-def _block(L: int = 16, **drives) -> Problem:
-    """2-D joint space, one block between C0 and CK (vmax 1 per unit length)."""
-    spec = parse_scene({
-        "name": "block", "mechanism": {"kind": "joint_space", "m": 2, "lmin": 0.0, "lmax": 16.0},
-        "forbidden": {"shapes": [{"rect": [5.0, 9.0, 2.0, 12.0]}]},
-        "grid": {"L": L}, "start": {"lengths": [1.0, 7.0]}, "goal": {"lengths": [14.0, 9.0]},
-        "alpha": 0.001, "drives": {"vmax": 1.0, **drives},
-    })
-    return build_problem(spec, ".", L=L, use_cache=False)
 
 
 def _wave(problem: Problem, seed: int = 1) -> Trajectory:
@@ -97,7 +85,7 @@ def _turn(problem: Problem, seed: int = 0, **params):
 
 @pytest.mark.parametrize("drives", [{"amax": 0.5}, {"amax": 3.0}, {"amax": 1.0, "jmax": 2.0}])
 def test_turn_wavefront_equals_reference(drives):
-    p = _block(**drives)
+    p = block_problem(**drives)
     out, res = _turn(p)
     assert res.info["certified"] and res.deterministic
     assert out.on_grid and tuple(out.idx[0]) == p.start and tuple(out.idx[-1]) == p.goal
@@ -155,7 +143,7 @@ def test_run_increments_and_corner_penalty():
 
 
 def test_turn_wavefront_one_optimum_with_a_reason():
-    p = _block(amax=0.5)
+    p = block_problem(amax=0.5)
     res = SEEDERS.make("turn_wavefront")(p, 3, np.random.default_rng(0))
     assert len(res.trajectories) == 1 and "one optimum" in res.reason
     assert SEEDERS.make("turn_wavefront")(p, 0, np.random.default_rng(0)).trajectories == []
@@ -199,7 +187,7 @@ def test_blend_safe_and_faster(amax):
 
 
 def test_blend_shrinks_delta_around_an_obstacle():
-    p = _block(amax=0.5)
+    p = block_problem(amax=0.5)
     # around the block's corner (5, 12)-(9, 12): C0 -> (4, 13) -> (10, 13) -> CK
     idx = np.array([p.start, (4, 7), (4, 13), (10, 13), (10, 9), p.goal])
     src = p.trajectory(idx)
@@ -221,7 +209,7 @@ def test_blend_without_amax_returns_input():
 
 
 def test_blend_unsafe_input_unchanged():
-    p = _block(amax=0.5)
+    p = block_problem(amax=0.5)
     bad = p.trajectory(np.array([p.start, p.goal]))
     res = BlendRefiner()(p, bad)
     assert res.status == Status.input_unsafe and res.trajectory is bad

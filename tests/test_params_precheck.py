@@ -19,9 +19,8 @@ from framework.base.status import Status
 from framework.motion.trajectory import Trajectory
 from framework.planning.refiner import Refiner, RefineResult, input_problem
 from framework.problem import Problem
-from framework.problem.build import build_problem
-from framework.problem.scene import parse_scene
 from seeders.wave import descend
+from tests.conftest import block_problem
 
 PLUGINS = [(SEEDERS, n) for n in SEEDERS.names()] + [(REFINERS, n) for n in REFINERS.names()]
 IDS = [n for _, n in PLUGINS]
@@ -51,16 +50,6 @@ def _outside(bound) -> tuple[float, str]:
             v = getattr(bound, key)
             return v + step, f"must be {op} {v}"
     raise AssertionError(bound)
-
-
-def _block(L: int = 16, **drives) -> Problem:
-    spec = parse_scene({
-        "name": "block", "mechanism": {"kind": "joint_space", "m": 2, "lmin": 0.0, "lmax": 16.0},
-        "forbidden": {"shapes": [{"rect": [5.0, 9.0, 2.0, 12.0]}]},
-        "grid": {"L": L}, "start": {"lengths": [1.0, 7.0]}, "goal": {"lengths": [14.0, 9.0]},
-        "alpha": 0.001, "drives": {"vmax": 1.0, **drives},
-    })
-    return build_problem(spec, ".", L=L, use_cache=False)
 
 
 @pytest.mark.parametrize(("reg", "name"), PLUGINS, ids=IDS)
@@ -130,7 +119,7 @@ def _bad_inputs(p: Problem) -> dict[str, Trajectory]:
 
 @pytest.fixture(scope="module")
 def scenes() -> dict[str, Problem]:
-    return {"block_amax": _block(amax=2.0), "block": _block(), "block_fine_amax": _block(L=24, amax=0.5)}
+    return {"block_amax": block_problem(amax=2.0), "block": block_problem(), "block_fine_amax": block_problem(L=24, amax=0.5)}
 
 
 @pytest.mark.parametrize("name", REFINERS.names())

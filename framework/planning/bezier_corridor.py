@@ -142,7 +142,13 @@ def bisect(cor: Corridor, w: np.ndarray, vmax: float, amax: float, tol: float,
         hi *= 2.0
     if best is None:
         return np.inf, None
-    lo = hi / 2.0 if hi > hi_scale else 0.0
+    return _narrow(cor, w, vmax, amax, tol, counter, hi / 2.0 if hi > hi_scale else 0.0, hi, best)
+
+
+def _narrow(cor: Corridor, w: np.ndarray, vmax: float, amax: float, tol: float, counter: list[int],
+            lo: float, hi: float, best: np.ndarray) -> tuple[float, np.ndarray]:
+    """Bisection of the scale between an infeasible ``lo`` and a feasible ``hi`` (its curve
+    ``best``) down to relative ``tol``: the feasible end and its curve."""
     while hi - lo > tol * hi:
         mid = 0.5 * (lo + hi)
         counter[0] += 1
@@ -168,16 +174,9 @@ def scale_up(cor: Corridor, w: np.ndarray, vmax: float, amax: float, tol: float,
         lo = 1 + step
     else:
         return bisect(cor, w, vmax, amax, tol, counter, hi_scale=2.0)
-    hi = 1 + step
-    while lo > 0 and hi - lo > tol * hi:
-        mid = 0.5 * (lo + hi)
-        counter[0] += 1
-        c = feasible(cor, mid * w, vmax, amax)
-        if c is None:
-            lo = mid
-        else:
-            hi, best = mid, c
-    return hi, best
+    if lo == 0:  # the times were feasible as they came
+        return 1.0, best
+    return _narrow(cor, w, vmax, amax, tol, counter, lo, 1 + step, best)
 
 
 def min_time(cor: Corridor, w0: np.ndarray, vmax: float, amax: float, rounds: int = 4,

@@ -66,6 +66,29 @@ static inline double mag(double a, double b) { return mx(fabs(a), fabs(b)); }
 /* numba wraps negative indices around, as Python does */
 static inline int64_t wrap(int64_t i, int64_t n) { return i < 0 ? i + n : i; }
 
+/* One walk of box_clearance's row scan: from the forbidden pixel n of a row, along ``next``
+ * (the previous forbidden pixel for dir = -1, the next for +1) while n is within ``stop``
+ * (the scan's nlo or nhi), until the distance in y rises, is 0 or the row's ``edge`` pixel is
+ * reached; the least squared distance goes to *best2 (and *found). */
+static inline void row_walk(int64_t n, int dir, const int64_t *next, int64_t stop, int64_t edge,
+                            double ey0, double dyp, double y0, double y1, double ex2, double *best2,
+                            int *found) {
+    double last = INFINITY;
+    while (dir < 0 ? n >= stop : n <= stop) {
+        double py = ey0 + (double)n * dyp;
+        double ey = mx(mx(y0 - py, py - y1), 0.0);
+        if (ey > last) break;
+        last = ey;
+        double d2 = ex2 + ey * ey;
+        if (d2 < *best2) {
+            *best2 = d2;
+            *found = 1;
+        }
+        if (ey == 0.0 || n == edge) break;
+        n = next[n + dir];
+    }
+}
+
 /* A lower bound on the distance from the box [x0, x1] x [y0, y1] to the forbidden pixels
  * (framework.certified.kernels.box_clearance). */
 static inline double box_clearance(double x0, double x1, double y0, double y1, const wp_t *w, double cap,
@@ -102,36 +125,9 @@ static inline double box_clearance(double x0, double x1, double y0, double y1, c
          * centre's column to the forbidden pixels on either side, each walk stopping where
          * the distance rises (or is 0) */
         int64_t nc = imn(imx((int64_t)floor(ncf), nlo), nhi);
-        int64_t n = prv[wrap(nc, W)];
-        double last = INFINITY;
-        while (n >= nlo) {
-            double py = ey0 + (double)n * dyp;
-            double ey = mx(mx(y0 - py, py - y1), 0.0);
-            if (ey > last) break;
-            last = ey;
-            double d2 = ex2 + ey * ey;
-            if (d2 < best2) {
-                best2 = d2;
-                found = 1;
-            }
-            if (ey == 0.0 || n == 0) break;
-            n = prv[n - 1];
-        }
-        n = nc < N ? nxt[wrap(nc + 1, W)] : N + 1;
-        last = INFINITY;
-        while (n <= nhi) {
-            double py = ey0 + (double)n * dyp;
-            double ey = mx(mx(y0 - py, py - y1), 0.0);
-            if (ey > last) break;
-            last = ey;
-            double d2 = ex2 + ey * ey;
-            if (d2 < best2) {
-                best2 = d2;
-                found = 1;
-            }
-            if (ey == 0.0 || n == N) break;
-            n = nxt[n + 1];
-        }
+        row_walk(prv[wrap(nc, W)], -1, prv, nlo, 0, ey0, dyp, y0, y1, ex2, &best2, &found);
+        row_walk(nc < N ? nxt[wrap(nc + 1, W)] : N + 1, 1, nxt, nhi, N, ey0, dyp, y0, y1, ex2, &best2,
+                 &found);
     }
     /* a handful of correctly rounded operations on coordinates of at most big */
     double big = fabs(ex0);

@@ -26,6 +26,16 @@ static void heap_free(heap_t *h) {
     free(h->vals);
 }
 
+/* Exchange the entries a and b of the heap's arrays. */
+static inline void heap_swap(double *keys, int64_t *vals, int64_t a, int64_t b) {
+    double tk = keys[a];
+    keys[a] = keys[b];
+    keys[b] = tk;
+    int64_t tv = vals[a];
+    vals[a] = vals[b];
+    vals[b] = tv;
+}
+
 /* Sift a new entry up; returns 0 when the heap cannot grow. */
 static int heap_push(heap_t *h, double key, int64_t val) {
     if (h->n == h->cap) {
@@ -44,12 +54,7 @@ static int heap_push(heap_t *h, double key, int64_t val) {
     while (i > 0) {
         int64_t p = (i - 1) >> 1;
         if (keys[p] <= keys[i]) break;
-        double tk = keys[p];
-        keys[p] = keys[i];
-        keys[i] = tk;
-        int64_t tv = vals[p];
-        vals[p] = vals[i];
-        vals[i] = tv;
+        heap_swap(keys, vals, p, i);
         i = p;
     }
     return 1;
@@ -69,12 +74,7 @@ static void heap_pop(heap_t *h, double *key, int64_t *val) {
         if (lft >= n) break;
         if (lft + 1 < n && keys[lft + 1] < keys[lft]) c = lft + 1;
         if (keys[i] <= keys[c]) break;
-        double tk = keys[c];
-        keys[c] = keys[i];
-        keys[i] = tk;
-        int64_t tv = vals[c];
-        vals[c] = vals[i];
-        vals[i] = tv;
+        heap_swap(keys, vals, c, i);
         i = c;
     }
 }
