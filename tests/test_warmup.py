@@ -69,12 +69,30 @@ def test_first_call_costs_are_not_in_the_time_limit(kind, cold_seeder, tmp_path)
     warm = df.groupby("seed")["seconds_warmup"].first()
     if kind == "serial":  # one process: the first job pays the warm-up, the second does not
         assert warm[0] >= COLD and warm[1] < COLD
-    else:  # each job in its own child: each pays it
+    else:  # two workers, one job each: each pays it
         assert (warm >= COLD).all()
     assert (df["seconds_total"] < COLD).all()  # the first call's cost is not in the job's time
     text = (rep.sweep.output / "summary.md").read_text()
     line = next(x for x in text.splitlines() if x.startswith("Warm-up"))
     assert f"{warm.sum():.1f} s in total over 2 jobs" in line
+
+
+def test_processes_workers_warm_once_and_match_serial(cold_seeder, tmp_path):
+    """Four jobs on two long-lived workers: each worker pays the first call's cost once, so
+    exactly two jobs report it; the table is the serial executor's."""
+    tables = {}
+    for kind in ("processes", "serial"):
+        src = tmp_path / f"{kind}.yaml"
+        src.write_text(SWEEP.format(scene=DEFAULT, kind=kind).replace("seeds: [0, 1]", "seeds: [0, 1, 2, 3]")
+                       .replace("output: out", f"output: out_{kind}"))
+        ColdStartSeeder._calls.clear()
+        tables[kind] = run_sweep(src, progress=False, figures=False, log=lambda m: None).table
+    df = tables["processes"]
+    assert len(df) == 4 and (df["status"] == "ok").all(), df["error"].tolist()
+    assert (df["seconds_warmup"] >= COLD).sum() == 2
+    cols = ["seed", "chebyshev_length", "objective", "duration", "n_points"]
+    pd.testing.assert_frame_equal(df[cols].sort_values("seed").reset_index(drop=True),
+                                  tables["serial"][cols].sort_values("seed").reset_index(drop=True))
 
 
 def test_warmup_limit_is_a_sweep_option(tmp_path):

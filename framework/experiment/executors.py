@@ -6,15 +6,8 @@ hangs or runs past the time limit gives failed rows; the sweep goes on.
 - ``serial``: in this process, one job after another; the time limit is a ``SIGALRM`` (it
   interrupts Python code, not a C call that never returns). Child processes a job started
   (the OMPL planning jobs) are stopped when the alarm's exception unwinds the job.
-- ``processes``: each job in its own child process, forked from a clean fork server (this
-  process may already run OpenMP threads (the C kernels'), and GNU OpenMP does not survive a
-  fork); the child gets the problem built here (B is built once per scene) and a
-  process-global RNG such as OMPL's is per job. Each child leads its own process group
-  (``framework.base.isolation``); a child that passes the time limit is stopped with its group
-  (SIGTERM, so it stops its own children, then SIGKILL), and so are all children when this
-  process gets SIGTERM or the sweep ends early.
-  Seeders and refiners registered at run time (``SEEDERS.register``) are passed on to the
-  children (a class goes by reference, so its module must be importable).
+- ``processes``: a pool of long-lived local worker processes, each warmed once per kind of
+  job (``framework.experiment.workers``).
 - ``dask``: ``Client(address)``, or a ``LocalCluster`` when no address is given; each job is
   one task (problems are built in the workers from the B cache); the time limit is enforced
   on the client side, which gives up on the task and cancels it.
@@ -23,13 +16,10 @@ hangs or runs past the time limit gives failed rows; the sweep goes on.
 from __future__ import annotations
 
 import dataclasses
-import multiprocessing as mp
 import os
-import pickle
 import signal
 import threading
 import time
-import traceback
 from collections import OrderedDict
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -41,7 +31,7 @@ from framework.problem import Problem
 ProblemFor = Callable[[Job], Problem]
 
 
-def _timeout_message(job: Job) -> str:
+def timeout_message(job: Job) -> str:
     return f"timed out after {job.time_limit:g} s (the sweep's time_limit)"
 
 
@@ -120,7 +110,7 @@ def run_guarded(job: Job, problem: Problem | None, warm_seconds: float = 0.0,
         with _alarm(job.time_limit):
             out = execute_job(job, problem)
     except JobTimeout:
-        out = JobOutput(job.job_id, failed_rows(job, "timeout", _timeout_message(job), time.perf_counter() - t0))
+        out = JobOutput(job.job_id, failed_rows(job, "timeout", timeout_message(job), time.perf_counter() - t0))
     except Exception as e:
         out = JobOutput(job.job_id, failed_rows(job, "error", f"{type(e).__name__}: {e}", time.perf_counter() - t0))
     for r in out.rows:
@@ -128,7 +118,7 @@ def run_guarded(job: Job, problem: Problem | None, warm_seconds: float = 0.0,
     return out
 
 
-def _problem(problem_for: ProblemFor, job: Job) -> tuple[Problem, float]:
+def timed_problem(problem_for: ProblemFor, job: Job) -> tuple[Problem, float]:
     """The job's problem (B and wavefront, built or loaded now or earlier) and the seconds it took."""
     t0 = time.perf_counter()
     prob = problem_for(job)
@@ -138,7 +128,7 @@ def _problem(problem_for: ProblemFor, job: Job) -> tuple[Problem, float]:
 def run_serial(jobs: list[Job], problem_for: ProblemFor) -> Iterator[JobOutput]:
     for job in jobs:
         try:
-            prob, secs = _problem(problem_for, job)
+            prob, secs = timed_problem(problem_for, job)
         except Exception as e:
             yield JobOutput(job.job_id, failed_rows(job, "error", f"scene: {type(e).__name__}: {e}"))
             continue
@@ -148,124 +138,20 @@ def run_serial(jobs: list[Job], problem_for: ProblemFor) -> Iterator[JobOutput]:
 # --- processes -----------------------------------------------------------------------------
 
 
-def _registrations() -> dict:
+def registrations() -> dict:
     """The registries' entries, for children that did not see run-time registrations."""
     from framework.base.registry import REFINERS, SEEDERS
 
     return {"seeders": dict(SEEDERS._entries), "refiners": dict(REFINERS._entries)}
 
 
-def _adopt(entries: dict) -> None:
+def adopt_registrations(entries: dict) -> None:
     from framework.base.registry import REFINERS, SEEDERS
 
     for reg, key in ((SEEDERS, "seeders"), (REFINERS, "refiners")):
         for name, target in entries.get(key, {}).items():
             if name not in reg._entries:
                 reg.register(name, target)
-
-
-#: what a child sends once warm, before its job's timer starts (a pickle never starts so)
-WARMED = b"warm"
-
-
-def _child(job: Job, problem: Problem | None, conn, entries: dict | None = None, b_seconds: float = 0.0) -> None:
-    isolation.own_group()  # the parent stops this child and whatever it starts as one group
-    # Under the start method "forkserver", a lock made in this child (numba's thread launch made
-    # one) is a named semaphore registered with the resource tracker; a child stopped at its time
-    # limit never unregisters it ("leaked semaphore objects" at the end of the sweep). With
-    # "fork" as this child's start method the semaphore is unlinked as soon as it is made. The child starts no
-    # multiprocessing children of its own (its OMPL jobs are subprocesses).
-    mp.set_start_method("fork", force=True)
-    try:
-        _adopt(entries or {})
-        out = run_guarded(job, problem, b_seconds, warmed=lambda: conn.send_bytes(WARMED))
-        data = pickle.dumps(out, protocol=pickle.HIGHEST_PROTOCOL)
-    except BaseException as e:  # noqa: BLE001 - the parent must always get an answer
-        data = pickle.dumps(JobOutput(job.job_id, failed_rows(job, "error", f"worker: {type(e).__name__}: {e}")))
-        traceback.print_exc()
-    try:
-        conn.send_bytes(data)
-    finally:
-        conn.close()
-
-
-_PRELOAD = ["framework.experiment.jobs", "framework.problem", "framework.planning.seeder", "framework.planning.refiner",
-            "numpy", "pandas", "scipy.spatial"]
-
-
-def _context():
-    """A fork-server context whose server has imported the framework (but started no threads)."""
-    ctx = mp.get_context("forkserver")
-    ctx.set_forkserver_preload(_PRELOAD)
-    return ctx
-
-
-def run_processes(jobs: list[Job], problem_for: ProblemFor, workers: int) -> Iterator[JobOutput]:
-    """At most ``workers`` children at a time; each runs one job and is then gone."""
-    ctx = _context()
-    entries = _registrations()
-    pending = list(jobs)
-    running: dict = {}  # reader connection -> (job, process, start time)
-    try:
-        while pending or running:
-            while pending and len(running) < workers:
-                job = pending.pop(0)
-                try:
-                    prob, secs = _problem(problem_for, job)
-                except Exception as e:
-                    yield JobOutput(job.job_id, failed_rows(job, "error", f"scene: {type(e).__name__}: {e}"))
-                    continue
-                r, w = ctx.Pipe(duplex=False)
-                proc = ctx.Process(target=_child, args=(job, prob, w, entries, secs), daemon=True)
-                # the problem is pickled to the child: its B and wavefront come with it
-                with isolation.starting():
-                    proc.start()
-                    isolation.adopt(proc.pid, _joiner(proc))
-                w.close()
-                running[r] = (job, proc, time.monotonic(), False)
-            if not running:
-                continue
-            ready = mp.connection.wait(list(running), timeout=0.2)
-            for r in ready:
-                job, proc, t0, _ = running.pop(r)
-                try:
-                    data = r.recv_bytes()
-                    if data == WARMED:  # the job's timer starts now
-                        running[r] = (job, proc, time.monotonic(), True)
-                        continue
-                    out = pickle.loads(data)
-                except (EOFError, OSError):
-                    proc.join(1.0)
-                    code = proc.exitcode
-                    out = JobOutput(job.job_id, failed_rows(
-                        job, "error", f"worker process died (exit code {code}) before finishing"))
-                r.close()
-                proc.join(5.0)
-                isolation.stop(proc.pid)
-                yield out
-            now = time.monotonic()
-            for r, (job, proc, t0, warm) in list(running.items()):
-                # the child's alarm normally fires first; this catches a hang inside C code
-                if now - t0 > job.time_limit + 2.0 + (0.0 if warm else job.warmup_limit):
-                    isolation.stop(proc.pid)
-                    r.close()
-                    del running[r]
-                    yield JobOutput(job.job_id, failed_rows(job, "timeout", _timeout_message(job), now - t0))
-    finally:
-        for r, (_job, proc, _, _) in running.items():
-            isolation.stop(proc.pid)
-            r.close()
-
-
-def _joiner(proc):
-    """``wait(timeout) -> ended?`` for a multiprocessing child (not this process's own child
-    under the fork server, so ``os.waitpid`` cannot wait for it)."""
-
-    def wait(timeout: float | None) -> bool:
-        proc.join(timeout)
-        return proc.exitcode is not None
-
-    return wait
 
 
 # --- dask ----------------------------------------------------------------------------------
@@ -290,7 +176,7 @@ def _worker_problem(job: Job) -> Problem:
 def _dask_task(job: Job, entries: dict | None = None) -> JobOutput:
     """One job on a Dask worker; the worker keeps the problems it has built."""
     try:
-        _adopt(entries or {})
+        adopt_registrations(entries or {})
         t0 = time.perf_counter()
         prob = _worker_problem(job)
         secs = time.perf_counter() - t0
@@ -321,7 +207,7 @@ def run_dask(jobs: list[Job], workers: int, address: str | None = None, processe
                                dashboard_address=None, silence_logs=40)
         client = Client(cluster)
     try:
-        entries = _registrations()
+        entries = registrations()
         futures = {client.submit(_dask_task, job, entries, pure=False, key=f"tripod-{job.job_id}-{os.getpid()}"): job
                    for job in jobs}
         started: dict = {}
@@ -354,7 +240,7 @@ def run_dask(jobs: list[Job], workers: int, address: str | None = None, processe
                     if now - started[f.key] > job.time_limit + 5.0 + allow:
                         f.cancel()
                         remaining.discard(f)
-                        yield JobOutput(job.job_id, failed_rows(job, "timeout", _timeout_message(job), now - started[f.key]))
+                        yield JobOutput(job.job_id, failed_rows(job, "timeout", timeout_message(job), now - started[f.key]))
     finally:
         client.close()
         if cluster is not None:

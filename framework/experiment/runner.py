@@ -11,12 +11,13 @@ from pathlib import Path
 import pandas as pd
 
 from framework.base.errors import TripodError
-from framework.experiment.executors import run_dask, run_processes, run_serial
+from framework.experiment.executors import run_dask, run_serial
 from framework.experiment.jobs import Job, expand
 from framework.experiment.provenance import collect
 from framework.experiment.schema import Sweep, load_sweep
 from framework.experiment.store import ResultStore
 from framework.experiment.summary import write_summary
+from framework.experiment.workers import run_processes
 from framework.problem import Problem
 
 #: what a sweep's tables are handed to: (sweep, folder, table, paper extras, figures, log) -> files

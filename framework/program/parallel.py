@@ -29,12 +29,12 @@ _SETUP: Setup | None = None
 
 
 def _init(setup: Setup, entries: dict, threads: int) -> None:
-    from framework.experiment.executors import _adopt
+    from framework.experiment.executors import adopt_registrations
 
     global _SETUP
     # the C kernels' OpenMP threads share the cores with the other workers (docs/native.md)
     os.environ.setdefault("TRIPOD_THREADS", str(threads))
-    _adopt(entries)  # seeders and refiners registered at run time
+    adopt_registrations(entries)  # seeders and refiners registered at run time
     _SETUP = setup
 
 
@@ -65,12 +65,13 @@ def executor_for(kind: str, workers: int, setup: Setup) -> Iterator[Executor | N
     if kind == "serial":
         yield None
         return
-    from framework.experiment.executors import _context, _registrations
+    from framework.experiment.executors import registrations
+    from framework.experiment.workers import fork_context
 
     threads = max(1, default_workers() // workers)
     if kind == "processes":
-        with ProcessPoolExecutor(workers, mp_context=_context(), initializer=_init,
-                                 initargs=(setup, _registrations(), threads)) as ex:
+        with ProcessPoolExecutor(workers, mp_context=fork_context(), initializer=_init,
+                                 initargs=(setup, registrations(), threads)) as ex:
             for _ in range(workers):  # the workers start (and load the kernels) while the bounds run
                 ex.submit(_warm)
             yield ex
@@ -79,7 +80,7 @@ def executor_for(kind: str, workers: int, setup: Setup) -> Iterator[Executor | N
 
     with LocalCluster(n_workers=workers, threads_per_worker=1, dashboard_address=None,
                       silence_logs=40) as cluster, Client(cluster) as client:
-        client.run(_init, setup, _registrations(), threads)
+        client.run(_init, setup, registrations(), threads)
         yield client.get_executor(pure=False)
 
 
