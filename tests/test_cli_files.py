@@ -41,6 +41,22 @@ def test_table_bytes_equal_pandas(seed):
     assert format_table(names, cols) == _pandas_text(names, cols)
 
 
+def test_fields_equal_python_percent_g():
+    """The C formatter against Python's own ``"%.12g"``: every magnitude, the fast path's
+    edges (powers of ten, rounding to the next power, near-ties) and their neighbours."""
+    rng = np.random.default_rng(7)
+    edges = [1e-4, 9.99999999999949e-5, 9.9999999999995e-5, 999999999999.5, 999999999999.4, 1e12,
+             0.5, 0.05, 2.5, 0.1 + 0.2, 1 / 3, 123456789012.5, 12345678901.25, 0.0, -0.0, np.inf, -np.inf]
+    vals = np.concatenate([rng.normal(size=20000) * 10.0 ** rng.integers(-9, 15, 20000),
+                           10.0 ** rng.uniform(-4.5, 12.5, 20000),
+                           np.round(rng.random(20000) * 1e4) / 1e3,  # short decimals
+                           rng.integers(-10**6, 10**6, 20000) * 0.5e-11,  # ties at the 12th digit
+                           [10.0 ** k for k in range(-7, 15)], edges])
+    vals = np.concatenate([vals, np.nextafter(vals, np.inf), np.nextafter(vals, -np.inf)])
+    text = format_table(["x"], [vals])
+    assert text == "x\n" + "".join("%.12g\n" % v for v in vals.tolist())
+
+
 def test_schedule_bytes_equal_pandas(tmp_path, default_problem_24):
     from framework.cli.plan import schedule_columns
     from framework.motion.dynamics import schedule_arrays, schedule_for

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from framework.base import native
 from framework.base.errors import TripodError
 from framework.motion.objective import Objective, PaperObjective, grid_sums, sums
 
@@ -126,29 +127,20 @@ def metrics(lengths: np.ndarray, objective: Objective | float, vmax: float, idx:
 def format_table(names: list[str], columns: list[np.ndarray]) -> str:
     """CSV text of equal-length columns, as ``pandas.DataFrame.to_csv(index=False,
     float_format="%.12g")`` writes it: integer columns as integers, floats ``%.12g``, NaN as
-    an empty field (tests/test_cli_files.py checks the bytes against pandas)."""
+    an empty field. The rows are written by the C kernel ``tp_format_csv``
+    (framework/base/native/csv.c); tests/test_cli_files.py checks the bytes against pandas."""
     cols = [np.asarray(c) for c in columns]
-    n = len(cols[0]) if cols else 0
-    fmts = ["%d" if np.issubdtype(c.dtype, np.integer) else "%.12g" for c in cols]
     head = ",".join(names) + "\n"
+    n = len(cols[0]) if cols else 0
     if n == 0:
         return head
-    if "%d" in fmts:
-        objs = [c.astype(np.int64 if f == "%d" else float).astype(object) for c, f in zip(cols, fmts, strict=True)]
-        flat = np.column_stack(objs).ravel().tolist()
-    else:  # floats only (a schedule): no object arrays
-        flat = np.column_stack([c.astype(float) for c in cols]).ravel().tolist()
-    body = (",".join(fmts) + "\n") * n % tuple(flat)
-    if any(f != "%d" and np.isnan(c.astype(float)).any() for c, f in zip(cols, fmts, strict=True)):
-        body = _blank_nan(cols, fmts)
-    return head + body
-
-
-def _blank_nan(cols: list[np.ndarray], fmts: list[str]) -> str:
-    """The rows of ``format_table`` with NaN written as an empty field (the slow path)."""
-    cells = [[("" if f != "%d" and np.isnan(v) else f % v) for v in c.tolist()]
-             for c, f in zip(cols, fmts, strict=True)]
-    return "".join(",".join(row) + "\n" for row in zip(*cells, strict=True))
+    is_int = np.array([np.issubdtype(c.dtype, np.integer) for c in cols], dtype=np.int32)
+    table = np.ascontiguousarray(np.column_stack([c.astype(float) for c in cols]))
+    buf = np.empty(table.size * 34, dtype=np.uint8)  # room for the longest fields
+    size = native.fn("tp_format_csv", native.I64, native.PTR, native.I64, native.I64, native.PTR,
+                     native.PTR, native.I64)(native.ptr(table), n, len(cols), native.ptr(is_int),
+                                             native.ptr(buf), buf.size)
+    return head + buf[:size].tobytes().decode("ascii")
 
 
 def write_table(path: str | Path, names: list[str], columns: list[np.ndarray]) -> None:
