@@ -84,3 +84,17 @@ def test_rows_carry_the_schedule_limit_ratios(seed):
         assert np.isnan(row["schedule_j_ratio"])  # no jerk limit
         ratio = schedule_limits_ratio(schedule_for(prob, traj, 1000.0), prob.limits)
         assert ratio["v"] == row["schedule_v_ratio"] and ratio["a"] == row["schedule_a_ratio"]
+
+
+@pytest.mark.parametrize("drives", [{}, {"amax": 0.5}])
+def test_seed_columns_are_the_seeds_own(drives):
+    """``seed_chebyshev_length`` and ``seed_objective`` are those of the seeder's path itself
+    (as ``Problem.evaluate`` measures it), also where the objective is the drives' duration."""
+    from tests.conftest import block_problem
+
+    prob = block_problem(16, **drives)
+    res = framework.plan(prob, "wave", [[], ["discrete_local"]], n=2, rng=3, continuous=False)
+    for row in res.rows:
+        ev = prob.evaluate(res.seeds.trajectories[row["index"]], continuous=False)
+        assert row["seed_chebyshev_length"] == pytest.approx(ev["chebyshev_length"], rel=1e-12)
+        assert row["seed_objective"] == pytest.approx(ev["objective"], rel=1e-12)

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from framework.base.errors import TripodError
-from framework.motion.trajectory import Trajectory
+from framework.motion.trajectory import Trajectory, metrics
 from framework.planning.paths import warm_up
 from framework.problem import Problem
 from framework.problem.endpoints import attach_endpoints
@@ -179,10 +179,14 @@ def refine_all(problem: Problem, trajs: list[Trajectory], pipes: list[tuple], n:
 
 
 def _safe_eval(problem: Problem, traj: Trajectory | None) -> dict | None:
+    """The seed's ``chebyshev_length`` and ``objective`` (the rows' ``seed_*`` columns); the
+    safety and bounds only where the objective is the duration on the drives."""
     if traj is None:
         return None
     try:
-        return problem.evaluate(traj, continuous=False)
+        if problem.objective.units == "s":
+            return problem.evaluate(traj, continuous=False)
+        return metrics(traj.lengths, problem.objective, problem.vmax, traj.idx, problem.grid.h)
     except Exception:  # noqa: BLE001 - a row reports it, the run goes on
         return None
 
