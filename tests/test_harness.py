@@ -139,13 +139,27 @@ class ShortSeeder(Seeder):
         return SeedResult([problem.trajectory(descend(problem, rng))], reason="only one on purpose")
 
 
+class CrashingSeeder(Seeder):
+    """Ends its process at once (outside the warm-up's dry run), as a crash in C code would."""
+
+    name = "crashing_test"
+
+    def seed(self, problem, n, rng) -> SeedResult:
+        from framework.experiment.executors import WARM_L
+
+        if problem.grid.L != WARM_L:
+            os._exit(3)
+        return SeedResult([])
+
+
 @pytest.fixture()
 def test_seeders():
-    SEEDERS.register("failing_test", FailingSeeder)
-    SEEDERS.register("sleepy_test", SleepySeeder)
-    SEEDERS.register("short_test", ShortSeeder)
+    names = {"failing_test": FailingSeeder, "sleepy_test": SleepySeeder, "short_test": ShortSeeder,
+             "crashing_test": CrashingSeeder}
+    for name, cls in names.items():
+        SEEDERS.register(name, cls)
     yield
-    for name in ("failing_test", "sleepy_test", "short_test"):
+    for name in names:
         SEEDERS._entries.pop(name, None)
 
 
@@ -177,6 +191,20 @@ def test_failures_and_timeouts_become_rows(tmp_path, test_seeders, executor):
         assert (out / "trajectories" / f"{rid}.csv").exists()
     assert (out / "results.csv").exists() and (out / "summary.md").exists()
     assert "failing_test" in (out / "summary.md").read_text()
+
+
+def test_a_dying_worker_gives_error_rows_and_is_replaced(tmp_path, test_seeders):
+    """The processes executor: a worker that dies mid-job gives that job error rows, and the
+    jobs after it run on a new worker."""
+    p = _sweep(tmp_path, """
+    seeds: [0, 1, 2]
+    seeders: [{name: crashing_test, n: 1}, {name: wave, n: 1}]
+    """)
+    df = run_sweep(p, executor="processes", workers=2, progress=False, figures=False).table
+    by = {s: g for s, g in df.groupby("seeder")}
+    assert len(by["crashing_test"]) == 3 and (by["crashing_test"]["status"] == "error").all()
+    assert by["crashing_test"]["error"].str.contains("worker process died").all()
+    assert len(by["wave"]) == 3 and (by["wave"]["status"] == "ok").all()
 
 
 def test_rows_carry_the_design_columns(tmp_path):
