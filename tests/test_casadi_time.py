@@ -319,7 +319,9 @@ def test_tiny_budget_returns_a_checked_motion_or_the_input():
     res = REFINERS.make("casadi_time", seconds=0.01)(p, inp)
     if res.status == Status.ok:
         _check_output(p, inp, res)
-    else:
-        assert res.trajectory is inp
+    else:  # the input, on the requested ends as every exact-ends refiner gets it
+        from framework.problem.endpoints import exact_path
+
+        assert res.trajectory is inp or np.array_equal(res.trajectory.lengths, exact_path(p, inp).lengths)
     with pytest.raises(TripodError, match="seconds"):
         REFINERS.make("casadi_time", seconds=0)
