@@ -83,8 +83,10 @@ def test_processes_workers_warm_once_and_match_serial(cold_seeder, tmp_path):
     tables = {}
     for kind in ("processes", "serial"):
         src = tmp_path / f"{kind}.yaml"
-        src.write_text(SWEEP.format(scene=DEFAULT, kind=kind).replace("seeds: [0, 1]", "seeds: [0, 1, 2, 3]")
-                       .replace("output: out", f"output: out_{kind}"))
+        text = SWEEP.format(scene=DEFAULT, kind=kind).replace("seeds: [0, 1]", "seeds: [0, 1, 2, 3]")
+        if kind == "serial":  # this process may be warm already: the first call then runs timed
+            text = text.replace("time_limit: 2", "time_limit: 30")
+        src.write_text(text.replace("output: out", f"output: out_{kind}"))
         ColdStartSeeder._calls.clear()
         tables[kind] = run_sweep(src, progress=False, figures=False, log=lambda m: None).table
     df = tables["processes"]
