@@ -30,10 +30,12 @@ from pydantic import Field
 from framework.base.params import Params
 from framework.base.status import Status
 from framework.model.drives import DriveLimits
-from framework.motion.dynamics import SMOOTH_TOL_STEPS, Motion, path_duration
+from framework.motion.dynamics import SMOOTH_TOL_STEPS, Motion, path_duration, path_pieces
 from framework.motion.objective import PaperObjective
+from framework.motion.profiles import rest_to_rest_time
 from framework.motion.trajectory import Trajectory
 from framework.planning import bezier_corridor as bz
+from framework.planning.bezier_nlp import ipopt_times
 from framework.planning.drake_times import snopt_times
 from framework.planning.gcs_programs import INSTALL_HINT, MARGIN, Units, solve_restriction
 from framework.planning.refiner import Refiner, RefineResult
@@ -41,6 +43,13 @@ from framework.problem import Problem
 from framework.problem.evaluate import ends_duration_bound
 from framework.space.boxes import Boxes, corridor
 from framework.space.safety import path_safety
+
+#: relative tolerance of the bisection that gives the local solver its feasible start
+START_TOL = 3e-2
+
+#: a curve this much (relative) below the input's floor skips timing the input itself
+#: (TOPP-RA's own discretisation stays far inside it)
+FLOOR_MARGIN = 1e-3
 
 
 class GcsCorridorRefiner(Refiner):
@@ -55,25 +64,28 @@ class GcsCorridorRefiner(Refiner):
         the real duration (an acceleration limit is then required). "Never worse" is in the
         mode's measure. A jerk limit is not imposed (the input comes back with that reason).
     order: Bezier order of the pieces under an acceleration limit (>= 3).
-    pieces: pieces per corridor box; None: with SNOPT one, or more in a short corridor so that
-        it has at least ``min_pieces`` (SNOPT's time grows fast with the pieces, docs/gcs.md);
-        two with the convex search alone.
+    pieces: pieces per corridor box; None: two (one with SNOPT, whose time grows fast with
+        the pieces, docs/gcs.md), or more in a short corridor so that it has at least
+        ``min_pieces``.
     min_pieces: the fewest pieces of a corridor when ``pieces`` is None.
     sample_rate: samples per second of the output trajectory (evenly spaced in time, every
         join point included).
     rounds: failures after which a piece's time is final in the coordinate descent.
     max_lps: budget of linear programmes of the time search.
-    time_search: ``"descent"``: the convex search alone (bisection, coordinate descent);
-        ``"snopt"``: Drake's restriction with ``AddNonlinearDerivativeBounds`` (a local
-        nonlinear solve, SNOPT), started from the curve of the bisection, proposes the
-        times; the linear programme checks and scales them (the convex search runs instead
-        when SNOPT gives nothing shorter).
+    time_search: ``"ipopt"`` (default): one nonlinear programme over control points and
+        times on IPOPT (CasADi; ``framework.planning.bezier_nlp``), started from the curve
+        of the bisection, proposes the times; ``"snopt"``: the same from Drake's restriction
+        with ``AddNonlinearDerivativeBounds`` (SNOPT, slower); the linear programme checks
+        and scales the proposed times (the convex search runs instead when the local solver
+        gives nothing shorter); ``"descent"``: the convex search alone (bisection,
+        coordinate descent). Without CasADi, ``"ipopt"`` runs as ``"snopt"``.
+    ipopt_iterations: IPOPT's iteration limit (its last point is still proposed).
     snopt_seconds: SNOPT's time limit.
     snopt_iterations: SNOPT's major iteration limit; at the limit its last times are still
         proposed (the linear programme checks and scales them).
     snopt_minor: SNOPT's minor iterations per major one ("Minor iterations limit").
-    split: after SNOPT, split every piece in two (the same curve) and run SNOPT again from it;
-        kept when shorter.
+    split: after the local solver, split every piece in two (the same curve) and run it again
+        from there; kept when shorter. None: with SNOPT only.
     margin: index units by which join points keep off the edges of their join regions.
     """
 
@@ -90,11 +102,12 @@ class GcsCorridorRefiner(Refiner):
         sample_rate: Annotated[float, Field(gt=0, allow_inf_nan=False)] = 30.0
         rounds: Annotated[int, Field(ge=0)] = 4
         max_lps: Annotated[int, Field(ge=1)] = 600
-        time_search: Literal["descent", "snopt"] = "snopt"
+        time_search: Literal["descent", "ipopt", "snopt"] = "ipopt"
         snopt_seconds: Annotated[float, Field(gt=0)] = 60.0
         snopt_iterations: Annotated[int, Field(ge=1)] = 50
         snopt_minor: Annotated[int, Field(ge=1)] = 100
-        split: bool = True
+        ipopt_iterations: Annotated[int, Field(ge=1)] = 100
+        split: bool | None = None
         margin: Annotated[float, Field(gt=0, lt=0.25)] = MARGIN
 
 
@@ -144,11 +157,8 @@ class GcsCorridorRefiner(Refiner):
     def _drives(self, problem: Problem, traj: Trajectory, boxes: Boxes, idx: np.ndarray,
                 limits: DriveLimits, info: dict) -> RefineResult:
         res = self._times(problem, boxes, idx, limits, info)
-        # the input's duration as a result row measures it (rest at sharp corners, TOPP-RA
-        # along blended curves), so an already smooth input is not judged by its corners
-        t_in = path_duration(traj.lengths, limits, smooth_tol=SMOOTH_TOL_STEPS * problem.grid.h)
         bound = ends_duration_bound(problem, traj.lengths)
-        info.update(lps=res.solves, duration_input=t_in, duration_bound=bound, **res.info)
+        info.update(lps=res.solves, duration_bound=bound, **res.info)
         if res.ctrl is None:
             return _unchanged(traj, "solver_failed", res.info.get("reason", "no curve"), info)
         ctrl_idx, piece_times = bz.polish(res.ctrl, res.h, idx[0], idx[-1], limits.vmax / problem.grid.h,
@@ -160,6 +170,7 @@ class GcsCorridorRefiner(Refiner):
         ctrl = problem.grid.lengths(ctrl_idx.reshape(-1, problem.m)).reshape(ctrl_idx.shape)
         info.update(duration_dynamic=T, gap_dynamic=T / bound - 1 if bound > 0 else math.nan,
                     times=t, curve={"control_points": ctrl, "piece_times": piece_times})
+        t_in = _input_duration(problem, traj, limits, T, info)
         if not T < t_in:
             return _unchanged(traj, "not_improved", f"duration {T:.6g} s is not below the input's {t_in:.6g} s", info)
         motion = Motion((bz.BezierPiece(ctrl, piece_times),), limits)
@@ -168,42 +179,50 @@ class GcsCorridorRefiner(Refiner):
 
     def _times(self, problem: Problem, boxes: Boxes, idx: np.ndarray, limits: DriveLimits,
                info: dict) -> bz.LPResult:
-        """The pieces' times and curve: with ``time_search="snopt"``, SNOPT started from the
-        curve of the bisection on a common scale, its times checked and scaled by the linear
-        programme, then (``split``) again with every piece split in two, started from the
-        first curve; the convex search (bisection and coordinate descent) otherwise, and when
-        SNOPT gives nothing shorter."""
+        """The pieces' times and curve: a bisection on a common scale of one trapezoid's times
+        gives a feasible start; ``time_search="ipopt"`` or ``"snopt"`` proposes times from it
+        (checked and scaled by the linear programme; with ``split``, again with every piece
+        split in two, started from the first curve); the convex search (coordinate descent)
+        otherwise, and when the local solver gives nothing shorter."""
         v, a = limits.vmax / problem.grid.h, limits.amax / problem.grid.h  # index units
-        auto = max(1, math.ceil(self.min_pieces / len(boxes))) if self.time_search == "snopt" else 2
-        pieces = self.pieces or auto
+        search = self.time_search
+        if search == "ipopt" and not _has_casadi():
+            search, info["time_search"] = "snopt", "snopt (casadi is not installed)"
+        per_box = 1 if search == "snopt" else 2
+        pieces = self.pieces or max(per_box, math.ceil(self.min_pieces / len(boxes)))
         seq = np.repeat(np.arange(len(boxes)), pieces).tolist()
         info["pieces"] = len(seq)
         cor = bz.Corridor(boxes, seq, idx[0], idx[-1], self.order, self.margin)
         w0 = _initial_times(problem, boxes, idx, pieces, v, a, self.margin)
-        if self.time_search == "snopt":
-            start = bz.min_time(cor, w0, v, a, rounds=0)
-            if start.ctrl is None:
-                return start
-            res = self._snopt(cor, v, a, start, info, "snopt")
-            if res is not None and self.split:
-                seq2 = np.repeat(seq, 2).tolist()
-                cor2 = bz.Corridor(boxes, seq2, idx[0], idx[-1], self.order, self.margin)
-                fine = bz.LPResult(bz.split_pieces(res.ctrl), np.repeat(res.h / 2, 2), res.solves, res.info)
-                res2 = self._snopt(cor2, v, a, fine, info, "snopt_split")
-                if res2 is not None:
-                    info["pieces"] = len(seq2)
-                    return res2
-            if res is not None:
-                return res
+        if search == "descent":
+            return bz.min_time(cor, w0, v, a, self.rounds, max_solves=self.max_lps)
+        start = bz.min_time(cor, w0, v, a, rounds=0, tol=START_TOL)
+        if start.ctrl is None:
+            return start
+        res = self._local(search, cor, v, a, start, info, search)
+        split = self.split if self.split is not None else search == "snopt"
+        if res is not None and split:
+            seq2 = np.repeat(seq, 2).tolist()
+            cor2 = bz.Corridor(boxes, seq2, idx[0], idx[-1], self.order, self.margin)
+            fine = bz.LPResult(bz.split_pieces(res.ctrl), np.repeat(res.h / 2, 2), res.solves, res.info)
+            res2 = self._local(search, cor2, v, a, fine, info, f"{search}_split")
+            if res2 is not None:
+                info["pieces"] = len(seq2)
+                return res2
+        if res is not None:
+            return res
         return bz.min_time(cor, w0, v, a, self.rounds, max_solves=self.max_lps)
 
-    def _snopt(self, cor: bz.Corridor, v: float, a: float, start: bz.LPResult, info: dict,
-               key: str) -> bz.LPResult | None:
-        """SNOPT's times started from ``start``, scaled until the linear programme finds their
-        curve; None when that is not shorter than ``start``."""
-        guess, note = snopt_times(cor.boxes, cor.seq, cor.start, cor.goal, v, a, self.order, self.margin,
-                                  (start.ctrl, start.h), self.snopt_seconds, self.snopt_iterations,
-                                  accept_limit=True, minor_iterations=self.snopt_minor)
+    def _local(self, search: str, cor: bz.Corridor, v: float, a: float, start: bz.LPResult,
+               info: dict, key: str) -> bz.LPResult | None:
+        """The local solver's times started from ``start``, scaled until the linear programme
+        finds their curve; None when that is not shorter than ``start``."""
+        if search == "ipopt":
+            guess, note = ipopt_times(cor, v, a, (start.ctrl, start.h), self.ipopt_iterations)
+        else:
+            guess, note = snopt_times(cor.boxes, cor.seq, cor.start, cor.goal, v, a, self.order, self.margin,
+                                      (start.ctrl, start.h), self.snopt_seconds, self.snopt_iterations,
+                                      accept_limit=True, minor_iterations=self.snopt_minor)
         info[key] = note if guess is None else f"{note}: {float(guess.sum()):.6g} s"
         if guess is None:
             return None
@@ -213,6 +232,28 @@ class GcsCorridorRefiner(Refiner):
             return None
         history = [*start.info.get("history", []), float(scale * guess.sum())]
         return bz.LPResult(ctrl, scale * guess, counter[0], {"history": history})
+
+
+def _has_casadi() -> bool:
+    import importlib.util
+
+    return importlib.util.find_spec("casadi") is not None
+
+
+def _input_duration(problem: Problem, traj: Trajectory, limits: DriveLimits, T: float, info: dict) -> float:
+    """The input's duration as a result row measures it (``path_duration``: rest at sharp
+    corners, TOPP-RA along blended curves, so an already smooth input is not judged by its
+    corners), or its floor when ``T`` is clearly below that: the drives rest at every sharp
+    corner (``path_pieces``), and a rest-to-rest motion takes at least the rest-to-rest time
+    of its largest drive displacement (docs/gcs.md), which costs no TOPP-RA."""
+    L = np.asarray(traj.lengths, dtype=float)
+    floor = float(sum(rest_to_rest_time(float(np.abs(L[j] - L[i]).max()), limits) for i, j in path_pieces(L)))
+    if T < floor * (1 - FLOOR_MARGIN):
+        info["duration_input_floor"] = floor
+        return floor
+    t_in = path_duration(L, limits, smooth_tol=SMOOTH_TOL_STEPS * problem.grid.h)
+    info["duration_input"] = t_in
+    return t_in
 
 
 def _initial_times(problem: Problem, boxes: Boxes, idx: np.ndarray, pieces: int, v: float,

@@ -85,7 +85,7 @@ def _rows(pairs: list[tuple[np.ndarray, float]], n_rows: int) -> tuple[np.ndarra
     return r, c, v
 
 
-def _difference_rows(cor: Corridor, k_order: int) -> sparse.csr_matrix:
+def difference_rows(cor: Corridor, k_order: int) -> sparse.csr_matrix:
     """Rows of the k-th forward differences of every piece's control points, per drive."""
     n, m, N = cor.order, cor.m, len(cor.seq)
     coefs = {1: (-1.0, 1.0), 2: (1.0, -2.0, 1.0)}[k_order]
@@ -101,7 +101,7 @@ def feasible(cor: Corridor, h: np.ndarray, vmax: float, amax: float) -> np.ndarr
     or None when there is none (one linear programme)."""
     n, m, N = cor.order, cor.m, len(cor.seq)
     nv = N * (n + 1) * m
-    D1, D2 = _difference_rows(cor, 1), _difference_rows(cor, 2)
+    D1, D2 = difference_rows(cor, 1), difference_rows(cor, 2)
     hv = np.repeat(h, n * m)
     ha = np.repeat(h, (n - 1) * m)
     cons = [LinearConstraint(D1 * n, -vmax * hv, vmax * hv)]
