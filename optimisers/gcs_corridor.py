@@ -179,11 +179,13 @@ class GcsCorridorRefiner(Refiner):
 
     def _times(self, problem: Problem, boxes: Boxes, idx: np.ndarray, limits: DriveLimits,
                info: dict) -> bz.LPResult:
-        """The pieces' times and curve: a bisection on a common scale of one trapezoid's times
-        gives a feasible start; ``time_search="ipopt"`` or ``"snopt"`` proposes times from it
-        (checked and scaled by the linear programme; with ``split``, again with every piece
-        split in two, started from the first curve); the convex search (coordinate descent)
-        otherwise, and when the local solver gives nothing shorter."""
+        """The pieces' times and curve. ``time_search="ipopt"``: IPOPT started from the
+        corridor's shortest order-1 path with one trapezoid's times (no linear programme
+        first); ``"snopt"``: SNOPT started from the curve of a bisection on a common scale of
+        those times. The proposed times are checked and scaled by the linear programme;
+        with ``split``, the solver runs again with every piece split in two, started from the
+        first curve. The convex search (bisection, coordinate descent) runs for
+        ``"descent"``, and when the local solver gives nothing."""
         v, a = limits.vmax / problem.grid.h, limits.amax / problem.grid.h  # index units
         search = self.time_search
         if search == "ipopt" and not _has_casadi():
@@ -193,45 +195,50 @@ class GcsCorridorRefiner(Refiner):
         seq = np.repeat(np.arange(len(boxes)), pieces).tolist()
         info["pieces"] = len(seq)
         cor = bz.Corridor(boxes, seq, idx[0], idx[-1], self.order, self.margin)
-        w0 = _initial_times(problem, boxes, idx, pieces, v, a, self.margin)
-        if search == "descent":
-            return bz.min_time(cor, w0, v, a, self.rounds, max_solves=self.max_lps)
-        start = bz.min_time(cor, w0, v, a, rounds=0, tol=START_TOL)
-        if start.ctrl is None:
-            return start
-        res = self._local(search, cor, v, a, start, info, search)
+        joins = _order1_joins(problem, boxes, idx, self.margin)
+        w0 = _initial_times(boxes, joins, pieces, v, a)
+        res = None
+        if search == "ipopt" and joins is not None:
+            res = self._local(search, cor, v, a, (bz.polyline_control(joins, pieces, self.order), w0),
+                              math.inf, 0, info, search)
+        elif search == "snopt":
+            start = bz.min_time(cor, w0, v, a, rounds=0, tol=START_TOL)
+            if start.ctrl is None:
+                return start
+            res = self._local(search, cor, v, a, (start.ctrl, start.h), float(start.h.sum()), start.solves,
+                              info, search) or start
         split = self.split if self.split is not None else search == "snopt"
         if res is not None and split:
             seq2 = np.repeat(seq, 2).tolist()
             cor2 = bz.Corridor(boxes, seq2, idx[0], idx[-1], self.order, self.margin)
-            fine = bz.LPResult(bz.split_pieces(res.ctrl), np.repeat(res.h / 2, 2), res.solves, res.info)
-            res2 = self._local(search, cor2, v, a, fine, info, f"{search}_split")
+            res2 = self._local(search, cor2, v, a, (bz.split_pieces(res.ctrl), np.repeat(res.h / 2, 2)),
+                               float(res.h.sum()), res.solves, info, f"{search}_split")
             if res2 is not None:
                 info["pieces"] = len(seq2)
                 return res2
-        if res is not None:
+        if res is not None and (search != "snopt" or "history" in res.info and len(res.info["history"]) > 1):
             return res
         return bz.min_time(cor, w0, v, a, self.rounds, max_solves=self.max_lps)
 
-    def _local(self, search: str, cor: bz.Corridor, v: float, a: float, start: bz.LPResult,
-               info: dict, key: str) -> bz.LPResult | None:
-        """The local solver's times started from ``start``, scaled until the linear programme
-        finds their curve; None when that is not shorter than ``start``."""
+    def _local(self, search: str, cor: bz.Corridor, v: float, a: float, init: tuple[np.ndarray, np.ndarray],
+               beat: float, solves: int, info: dict, key: str) -> bz.LPResult | None:
+        """The local solver's times started from the curve ``init = (control points, times)``,
+        scaled until the linear programme finds their curve; None when that is not shorter
+        than ``beat``."""
         if search == "ipopt":
-            guess, note = ipopt_times(cor, v, a, (start.ctrl, start.h), self.ipopt_iterations)
+            guess, note = ipopt_times(cor, v, a, init, self.ipopt_iterations)
         else:
             guess, note = snopt_times(cor.boxes, cor.seq, cor.start, cor.goal, v, a, self.order, self.margin,
-                                      (start.ctrl, start.h), self.snopt_seconds, self.snopt_iterations,
+                                      init, self.snopt_seconds, self.snopt_iterations,
                                       accept_limit=True, minor_iterations=self.snopt_minor)
         info[key] = note if guess is None else f"{note}: {float(guess.sum()):.6g} s"
         if guess is None:
             return None
-        counter = [start.solves]
+        counter = [solves]
         scale, ctrl = bz.scale_up(cor, guess, v, a, 1e-4, counter)
-        if ctrl is None or not scale * guess.sum() < start.h.sum():
+        if ctrl is None or not scale * guess.sum() < beat:
             return None
-        history = [*start.info.get("history", []), float(scale * guess.sum())]
-        return bz.LPResult(ctrl, scale * guess, counter[0], {"history": history})
+        return bz.LPResult(ctrl, scale * guess, counter[0], {"history": [beat, float(scale * guess.sum())]})
 
 
 def _has_casadi() -> bool:
@@ -256,14 +263,20 @@ def _input_duration(problem: Problem, traj: Trajectory, limits: DriveLimits, T: 
     return t_in
 
 
-def _initial_times(problem: Problem, boxes: Boxes, idx: np.ndarray, pieces: int, v: float,
-                   a: float, margin: float) -> np.ndarray:
-    """Piece times of one rest-to-rest trapezoid (``v``, ``a``) of the Chebyshev arc length
-    along the corridor's shortest order-1 path, each box's share split evenly over its
-    pieces; a floor of the time to cross a cell from rest keeps short pieces feasible."""
+def _order1_joins(problem: Problem, boxes: Boxes, idx: np.ndarray, margin: float) -> np.ndarray | None:
+    """The join points ``(len(boxes) + 1, m)`` of the corridor's shortest order-1 path (the
+    paper's F, Drake's restriction), or None when the restriction fails."""
     sol = solve_restriction(boxes, idx[0], idx[-1], Units(problem.grid.h, problem.vmax, problem.alpha), margin)
-    if sol.success:
-        cheb = np.abs(np.diff(sol.info["joins"], axis=0)).max(axis=1)
+    return np.asarray(sol.info["joins"], dtype=float) if sol.success else None
+
+
+def _initial_times(boxes: Boxes, joins: np.ndarray | None, pieces: int, v: float, a: float) -> np.ndarray:
+    """Piece times of one rest-to-rest trapezoid (``v``, ``a``) of the Chebyshev arc length
+    along the corridor's shortest order-1 path (``joins``; the boxes' sizes without it), each
+    box's share split evenly over its pieces; a floor of the time to cross a cell from rest
+    keeps short pieces feasible."""
+    if joins is not None:
+        cheb = np.abs(np.diff(joins, axis=0)).max(axis=1)
     else:
         cheb = np.maximum(boxes.hi - boxes.lo + 1, 1).max(axis=1).astype(float)
     s = np.concatenate([[0.0], np.cumsum(np.repeat(cheb / pieces, pieces))])

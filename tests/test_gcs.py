@@ -280,13 +280,13 @@ def test_scale_up_matches_the_bisection_with_fewer_programmes(prob, wave_path):
     """Times a little too short (SNOPT's, within its tolerances) scale up to the bisection's
     answer (relative 1e-4) in fewer linear programmes; feasible times stay as they are."""
     from framework.planning import bezier_corridor as bz
-    from optimisers.gcs_corridor import _initial_times
+    from optimisers.gcs_corridor import _initial_times, _order1_joins
 
     idx = wave_path.index_coords(prob.grid)
     boxes, _ = corridor(prob.free, idx)
     v, a = prob.vmax / prob.grid.h, 0.1 / prob.grid.h
     cor = bz.Corridor(boxes, list(range(len(boxes))), idx[0], idx[-1])
-    w = _initial_times(prob, boxes, idx, 1, v, a, 1e-6)
+    w = _initial_times(boxes, _order1_joins(prob, boxes, idx, 1e-6), 1, v, a)
     c1 = [0]
     s, ctrl = bz.bisect(cor, w, v, a, 1e-4, c1)
     assert ctrl is not None
@@ -298,8 +298,8 @@ def test_scale_up_matches_the_bisection_with_fewer_programmes(prob, wave_path):
     assert bz.scale_up(cor, s * w, v, a, 1e-4, [0])[0] == 1.0
 
 
-def test_defaults_pieces_split_and_iteration_limit(prob, wave_path):
-    """The defaults: one piece per box (at least ``min_pieces`` in all), then SNOPT again with
+def test_snopt_pieces_split_and_iteration_limit(prob, wave_path):
+    """``time_search: snopt``: one piece per box (at least ``min_pieces`` in all), then SNOPT again with
     every piece split in two, kept only when shorter; SNOPT stopped by its iteration limit
     still proposes its times, and every result keeps the limits (the linear programme's)."""
     pytest.importorskip("pydrake")
@@ -310,7 +310,7 @@ def test_defaults_pieces_split_and_iteration_limit(prob, wave_path):
     runs = {}
     for name, params in {"split": {}, "one": {"split": False}, "short": {"snopt_iterations": 2, "split": False},
                          "four": {"min_pieces": 4 * n_boxes, "split": False}}.items():
-        res = REFINERS.make("gcs_corridor", amax=0.1, **params)(prob, wave_path)
+        res = REFINERS.make("gcs_corridor", amax=0.1, time_search="snopt", **params)(prob, wave_path)
         assert res.status == "ok", (name, res.message)
         runs[name] = res
         curve = res.info["curve"]

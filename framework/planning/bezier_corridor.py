@@ -271,6 +271,17 @@ def polish(ctrl: np.ndarray, h: np.ndarray, start: np.ndarray, goal: np.ndarray,
     return c, h * k
 
 
+def polyline_control(joins: np.ndarray, pieces: int, order: int) -> np.ndarray:
+    """Control points ``(K pieces, order + 1, m)`` of the polyline through ``joins (K + 1, m)``
+    with every segment cut into ``pieces`` straight pieces (a start for a local solver: it
+    is not C1 at the joins)."""
+    J = np.asarray(joins, dtype=float)
+    f = np.linspace(0.0, 1.0, pieces + 1)[:-1, None]
+    ends = np.concatenate([*(J[k] + f * (J[k + 1] - J[k]) for k in range(len(J) - 1)), J[-1:]])
+    u = np.linspace(0.0, 1.0, order + 1)[None, :, None]
+    return ends[:-1, None] + u * (ends[1:] - ends[:-1])[:, None]
+
+
 def split_pieces(ctrl: np.ndarray) -> np.ndarray:
     """Every piece ``(N, n + 1, m)`` split at its middle (de Casteljau): ``(2 N, n + 1, m)``
     control points of the same curve, each half taking half its piece's time."""
