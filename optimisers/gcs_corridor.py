@@ -36,12 +36,13 @@ from framework.motion.profiles import rest_to_rest_time
 from framework.motion.trajectory import Trajectory
 from framework.planning import bezier_corridor as bz
 from framework.planning.bezier_nlp import ipopt_times
+from framework.planning.corridor_cross import cross_times, crossings, touching_corridor
 from framework.planning.drake_times import snopt_times
 from framework.planning.gcs_programs import INSTALL_HINT, MARGIN, Units, solve_restriction
 from framework.planning.refiner import Refiner, RefineResult
 from framework.problem import Problem
 from framework.problem.evaluate import ends_duration_bound
-from framework.space.boxes import Boxes, corridor
+from framework.space.boxes import Boxes
 from framework.space.safety import path_safety
 
 #: relative tolerance of the bisection that gives the local solver its feasible start
@@ -50,6 +51,9 @@ START_TOL = 3e-2
 #: a curve this much (relative) below the input's floor skips timing the input itself
 #: (TOPP-RA's own discretisation stays far inside it)
 FLOOR_MARGIN = 1e-3
+
+#: least speed (of ``vmax``) across each plane of a join between boxes that only touch
+CROSS_SPEED = 0.05
 
 
 class GcsCorridorRefiner(Refiner):
@@ -125,7 +129,7 @@ class GcsCorridorRefiner(Refiner):
 
     def improve(self, problem: Problem, trajectory: Trajectory) -> RefineResult:
         idx = trajectory.index_coords(problem.grid)
-        boxes, why = corridor(problem.free, idx)
+        boxes, why = touching_corridor(problem.free, idx)
         if boxes is None:
             return _unchanged(trajectory, "gave_up", f"no corridor: {why}")
         limits = self._limits(problem)
@@ -163,7 +167,11 @@ class GcsCorridorRefiner(Refiner):
             return _unchanged(traj, "solver_failed", res.info.get("reason", "no curve"), info)
         ctrl_idx, piece_times = bz.polish(res.ctrl, res.h, idx[0], idx[-1], limits.vmax / problem.grid.h,
                                           limits.amax / problem.grid.h)
-        t, pts = bz.sample(ctrl_idx, piece_times, self.sample_rate)
+        t, _ = bz.sample(ctrl_idx, piece_times, self.sample_rate)
+        # every box holds the same number of pieces
+        cross = crossings(boxes, np.repeat(np.arange(len(boxes)), len(piece_times) // len(boxes)).tolist())
+        t = cross_times(t, piece_times, lambda tt: bz.evaluate(ctrl_idx, piece_times, tt)[1], cross)
+        pts = bz.evaluate(ctrl_idx, piece_times, t)[0]
         if not _safe(problem, pts):
             return _unchanged(traj, "solver_failed", "the sampled curve is not segment-safe", info)
         T = float(piece_times.sum())
@@ -190,18 +198,20 @@ class GcsCorridorRefiner(Refiner):
         search = self.time_search
         if search == "ipopt" and not _has_casadi():
             search, info["time_search"] = "snopt", "snopt (casadi is not installed)"
-        per_box = 1 if search == "snopt" else 2
+        # IPOPT converges with two pieces per box, and with one through edge or corner crossings
+        touching = len(crossings(boxes, list(range(len(boxes))))) > 0
+        per_box = 1 if search == "snopt" or touching else 2
         pieces = self.pieces or max(per_box, math.ceil(self.min_pieces / len(boxes)))
         seq = np.repeat(np.arange(len(boxes)), pieces).tolist()
         info["pieces"] = len(seq)
-        cor = bz.Corridor(boxes, seq, idx[0], idx[-1], self.order, self.margin)
+        cor = self._corridor(boxes, seq, idx, v)
         joins = _order1_joins(problem, boxes, idx, self.margin)
         w0 = _initial_times(boxes, joins, pieces, v, a)
         res = None
-        if search == "ipopt" and joins is not None:
+        if search == "ipopt" and joins is not None and not len(cor.cross):
             res = self._local(search, cor, v, a, (bz.polyline_control(joins, pieces, self.order), w0),
                               math.inf, 0, info, search)
-        elif search == "snopt":
+        elif search != "descent":  # SNOPT, and IPOPT through edge or corner crossings
             start = bz.min_time(cor, w0, v, a, rounds=0, tol=START_TOL)
             if start.ctrl is None:
                 return start
@@ -210,7 +220,7 @@ class GcsCorridorRefiner(Refiner):
         split = self.split if self.split is not None else search == "snopt"
         if res is not None and split:
             seq2 = np.repeat(seq, 2).tolist()
-            cor2 = bz.Corridor(boxes, seq2, idx[0], idx[-1], self.order, self.margin)
+            cor2 = self._corridor(boxes, seq2, idx, v)
             res2 = self._local(search, cor2, v, a, (bz.split_pieces(res.ctrl), np.repeat(res.h / 2, 2)),
                                float(res.h.sum()), res.solves, info, f"{search}_split")
             if res2 is not None:
@@ -219,6 +229,9 @@ class GcsCorridorRefiner(Refiner):
         if res is not None and (search != "snopt" or "history" in res.info and len(res.info["history"]) > 1):
             return res
         return bz.min_time(cor, w0, v, a, self.rounds, max_solves=self.max_lps)
+
+    def _corridor(self, boxes: Boxes, seq: list[int], idx: np.ndarray, v: float) -> bz.Corridor:
+        return bz.Corridor(boxes, seq, idx[0], idx[-1], self.order, self.margin, crossings(boxes, seq), CROSS_SPEED * v)
 
     def _local(self, search: str, cor: bz.Corridor, v: float, a: float, init: tuple[np.ndarray, np.ndarray],
                beat: float, solves: int, info: dict, key: str) -> bz.LPResult | None:

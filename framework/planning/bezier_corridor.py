@@ -44,6 +44,10 @@ class Corridor:
     goal: np.ndarray
     order: int = 3
     margin: float = 1e-6
+    #: joins between boxes that only touch (``corridor_cross.crossings``: piece, direction,
+    #: sign), crossed at ``cross_speed`` (index units per second) or more along each direction
+    cross: np.ndarray = field(default_factory=lambda: np.zeros((0, 3), dtype=np.int64))
+    cross_speed: float = 0.0
 
     @property
     def m(self) -> int:
@@ -60,9 +64,9 @@ class Corridor:
         hi = np.empty((N, n + 1, m))
         for i, b in enumerate(self.seq):
             lo[i], hi[i] = self.boxes.region(b, self.margin)
-        for i in range(N - 1):
-            jlo, jhi = join_region(self.boxes, self.seq[i], self.seq[i + 1], self.margin)
-            lo[i, n], hi[i, n] = np.maximum(lo[i, n], jlo), np.minimum(hi[i, n], jhi)
+        for i in range(N - 1):  # on the planes of boxes that only touch, in both shrunk regions else
+            if self.seq[i] != self.seq[i + 1]:
+                lo[i, n], hi[i, n] = join_region(self.boxes, self.seq[i], self.seq[i + 1], self.margin)
             lo[i + 1, 0], hi[i + 1, 0] = lo[i, n], hi[i, n]
         for i, k, p in ((0, 0, self.start), (0, 1, self.start), (N - 1, n, self.goal), (N - 1, n - 1, self.goal)):
             lo[i, k] = hi[i, k] = p
@@ -121,6 +125,13 @@ def feasible(cor: Corridor, h: np.ndarray, vmax: float, amax: float) -> np.ndarr
         c = np.concatenate([cor.var(i, n, d).ravel(), cor.var(i + 1, 0, d).ravel()])
         v = np.concatenate([np.ones(rows), -np.ones(rows)])
         cons.append(LinearConstraint(sparse.csr_matrix((v, (r, c)), shape=(rows, nv)), 0.0, 0.0))
+    if len(cor.cross):  # sign * n (P_in - P_i,n-1)_d >= cross_speed * h_i
+        i, d, sg = cor.cross.T
+        rows = len(i)
+        r = np.tile(np.arange(rows), 2)
+        c = np.concatenate([cor.var(i, n, d), cor.var(i, n - 1, d)])
+        cons.append(LinearConstraint(sparse.csr_matrix((np.concatenate([sg * n, -sg * n]).astype(float), (r, c)),
+                                                       shape=(rows, nv)), cor.cross_speed * h[i], np.inf))
     lo, hi = cor.bounds()
     if np.any(lo > hi + 1e-12):
         return None

@@ -64,6 +64,12 @@ def ipopt_times(cor: Corridor, v: float, a: float, init: tuple[np.ndarray, np.nd
         g.append(x[cor.var(i, n, d).tolist()] - x[cor.var(i + 1, 0, d).tolist()])
         lbg += [np.zeros(len(i)), np.zeros(len(i))]
         ubg += [np.zeros(len(i)), np.zeros(len(i))]
+    if len(cor.cross):  # sign * n (P_in - P_i,n-1)_d >= cross_speed * h_i
+        i, d, sg = cor.cross.T
+        g.append(ca.DM(sg * n) * (x[cor.var(i, n, d).tolist()] - x[cor.var(i, n - 1, d).tolist()])
+                 - cor.cross_speed * h[i.tolist()])
+        lbg.append(np.zeros(len(i)))
+        ubg.append(np.full(len(i), inf))
     ctrl0, h0 = init
     lo, hi = cor.bounds()
     opts = {"print_time": False, "ipopt": {"print_level": 0, "sb": "yes", "max_iter": int(max_iter),

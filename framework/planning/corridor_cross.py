@@ -1,0 +1,81 @@
+"""Box corridors that cross between cells sharing only an edge or a corner (docs/gcs.md).
+
+``framework.space.boxes.corridor`` needs a face-connected route of allowed cells. In a slot one
+cell thick on a diagonal there is none: the segment-safe input passes from cell to cell
+through their shared edge or corner (the exact test merges crossings closer than its
+tolerance). ``touching_corridor`` then starts a new box from the next cell alone, so that the
+two boxes *touch* there instead of overlapping. A Bezier curve crosses such a join at its
+join point, which lies on the touching planes (``crossings``: the pieces, directions and signs),
+at a least speed across each plane; its inner control points keep off the planes, so the
+curve touches the forbidden neighbours at that one point only. The output is sampled just
+before and just after it (``cross_times``) rather than on it, so the chord between those two
+samples crosses the edge or corner within the exact test's tolerance.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from framework.space.boxes import Boxes, corridor, face_route, grow_box, path_cells
+
+#: index units by which the samples around a crossing keep off its planes (above the exact
+#: test's 1e-7, far below a cell)
+CROSS_OFFSET = 3e-7
+
+
+def touching_corridor(free: np.ndarray, idx: np.ndarray) -> tuple[Boxes | None, str]:
+    """``framework.space.boxes.corridor``, or, where it finds none because the path crosses an
+    edge or a corner, a chain of maximal boxes in which consecutive boxes overlap in volume
+    or touch where the path makes such a crossing."""
+    boxes, why = corridor(free, idx)
+    if boxes is not None or "edge or a corner" not in why:
+        return boxes, why
+    free = np.asarray(free, dtype=bool)
+    cells = path_cells(np.asarray(idx, dtype=float))
+    if np.any(np.abs(np.diff(cells, axis=0)) > 1):
+        return None, why
+    lo, hi = grow_box(free, cells[0])
+    los, his = [lo], [hi]
+    for prev, nxt in zip(cells[:-1], cells[1:], strict=True):
+        route = face_route(free, prev, nxt)
+        for a, c in zip([prev] + (route or [nxt])[:-1], route or [nxt], strict=True):
+            if np.all((c >= lo) & (c <= hi)):
+                continue
+            # an edge or corner crossing starts a box from the next cell alone
+            lo, hi = grow_box(free, c) if route is None else grow_box(free, np.minimum(a, c), np.maximum(a, c))
+            los.append(lo)
+            his.append(hi)
+    return Boxes(np.array(los), np.array(his)), ""
+
+
+def crossings(boxes: Boxes, seq: list[int]) -> np.ndarray:
+    """Rows ``(piece i, direction d, sign)`` ``(K, 3)`` int: the join after piece ``i`` lies
+    where box ``seq[i]`` and box ``seq[i + 1]`` only touch along ``d``, crossed upwards
+    (``sign`` +1: the next box starts where this one ends) or downwards (-1)."""
+    s = np.asarray(seq)
+    if len(s) < 2:
+        return np.zeros((0, 3), dtype=np.int64)
+    i = np.flatnonzero(s[:-1] != s[1:])
+    a, b = s[i], s[i + 1]
+    up = boxes.hi[a] + 1 == boxes.lo[b]
+    down = boxes.hi[b] + 1 == boxes.lo[a]
+    rows = [(int(k), int(d), 1 if up[r, d] else -1) for r, k in enumerate(i)
+            for d in np.flatnonzero(up[r] | down[r])]
+    return np.array(rows, dtype=np.int64).reshape(-1, 3)
+
+
+def cross_times(t: np.ndarray, h: np.ndarray, vel_at, cross: np.ndarray,
+                offset: float = CROSS_OFFSET) -> np.ndarray:
+    """Sample times ``t`` with the time of every crossing join replaced by two times just
+    before and after it, at which the curve is about ``offset`` (index units) off each plane
+    it crosses; ``vel_at(times) -> (len(times), m)`` velocities (index units per second)."""
+    if not len(cross):
+        return t
+    joins = np.cumsum(h)
+    pieces = np.unique(cross[:, 0])
+    tj = joins[pieces]
+    vel = vel_at(tj)
+    speed = np.array([np.abs(vel[k, cross[cross[:, 0] == p, 1]]).min() for k, p in enumerate(pieces)])
+    d = offset / np.maximum(speed, 1e-300)
+    keep = np.abs(t[:, None] - tj[None]).min(axis=1) > 2 * d.max()
+    return np.unique(np.concatenate([t[keep], tj - d, tj + d]))
