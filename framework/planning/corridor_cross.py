@@ -14,6 +14,8 @@ samples crosses the edge or corner within the exact test's tolerance.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from framework.space.boxes import Boxes, corridor, face_route, grow_box, path_cells
@@ -23,14 +25,32 @@ from framework.space.boxes import Boxes, corridor, face_route, grow_box, path_ce
 CROSS_OFFSET = 3e-7
 
 
-def touching_corridor(free: np.ndarray, idx: np.ndarray) -> tuple[Boxes | None, str]:
+@dataclass(frozen=True)
+class GridBoxes(Boxes):
+    """Boxes whose regions end at the grid's box ``[0, upper]`` (index units): the outer half
+    of a boundary cell's voxel lies beyond the drives' strokes ``[lmin, lmax]``, where no
+    motion may go (the certified verdict rejects it)."""
+
+    upper: np.ndarray | None = None
+
+    def region(self, i: int, margin: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+        lo, hi = super().region(i, margin)
+        if self.upper is None:
+            return lo, hi
+        return np.maximum(lo, 0.0), np.minimum(hi, self.upper)
+
+
+def touching_corridor(free: np.ndarray, idx: np.ndarray) -> tuple[GridBoxes | None, str]:
     """``framework.space.boxes.corridor``, or, where it finds none because the path crosses an
     edge or a corner, a chain of maximal boxes in which consecutive boxes overlap in volume
-    or touch where the path makes such a crossing."""
-    boxes, why = corridor(free, idx)
-    if boxes is not None or "edge or a corner" not in why:
-        return boxes, why
+    or touch where the path makes such a crossing; their regions end at the grid's box."""
     free = np.asarray(free, dtype=bool)
+    upper = np.array(free.shape, dtype=float) - 1
+    boxes, why = corridor(free, idx)
+    if boxes is not None:
+        return GridBoxes(boxes.lo, boxes.hi, upper), why
+    if "edge or a corner" not in why:
+        return None, why
     cells = path_cells(np.asarray(idx, dtype=float))
     if np.any(np.abs(np.diff(cells, axis=0)) > 1):
         return None, why
@@ -45,7 +65,7 @@ def touching_corridor(free: np.ndarray, idx: np.ndarray) -> tuple[Boxes | None, 
             lo, hi = grow_box(free, c) if route is None else grow_box(free, np.minimum(a, c), np.maximum(a, c))
             los.append(lo)
             his.append(hi)
-    return Boxes(np.array(los), np.array(his)), ""
+    return GridBoxes(np.array(los), np.array(his), upper), ""
 
 
 def crossings(boxes: Boxes, seq: list[int]) -> np.ndarray:

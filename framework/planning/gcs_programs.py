@@ -54,9 +54,13 @@ class Units:
 
 
 def join_region(boxes: Boxes, i: int, j: int, margin: float) -> tuple[np.ndarray, np.ndarray]:
+    """The closed join region of boxes ``i`` and ``j`` shrunk by ``margin`` (``shrink_join``),
+    within the grid's box when the boxes carry it (``upper``)."""
     jlo = np.maximum(boxes.lo[i], boxes.lo[j]) - 0.5
     jhi = np.minimum(boxes.hi[i], boxes.hi[j]) + 0.5
-    return shrink_join(jlo, jhi, margin)
+    jlo, jhi = shrink_join(jlo, jhi, margin)
+    upper = getattr(boxes, "upper", None)
+    return (jlo, jhi) if upper is None else (np.maximum(jlo, 0.0), np.minimum(jhi, upper))
 
 
 def build_program(boxes: Boxes, edges: list[tuple[int, int]], start: np.ndarray, goal: np.ndarray,
