@@ -84,12 +84,14 @@ class GcsCorridorRefiner(Refiner):
         gives nothing shorter); ``"descent"``: the convex search alone (bisection,
         coordinate descent). Without CasADi, ``"ipopt"`` runs as ``"snopt"``.
     ipopt_iterations: IPOPT's iteration limit (its last point is still proposed).
+    split_iterations: IPOPT's iteration limit after ``split``.
     snopt_seconds: SNOPT's time limit.
     snopt_iterations: SNOPT's major iteration limit; at the limit its last times are still
         proposed (the linear programme checks and scales them).
     snopt_minor: SNOPT's minor iterations per major one ("Minor iterations limit").
     split: after the local solver, split every piece in two (the same curve) and run it again
-        from there; kept when shorter. None: with SNOPT only.
+        from there; kept when shorter. None: with SNOPT, and with IPOPT through edge or corner
+        crossings (one piece per box there, where two from the start converge slowly).
     margin: index units by which join points keep off the edges of their join regions.
     """
 
@@ -111,6 +113,7 @@ class GcsCorridorRefiner(Refiner):
         snopt_iterations: Annotated[int, Field(ge=1)] = 50
         snopt_minor: Annotated[int, Field(ge=1)] = 100
         ipopt_iterations: Annotated[int, Field(ge=1)] = 100
+        split_iterations: Annotated[int, Field(ge=1)] = 40
         split: bool | None = None
         margin: Annotated[float, Field(gt=0, lt=0.25)] = MARGIN
 
@@ -217,12 +220,12 @@ class GcsCorridorRefiner(Refiner):
                 return start
             res = self._local(search, cor, v, a, (start.ctrl, start.h), float(start.h.sum()), start.solves,
                               info, search) or start
-        split = self.split if self.split is not None else search == "snopt"
+        split = self.split if self.split is not None else search == "snopt" or touching
         if res is not None and split:
             seq2 = np.repeat(seq, 2).tolist()
             cor2 = self._corridor(boxes, seq2, idx, v)
             res2 = self._local(search, cor2, v, a, (bz.split_pieces(res.ctrl), np.repeat(res.h / 2, 2)),
-                               float(res.h.sum()), res.solves, info, f"{search}_split")
+                               float(res.h.sum()), res.solves, info, f"{search}_split", self.split_iterations)
             if res2 is not None:
                 info["pieces"] = len(seq2)
                 return res2
@@ -234,12 +237,12 @@ class GcsCorridorRefiner(Refiner):
         return bz.Corridor(boxes, seq, idx[0], idx[-1], self.order, self.margin, crossings(boxes, seq), CROSS_SPEED * v)
 
     def _local(self, search: str, cor: bz.Corridor, v: float, a: float, init: tuple[np.ndarray, np.ndarray],
-               beat: float, solves: int, info: dict, key: str) -> bz.LPResult | None:
+               beat: float, solves: int, info: dict, key: str, iterations: int | None = None) -> bz.LPResult | None:
         """The local solver's times started from the curve ``init = (control points, times)``,
         scaled until the linear programme finds their curve; None when that is not shorter
         than ``beat``."""
         if search == "ipopt":
-            guess, note = ipopt_times(cor, v, a, init, self.ipopt_iterations)
+            guess, note = ipopt_times(cor, v, a, init, iterations or self.ipopt_iterations)
         else:
             guess, note = snopt_times(cor.boxes, cor.seq, cor.start, cor.goal, v, a, self.order, self.margin,
                                       init, self.snopt_seconds, self.snopt_iterations,
