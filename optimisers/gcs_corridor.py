@@ -1,15 +1,18 @@
 """``gcs_corridor``: smooth or shortest paths inside a corridor of boxes along the input.
 
 The corridor is a chain of maximal boxes of allowed cells grown around the cells the input
-passes through (``framework.space.boxes.corridor``). Inside it:
+passes through (``framework.space.boxes.corridor``; where the input crosses between cells
+that share only an edge or a corner, boxes that touch there,
+``framework.planning.corridor_cross``), within the grid's box. Inside it:
 
 - without an acceleration limit, Drake's convex restriction of GCS over the box sequence
   with one straight segment per box minimises the paper's eq. 3, F = S_inf + alpha S_2
   (``framework.planning.gcs_programs.solve_restriction``);
 - with one (``amax``), order >= 3 Bezier pieces within the velocity and acceleration limits
-  minimise the real duration (``framework.planning.bezier_corridor``). The result is the curve
-  sampled evenly in time (every join point included), an off-grid trajectory whose chords
-  each lie in one box; ``info`` holds the sample times, the duration, the certified bound and the
+  minimise the real duration (``framework.planning.bezier_corridor``; the pieces' times from
+  IPOPT by default, ``framework.planning.bezier_nlp``). The result is the curve sampled evenly
+  in time (every join point included, or two samples just around a crossing), an off-grid
+  trajectory whose chords each lie in one box (or cross the edge between two); ``info`` holds the sample times, the duration, the certified bound and the
   curve itself (``info["curve"]``: control points in length units and piece times, for
   ``framework.planning.bezier_corridor.schedule``, the exact executable schedule).
 
@@ -146,6 +149,9 @@ class GcsCorridorRefiner(Refiner):
         return self._drives(problem, trajectory, boxes, idx, limits, info)
 
     def _paper(self, problem: Problem, traj: Trajectory, boxes: Boxes, idx: np.ndarray, info: dict) -> RefineResult:
+        if len(crossings(boxes, list(range(len(boxes))))):
+            return _unchanged(traj, "gave_up", "no corridor for order-1 segments: the path passes between cells "
+                              "that share only an edge or a corner (the duration mode crosses there)", info)
         units = Units(problem.grid.h, problem.vmax, problem.alpha)
         sol = solve_restriction(boxes, idx[0], idx[-1], units, self.margin)
         info.update(solver=sol.solver, solver_seconds=sol.seconds)

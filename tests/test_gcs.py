@@ -118,7 +118,7 @@ def test_refiner_unsafe_input_returned_with_reason(prob):
     assert "not segment-safe (" in res.message and "unsafe segments" in res.message
 
 
-def test_refiner_gives_up_on_an_edge_passage_with_reason():
+def test_refiner_on_an_edge_passage():
     pytest.importorskip("pydrake")
     base = load_problem(SCENE, L=16)
     free = np.ones_like(base.free)
@@ -129,9 +129,15 @@ def test_refiner_gives_up_on_an_edge_passage_with_reason():
     assert pt_ok.all() and seg_ok.all()  # touching at an edge does not count
     prob = base.with_free(free)
     traj = prob.trajectory(path)
-    res = REFINERS.make("gcs_corridor")(prob, traj)
+    res = REFINERS.make("gcs_corridor")(prob, traj)  # the paper's F: order-1 segments
     assert res.status == "gave_up" and res.trajectory is traj
     assert "edge or a corner" in res.message
+    # under drive limits the curve crosses the edge (docs/gcs.md, "Edge and corner crossings")
+    res = REFINERS.make("gcs_corridor", amax=0.1)(prob, traj)
+    assert res.status == "ok", res.message
+    pt_ok, seg_ok = path_safety(free, res.trajectory.index_coords(prob.grid))
+    assert pt_ok.all() and seg_ok.all()
+    assert res.info["duration_bound"] <= res.info["duration_dynamic"]
 
 
 @pytest.mark.parametrize("search", ["descent", "snopt"])
