@@ -217,10 +217,10 @@ class GcsCorridorRefiner(Refiner):
         joins = _order1_joins(problem, boxes, idx, self.margin)
         w0 = _initial_times(boxes, joins, pieces, v, a)
         res = None
-        if search == "ipopt" and joins is not None and not len(cor.cross):
+        if search == "ipopt" and joins is not None:
             res = self._local(search, cor, v, a, (bz.polyline_control(joins, pieces, self.order), w0),
                               math.inf, 0, info, search)
-        elif search != "descent":  # SNOPT, and IPOPT through edge or corner crossings
+        elif search != "descent":  # SNOPT, and IPOPT when the order-1 restriction failed
             start = bz.min_time(cor, w0, v, a, rounds=0, tol=START_TOL)
             if start.ctrl is None:
                 return start
