@@ -20,7 +20,7 @@ import numpy as np
 from framework.planning.bezier_corridor import Corridor, difference_rows
 
 
-def _casadi_sparse(M):
+def _casadi_sparse(M):  # scipy sparse -> casadi.DM (casadi is optional: no annotation)
     import casadi as ca  # optional extra
 
     M = M.tocsc()
@@ -42,7 +42,10 @@ def ipopt_times(cor: Corridor, v: float, a: float, init: tuple[np.ndarray, np.nd
     """Times ``(N,)`` of a rest-to-rest curve through the corridor's pieces (index units,
     limits ``v``, ``a``), IPOPT started from ``init = (control points (N, n + 1, m), times
     (N,))``; ``(None, reason)`` when IPOPT ends without a point (its last point is proposed
-    at the iteration limit too: the caller's linear programme checks and scales it)."""
+    at the iteration limit too: the caller's linear programme checks and scales it).
+    ``options`` are further IPOPT options; the ones that matter are set here:
+    ``mu_strategy: adaptive`` (17-20 iterations where the monotone default took 50-60, to
+    the same times), ``warm_start_init_point``, ``tol`` and ``max_iter`` (docs/gcs.md)."""
     import casadi as ca  # optional extra
 
     n, m, N = cor.order, cor.m, len(cor.seq)
