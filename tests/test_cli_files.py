@@ -54,7 +54,7 @@ def test_fields_equal_python_percent_g():
                            [10.0 ** k for k in range(-7, 15)], edges])
     vals = np.concatenate([vals, np.nextafter(vals, np.inf), np.nextafter(vals, -np.inf)])
     text = format_table(["x"], [vals])
-    assert text == "x\n" + "".join("%.12g\n" % v for v in vals.tolist())
+    assert text == "x\n" + "".join("%.12g\n" % v for v in vals.tolist())  # noqa: UP031 - the % operator is the reference
 
 
 def test_schedule_bytes_equal_pandas(tmp_path, default_problem_24):
