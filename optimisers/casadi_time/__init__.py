@@ -38,6 +38,7 @@ from framework.motion.trajectory import Trajectory
 from framework.planning.refiner import Refiner, RefineResult
 from framework.problem import Problem
 from framework.problem.evaluate import ends_duration_bound
+from optimisers.casadi_time import knots as kn
 from optimisers.casadi_time import motion as mo
 from optimisers.casadi_time.corridor import touch_knots, touch_samples, touching_corridor
 from optimisers.casadi_time.ocp import Scaled, solve
@@ -51,7 +52,7 @@ AT_BOUND = 1e-4
 WALL_SHARE = 0.7
 
 #: index units by which an interval keeps off the faces of its box
-BOX_MARGIN = 1e-3
+BOX_MARGIN = float(__import__("os").environ.get("CT_MARGIN", "1e-3"))
 
 #: larger margins (index units) for the next round after a motion that broke the FK margins
 #: between grid points (grid-mode B certifies the grid points only)
@@ -96,6 +97,7 @@ class CasadiTimeRefiner(Refiner):
         times: Literal["one", "per_box", "interval"] = "per_box"
         seconds: Annotated[float, Field(gt=0, le=3600, allow_inf_nan=False)] | None = None
         verbose: bool = False
+        fit: bool = True
 
 
 
@@ -133,7 +135,7 @@ class CasadiTimeRefiner(Refiner):
         info["rounds"] = []
         # the solvers of B's problems outlive the call: one per shape and limits, a few at most
         self._cache = {"solvers": problem.space.cache.setdefault("casadi_time_solvers", {})}
-        warm = _warm_start(pieces, trajectory, sc)
+        warm = self._warm(problem, trajectory, pieces, sc)
         best, why, status = self._rounds(problem, trajectory, sc, warm, floor, info)
         # an input timed from its points alone (e.g. resting at its corners): its path too
         if (best is None or not best.duration < t_in) and trajectory.motion is None \
@@ -176,7 +178,7 @@ class CasadiTimeRefiner(Refiner):
             last = time.perf_counter() - t0
             gain = piece is not None and (best is None or piece.duration < best.duration * (1 - 1e-6))
             if gain:
-                best, warm = piece, _piece_warm(problem, piece, sc)
+                best, warm = piece, self._warm(problem, trajectory, [piece], sc)
             elif best is None:
                 why, status = why_r, status_r
             wider = [w for w in WIDER_MARGINS if w > self._margin]
@@ -187,6 +189,27 @@ class CasadiTimeRefiner(Refiner):
                 break
             r += 1
         return best, why, status
+
+    def _warm(self, problem: Problem, trajectory: Trajectory, pieces: list, sc: Scaled) -> dict:
+        """The warm start from the motion ``pieces``: knots fitted to the corridor when there
+        is one and the lengths may differ (``_fitted_warm``), else equal intervals."""
+        if self.safety == "boxes" and self.times != "one" and self.fit:
+            boxes, _ = self._corridor(problem, trajectory)
+            if boxes is not None:
+                upper = np.array(problem.free.shape, dtype=float) - 1
+                ends = problem.grid.index(np.asarray(trajectory.lengths, dtype=float)[[0, -1]])
+                warm = _fitted_warm(pieces, ends, sc, boxes, self._margin, upper)
+                if warm is not None:
+                    return warm
+        if len(pieces) == 1 and isinstance(pieces[0], mo.PolyPiece) and pieces[0].N == sc.N:
+            return _piece_warm(problem, pieces[0], sc)
+        return _warm_start(pieces, trajectory, sc)
+
+    def _corridor(self, problem: Problem, trajectory: Trajectory):
+        """The corridor of boxes along the input (once per call): ``(boxes, why)``."""
+        if "corridor" not in self._cache:
+            self._cache["corridor"] = touching_corridor(problem.free, trajectory.index_coords(problem.grid))
+        return self._cache["corridor"]
 
     def _left(self) -> float:
         """Seconds left of the budget ``seconds`` of this call (inf without one)."""
@@ -231,15 +254,16 @@ class CasadiTimeRefiner(Refiner):
             if "casadi_grid_field" not in problem.space.cache:  # one field per B (seconds to build)
                 problem.space.cache["casadi_grid_field"] = CasadiRefiner._grid_field(problem)
             return {"clearance": (problem.space.cache["casadi_grid_field"], need, upper)}
-        if "corridor" not in self._cache:
-            self._cache["corridor"] = touching_corridor(problem.free, trajectory.index_coords(problem.grid))
-        boxes, why = self._cache["corridor"]
+        boxes, why = self._corridor(problem, trajectory)
         if boxes is None:
             return f"no corridor along the input: {why}"
         upper = np.array(problem.free.shape, dtype=float) - 1
         margin = self._margin
         info["box_margin"] = margin
-        seq, misses = box_sequence(boxes, _warm_points(warm, sc), margin, upper)
+        if warm.get("margin") == margin:  # knots fitted to the corridor (``knots``)
+            seq, misses = warm["box"], 0
+        else:
+            seq, misses = box_sequence(boxes, _warm_points(warm, sc), margin, upper)
         if seq is None:
             return "no sequence of overlapping corridor boxes joins the ends"
         info.update(boxes=len(boxes), boxes_used=int(len(np.unique(seq))), warm_outside=misses)
@@ -247,7 +271,9 @@ class CasadiTimeRefiner(Refiner):
         times = self.times
         info["times"] = times
         sc.seg = None
-        if times == "per_box":  # one time variable per run of intervals in one box
+        if times == "per_box" and warm.get("margin") == margin:
+            sc.seg = warm["run"]
+        elif times == "per_box":  # one time variable per run of intervals in one box
             sc.seg = np.concatenate([[0], np.cumsum(seq[1:] != seq[:-1])]).astype(np.int64)
         elif times == "interval":  # one time variable per interval
             sc.seg = np.arange(sc.N, dtype=np.int64)
@@ -265,19 +291,42 @@ def _warm_start(pieces: list, trajectory: Trajectory, sc: Scaled) -> dict:
     return _scaled_warm(pos, vel, acc, sc.T0, sc)
 
 
-def _scaled_warm(pos: np.ndarray, vel: np.ndarray, acc: np.ndarray, T: float, sc: Scaled) -> dict:
-    """Knot positions, speeds and accelerations of a motion of duration ``T`` in the NLP's
-    units (at rest at both ends; controls from the differences, clipped to the limits)."""
+def _scaled_warm(pos: np.ndarray, vel: np.ndarray, acc: np.ndarray, T, sc: Scaled) -> dict:
+    """Knot positions, speeds and accelerations of a motion in the NLP's units (at rest at
+    both ends; controls from the differences, clipped to the limits); ``T`` is the duration
+    (equal intervals) or the ``(N,)`` interval lengths."""
     vel, acc = vel.copy(), acc.copy()
     vel[[0, -1]] = 0.0
-    dt = T / sc.N
-    warm = {"X": (pos - sc.lmin) / sc.h, "V": vel / sc.limits.vmax, "dt": np.full(sc.N, dt)}
+    dt = np.full(sc.N, T / sc.N) if np.ndim(T) == 0 else np.asarray(T, dtype=float)
+    warm = {"X": (pos - sc.lmin) / sc.h, "V": vel / sc.limits.vmax, "dt": dt}
     if sc.order == 2:
-        warm["U"] = np.clip(np.diff(vel, axis=0) / dt / sc.limits.amax, -1, 1)
+        warm["U"] = np.clip(np.diff(vel, axis=0) / dt[:, None] / sc.limits.amax, -1, 1)
     else:
         acc[[0, -1]] = 0.0
         warm["A"] = np.clip(acc / sc.limits.amax, -1, 1)
-        warm["U"] = np.clip(np.diff(acc, axis=0) / dt / sc.limits.jmax, -1, 1)
+        warm["U"] = np.clip(np.diff(acc, axis=0) / dt[:, None] / sc.limits.jmax, -1, 1)
+    return warm
+
+
+def _fitted_warm(pieces: list, ends: np.ndarray, sc: Scaled, boxes, margin: float,
+                 upper: np.ndarray) -> dict | None:
+    """The motion ``pieces`` as a warm start whose knots are fitted to the corridor
+    ``boxes`` (``knots.fitted_knots``: every interval inside one box, equal lengths within a
+    run of one box), with that box sequence (``box``) and runs (``run``); None when it does
+    not fit (e.g. boxes that only touch, which the dynamic programme of ``sequence`` handles)."""
+    T = float(sum(p.duration for p in pieces))
+    t = kn.sample_times(T, T * sc.limits.vmax / sc.h)  # at most vmax: at most that travel
+    P = (mo.sample_motion(pieces, t)[0] - sc.lmin) / sc.h
+    P[[0, -1]] = ends
+    lo, hi = regions(boxes, margin, upper)
+    fit = kn.fitted_knots(t, P, lo, hi, sc.N, (boxes.lo - 0.5, boxes.hi + 0.5))
+    if fit is None:
+        return None
+    knots, box, run = fit
+    pos, vel, acc = mo.sample_motion(pieces, knots)
+    pos[[0, -1]] = sc.lmin + sc.h * ends
+    warm = _scaled_warm(pos, vel, acc, np.diff(knots), sc)
+    warm.update(box=box, run=run, margin=margin)
     return warm
 
 

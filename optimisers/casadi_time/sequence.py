@@ -47,9 +47,10 @@ def box_sequence(boxes: Boxes, points: list[np.ndarray], margin: float,
     for P in points:
         miss |= ~_inside(P, lo, hi)
         depth = np.minimum(depth, np.minimum(P[:, None] - lo[None], hi[None] - P[:, None]).min(axis=2))
-    # ties between sequences with as few misses are broken towards boxes the warm start is
-    # deep inside (more room for the solver)
-    miss = miss + TIE / (1.0 + np.maximum(depth, 0.0))
+    # an interval outside its box costs one and how far outside it is (cells): a sequence far
+    # from the warm start starts the NLP far from feasible; ties between sequences with as few
+    # misses are broken towards boxes the warm start is deep inside (more room for the solver)
+    miss = miss + np.maximum(-depth, 0.0) + TIE / (1.0 + np.maximum(depth, 0.0))
     olo, ohi = np.maximum(lo[:, None], lo[None]), np.minimum(hi[:, None], hi[None])
     order = np.arange(nb)
     joins = np.all(ohi > olo, axis=2) & (order[:, None] <= order[None])  # joins[b', b]: b' -> b
@@ -75,4 +76,4 @@ def box_sequence(boxes: Boxes, points: list[np.ndarray], margin: float,
     seq[-1] = b
     for k in range(N - 1, 0, -1):
         seq[k - 1] = back[k, seq[k]]
-    return seq, int(np.floor(cost[b] + 1e-9))
+    return seq, int(np.count_nonzero(depth[np.arange(N), seq] < 0))
