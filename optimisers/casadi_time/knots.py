@@ -68,23 +68,27 @@ def run_cover(P: np.ndarray, lo: np.ndarray, hi: np.ndarray,
     # a knot placed between two samples (``s`` just outside box ``b``): the run holds from s + 1
     while (e := reach[s if inside[s, b] else s + 1, b]) < M - 1:
         span = inside[s + 1 : e + 1]
-        if not len(span):
-            return None
         later = np.flatnonzero(span[:, b + 1 :].any(axis=0)) + b + 1
-        if len(later):  # the next box of the chain the run can pass into
-            nxt = int(later[0])
-        else:  # the motion turns back along the chain: the box that then reaches furthest
+        nxt = int(later[0]) if len(later) else -1  # the next box of the chain the run enters
+        if nxt < 0 and len(span):  # the motion turns back along the chain: the box reaching furthest
             far = np.where(span, reach[s + 1 : e + 1], -1).max(axis=0)
             far[b] = -1
-            nxt = int(np.argmax(far))
-            if far[nxt] <= e:  # the boxes overlap only between two samples: the knot at ``e``
-                ok = np.array([_meet(lo, hi, b, c, planes) for c in range(nb)])
-                nxt = int(np.argmax(np.where(ok, reach[e + 1], -1)))
-                if reach[e + 1, nxt] < 0 or nxt == b:
-                    return None
+            nxt = int(np.argmax(far)) if far.max() > e else -1
+        if nxt < 0:  # the boxes meet only between two samples: the knot at ``e``
+            ok = np.array([c != b and _meet(lo, hi, b, c, planes) for c in range(nb)])
+            nxt = int(np.argmax(np.where(ok, reach[e + 1], -1)))
+            if not ok[nxt] or reach[e + 1, nxt] < 0:
+                return None
+            if e > s:
                 runs.append((s, e, b))
-                s, b = e, nxt
-                continue
+            elif runs:  # the last knot was already the last sample of ``b``: ``b`` is skipped
+                runs[-1] = (runs[-1][0], e, runs[-1][2])
+                if not _meet(lo, hi, runs[-1][2], nxt, planes):
+                    return None
+            else:
+                return None
+            s, b = e, nxt
+            continue
         both = np.flatnonzero(span[:, nxt]) + s + 1
         stop = np.flatnonzero(np.diff(both) > 1)
         block = both[: stop[0] + 1] if len(stop) else both
