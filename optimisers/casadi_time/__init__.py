@@ -23,6 +23,7 @@ output carries its exact ``Motion``: rows and schedules use it.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from typing import Annotated, Literal
@@ -42,7 +43,7 @@ from optimisers.casadi_time import knots as kn
 from optimisers.casadi_time import motion as mo
 from optimisers.casadi_time.corridor import touch_knots, touch_samples, touching_corridor
 from optimisers.casadi_time.ocp import Scaled, solve
-from optimisers.casadi_time.sequence import box_sequence, regions
+from optimisers.casadi_time.sequence import box_sequence, excess, regions
 
 #: an input this close to the certified bound (relative) returns at once: nothing to gain
 AT_BOUND = 1e-4
@@ -51,8 +52,12 @@ AT_BOUND = 1e-4
 #: starts only when the last one fits in what is left
 WALL_SHARE = 0.7
 
+#: the worst distance (cells) of the equal-interval warm start outside its boxes above which
+#: the knots are fitted to the corridor instead (``knots``)
+FIT_EXCESS = 0.5
+
 #: index units by which an interval keeps off the faces of its box
-BOX_MARGIN = float(__import__("os").environ.get("CT_MARGIN", "1e-3"))
+BOX_MARGIN = 1e-3
 
 #: larger margins (index units) for the next round after a motion that broke the FK margins
 #: between grid points (grid-mode B certifies the grid points only)
@@ -105,7 +110,8 @@ class CasadiTimeRefiner(Refiner):
     def ipopt_options(self) -> dict:
         """IPOPT's options (docs/duration_refiners.md says which ones matter)."""
         return {"max_iter": self.max_iter, "tol": self.tol, "constr_viol_tol": 1e-9,
-                "acceptable_tol": 1e-6, "linear_solver": "mumps", "mu_strategy": "adaptive",
+                "acceptable_tol": 1e-5, "acceptable_iter": 4, "acceptable_constr_viol_tol": 1e-7,
+                "acceptable_obj_change_tol": 1e-8, "linear_solver": "mumps", "mu_strategy": "monotone",
                 "bound_relax_factor": 0.0, "warm_start_init_point": "yes", "mu_init": 1e-4,
                 "warm_start_bound_push": 1e-8, "warm_start_bound_frac": 1e-8,
                 "warm_start_slack_bound_push": 1e-8, "warm_start_slack_bound_frac": 1e-8,
@@ -131,7 +137,7 @@ class CasadiTimeRefiner(Refiner):
         order = 3 if limits.jmax is not None else 2
         grid = problem.grid
         sc = Scaled(self.intervals, grid.m, order, grid.h, grid.lmin, limits, t_in)
-        floor = _floor(problem, trajectory)
+        floor = functools.cache(lambda: _floor(problem, trajectory))  # only when R or jmin is broken
         info["rounds"] = []
         # the solvers of B's problems outlive the call: one per shape and limits, a few at most
         self._cache = {"solvers": problem.space.cache.setdefault("casadi_time_solvers", {})}
@@ -193,17 +199,20 @@ class CasadiTimeRefiner(Refiner):
     def _warm(self, problem: Problem, trajectory: Trajectory, pieces: list, sc: Scaled) -> dict:
         """The warm start from the motion ``pieces``: knots fitted to the corridor when there
         is one and the lengths may differ (``_fitted_warm``), else equal intervals."""
-        if self.safety == "boxes" and self.times != "one" and self.fit:
-            boxes, _ = self._corridor(problem, trajectory)
-            if boxes is not None:
-                upper = np.array(problem.free.shape, dtype=float) - 1
-                ends = problem.grid.index(np.asarray(trajectory.lengths, dtype=float)[[0, -1]])
-                warm = _fitted_warm(pieces, ends, sc, boxes, self._margin, upper)
-                if warm is not None:
-                    return warm
         if len(pieces) == 1 and isinstance(pieces[0], mo.PolyPiece) and pieces[0].N == sc.N:
-            return _piece_warm(problem, pieces[0], sc)
-        return _warm_start(pieces, trajectory, sc)
+            warm = _piece_warm(problem, pieces[0], sc)
+        else:
+            warm = _warm_start(pieces, trajectory, sc)
+        boxes, _ = self._corridor(problem, trajectory) if self.safety == "boxes" else (None, "")
+        if boxes is None or self.times == "one" or not self.fit:
+            return warm
+        upper = np.array(problem.free.shape, dtype=float) - 1
+        points = _warm_points(warm, sc)
+        seq, _ = box_sequence(boxes, points, self._margin, upper)
+        if seq is not None and excess(boxes, points, seq, self._margin, upper) <= FIT_EXCESS:
+            return warm
+        ends = problem.grid.index(np.asarray(trajectory.lengths, dtype=float)[[0, -1]])
+        return _fitted_warm(pieces, ends, sc, boxes, self._margin, upper) or warm
 
     def _corridor(self, problem: Problem, trajectory: Trajectory):
         """The corridor of boxes along the input (once per call): ``(boxes, why)``."""
@@ -397,18 +406,20 @@ def _floor(problem: Problem, trajectory: Trajectory) -> tuple[float, float] | No
     return min(problem.clearance, cc["min_clearance"]), min(problem.mechanism.jmin, cc["min_jacobian"])
 
 
-def _unsafe(problem: Problem, floor: tuple[float, float] | None, pts: np.ndarray, info: dict) -> str:
+def _unsafe(problem: Problem, floor, pts: np.ndarray, info: dict) -> str:
     """Why the sampled motion ``pts`` is not safe ('' when it is): the exact segment test, the
-    FK margins (``floor``), the certified verdict on certified B."""
+    FK margins (``R`` and ``jmin``, or where those are broken the input's own, ``floor()``:
+    computed only then), the certified verdict on certified B."""
     pt_ok, seg_ok = problem.space.path_safety(problem.grid.index(pts))
     if not (pt_ok.all() and seg_ok.all()):
         return f"is not segment-safe ({int((~pt_ok).sum())} points, {int((~seg_ok).sum())} chords)"
-    if floor is not None:
+    if problem.mechanism.has_fk:
         clr, jac = problem.space.sample_margins(pts)
         info.update(min_clearance=float(clr.min()), min_jacobian=float(jac.min()))
-        if clr.min() < floor[0] or jac.min() < floor[1]:
-            return (f"breaks the FK margins (clearance {clr.min():.6g} < {floor[0]:.6g} or aspect*J "
-                    f"{jac.min():.6g} < {floor[1]:.6g})")
+        low = clr.min() < problem.clearance or jac.min() < problem.mechanism.jmin
+        if low and (clr.min() < floor()[0] or jac.min() < floor()[1]):
+            return (f"breaks the FK margins (clearance {clr.min():.6g} < {floor()[0]:.6g} or aspect*J "
+                    f"{jac.min():.6g} < {floor()[1]:.6g})")
     gr = problem.space.grid_result
     if gr is not None and gr.safety == "certified":
         from framework.space.certified.verdict import certified_path_verdict

@@ -253,8 +253,6 @@ def solve(sc: Scaled, start_idx: np.ndarray, goal_idx: np.ndarray, warm: dict, s
                         + [sc.scaled_times(warm["dt"])])
     res = solver(x0=x0, p=sc.T0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
     stats = solver.stats()
-    import os
-    if os.environ.get("CT_STATS"): print({k: round(v, 4) for k, v in stats.items() if k.startswith("t_proc")}, stats.get("iter_count"))
     info = {"build_seconds": build, "solve_seconds": time.perf_counter() - t0 - build,
             "solver_status": stats.get("return_status", "unknown"),
             "solver_success": bool(stats.get("success", False)),

@@ -77,3 +77,14 @@ def box_sequence(boxes: Boxes, points: list[np.ndarray], margin: float,
     for k in range(N - 1, 0, -1):
         seq[k - 1] = back[k, seq[k]]
     return seq, int(np.count_nonzero(depth[np.arange(N), seq] < 0))
+
+
+def excess(boxes: Boxes, points: list[np.ndarray], seq: np.ndarray, margin: float,
+           upper: np.ndarray | None = None) -> float:
+    """How far (index units, Chebyshev) the warm-start ``points`` lie outside the regions of
+    their boxes ``seq`` at worst (0 when all are inside)."""
+    lo, hi = regions(boxes, margin, upper)
+    out = 0.0
+    for P in points:
+        out = max(out, float(np.maximum(lo[seq] - P, P - hi[seq]).max(initial=0.0)))
+    return max(out, 0.0)
