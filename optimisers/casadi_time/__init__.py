@@ -111,7 +111,7 @@ class CasadiTimeRefiner(Refiner):
         """IPOPT's options (docs/duration_refiners.md says which ones matter)."""
         return {"max_iter": self.max_iter, "tol": self.tol, "constr_viol_tol": 1e-9,
                 "acceptable_tol": 1e-5, "acceptable_iter": 4, "acceptable_constr_viol_tol": 1e-7,
-                "acceptable_obj_change_tol": 1e-8, "linear_solver": "mumps", "mu_strategy": "monotone",
+                "acceptable_obj_change_tol": 1e-8, "linear_solver": "mumps", "mu_strategy": "adaptive",
                 "bound_relax_factor": 0.0, "warm_start_init_point": "yes", "mu_init": 1e-4,
                 "warm_start_bound_push": 1e-8, "warm_start_bound_frac": 1e-8,
                 "warm_start_slack_bound_push": 1e-8, "warm_start_slack_bound_frac": 1e-8,
