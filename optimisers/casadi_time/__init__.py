@@ -184,7 +184,9 @@ class CasadiTimeRefiner(Refiner):
             last = time.perf_counter() - t0
             gain = piece is not None and (best is None or piece.duration < best.duration * (1 - 1e-6))
             if gain:
-                best, warm = piece, self._warm(problem, trajectory, [piece], sc)
+                best = piece
+                if r + 1 < self.rounds:  # the next round's warm start, only when there is one
+                    warm = self._warm(problem, trajectory, [piece], sc)
             elif best is None:
                 why, status = why_r, status_r
             wider = [w for w in WIDER_MARGINS if w > self._margin]
@@ -208,8 +210,9 @@ class CasadiTimeRefiner(Refiner):
             return warm
         upper = np.array(problem.free.shape, dtype=float) - 1
         points = _warm_points(warm, sc)
-        seq, _ = box_sequence(boxes, points, self._margin, upper)
+        seq, misses = box_sequence(boxes, points, self._margin, upper)
         if seq is not None and excess(boxes, points, seq, self._margin, upper) <= FIT_EXCESS:
+            warm["dp"] = (self._margin, seq, misses)  # ``_safety`` uses this sequence
             return warm
         ends = problem.grid.index(np.asarray(trajectory.lengths, dtype=float)[[0, -1]])
         return _fitted_warm(pieces, ends, sc, boxes, self._margin, upper) or warm
@@ -271,6 +274,8 @@ class CasadiTimeRefiner(Refiner):
         info["box_margin"] = margin
         if warm.get("margin") == margin:  # knots fitted to the corridor (``knots``)
             seq, misses = warm["box"], 0
+        elif warm.get("dp", (None,))[0] == margin:
+            seq, misses = warm["dp"][1:]
         else:
             seq, misses = box_sequence(boxes, _warm_points(warm, sc), margin, upper)
         if seq is None:

@@ -36,16 +36,16 @@ def _reach(inside: np.ndarray) -> np.ndarray:
     return reach
 
 
-def _meet(lo: np.ndarray, hi: np.ndarray, a: int, b: int, planes: tuple | None = None) -> bool:
-    """The regions ``a`` and ``b`` meet (a common point), or, given the unshrunk boxes
-    ``planes = (ulo, uhi)``, meet or touch: along every direction where the regions do not
-    meet, one box ends on the plane where the other starts (``corridor.touch_knots`` then puts
-    the knot on that plane)."""
+def _meet(lo: np.ndarray, hi: np.ndarray, a: int, b, planes: tuple | None = None) -> np.ndarray:
+    """Whether the region ``a`` and each region ``b`` meet (a common point), or, given the
+    unshrunk boxes ``planes = (ulo, uhi)``, meet or touch: along every direction where the
+    regions do not meet, one box ends on the plane where the other starts
+    (``corridor.touch_knots`` then puts the knot on that plane)."""
     ok = np.maximum(lo[a], lo[b]) <= np.minimum(hi[a], hi[b])
     if planes is not None:
         ulo, uhi = planes
         ok |= (uhi[a] == ulo[b]) | (ulo[a] == uhi[b])
-    return bool(np.all(ok))
+    return np.all(ok, axis=-1)
 
 
 def run_cover(P: np.ndarray, lo: np.ndarray, hi: np.ndarray,
@@ -75,7 +75,8 @@ def run_cover(P: np.ndarray, lo: np.ndarray, hi: np.ndarray,
             far[b] = -1
             nxt = int(np.argmax(far)) if far.max() > e else -1
         if nxt < 0:  # the boxes meet only between two samples: the knot at ``e``
-            ok = np.array([c != b and _meet(lo, hi, b, c, planes) for c in range(nb)])
+            ok = _meet(lo, hi, b, np.arange(nb), planes)
+            ok[b] = False
             nxt = int(np.argmax(np.where(ok, reach[e + 1], -1)))
             if not ok[nxt] or reach[e + 1, nxt] < 0:
                 return None
