@@ -34,13 +34,12 @@ from pydantic import Field
 from framework.base.params import Params
 from framework.base.status import Status
 from framework.motion.dynamics import Motion, motion_of
-from framework.motion.sampling import RunPiece
 from framework.motion.trajectory import Trajectory
 from framework.planning.refiner import Refiner, RefineResult
 from framework.problem import Problem
 from framework.problem.evaluate import ends_duration_bound
-from optimisers.casadi_time import knots as kn
 from optimisers.casadi_time import motion as mo
+from optimisers.casadi_time import warm as wm
 from optimisers.casadi_time.corridor import touch_knots, touch_samples, touching_corridor
 from optimisers.casadi_time.ocp import Scaled, solve
 from optimisers.casadi_time.sequence import box_sequence, excess, regions
@@ -85,6 +84,8 @@ class CasadiTimeRefiner(Refiner):
         round starts only when the last one fits); results then depend on the machine's
         load, so the default is none (deterministic: ``max_iter`` bounds the work).
     verbose: show IPOPT's output.
+    fit: fit the warm start's knots to the corridor (``knots``) where the equal intervals lie
+        more than ``FIT_EXCESS`` cells outside their boxes (``boxes``, not ``times: one``).
     """
 
     name = "casadi_time"
@@ -103,8 +104,6 @@ class CasadiTimeRefiner(Refiner):
         seconds: Annotated[float, Field(gt=0, le=3600, allow_inf_nan=False)] | None = None
         verbose: bool = False
         fit: bool = True
-
-
 
 
     def ipopt_options(self) -> dict:
@@ -147,7 +146,7 @@ class CasadiTimeRefiner(Refiner):
         if (best is None or not best.duration < t_in) and trajectory.motion is None \
                 and self._left() > 0.5 * (self.seconds or math.inf):
             info["warm_path"] = True
-            other, why2, status2 = self._rounds(problem, trajectory, sc, _path_warm(trajectory, sc), floor, info)
+            other, why2, status2 = self._rounds(problem, trajectory, sc, wm.from_path(trajectory, sc), floor, info)
             if other is not None and (best is None or other.duration < best.duration):
                 best, why, status = other, why2, status2
         info.update({k: v for k, v in info["rounds"][-1].items() if k != "duration"})
@@ -200,22 +199,22 @@ class CasadiTimeRefiner(Refiner):
 
     def _warm(self, problem: Problem, trajectory: Trajectory, pieces: list, sc: Scaled) -> dict:
         """The warm start from the motion ``pieces``: knots fitted to the corridor when there
-        is one and the lengths may differ (``_fitted_warm``), else equal intervals."""
+        is one and the lengths may differ (``warm.fitted_warm``), else equal intervals."""
         if len(pieces) == 1 and isinstance(pieces[0], mo.PolyPiece) and pieces[0].N == sc.N:
-            warm = _piece_warm(problem, pieces[0], sc)
+            warm = wm.from_piece(problem, pieces[0], sc)
         else:
-            warm = _warm_start(pieces, trajectory, sc)
+            warm = wm.from_motion(pieces, trajectory, sc)
         boxes, _ = self._corridor(problem, trajectory) if self.safety == "boxes" else (None, "")
         if boxes is None or self.times == "one" or not self.fit:
             return warm
         upper = np.array(problem.free.shape, dtype=float) - 1
-        points = _warm_points(warm, sc)
+        points = wm.warm_points(warm, sc)
         seq, misses = box_sequence(boxes, points, self._margin, upper)
         if seq is not None and excess(boxes, points, seq, self._margin, upper) <= FIT_EXCESS:
             warm["dp"] = (self._margin, seq, misses)  # ``_safety`` uses this sequence
             return warm
         ends = problem.grid.index(np.asarray(trajectory.lengths, dtype=float)[[0, -1]])
-        return _fitted_warm(pieces, ends, sc, boxes, self._margin, upper) or warm
+        return wm.fitted_warm(pieces, ends, sc, boxes, self._margin, upper) or warm
 
     def _corridor(self, problem: Problem, trajectory: Trajectory):
         """The corridor of boxes along the input (once per call): ``(boxes, why)``."""
@@ -277,7 +276,7 @@ class CasadiTimeRefiner(Refiner):
         elif warm.get("dp", (None,))[0] == margin:
             seq, misses = warm["dp"][1:]
         else:
-            seq, misses = box_sequence(boxes, _warm_points(warm, sc), margin, upper)
+            seq, misses = box_sequence(boxes, wm.warm_points(warm, sc), margin, upper)
         if seq is None:
             return "no sequence of overlapping corridor boxes joins the ends"
         info.update(boxes=len(boxes), boxes_used=int(len(np.unique(seq))), warm_outside=misses)
@@ -296,54 +295,6 @@ class CasadiTimeRefiner(Refiner):
         return {"boxes": (lo[seq], hi[seq]), "knots": knots}
 
 
-def _warm_start(pieces: list, trajectory: Trajectory, sc: Scaled) -> dict:
-    """The input's executable motion (``pieces``) sampled at the ``N + 1`` knots, in the
-    NLP's units."""
-    t = np.linspace(0.0, sc.T0, sc.N + 1)
-    pos, vel, acc = mo.sample_motion(pieces, t)
-    pos[[0, -1]] = np.asarray(trajectory.lengths, float)[[0, -1]]
-    return _scaled_warm(pos, vel, acc, sc.T0, sc)
-
-
-def _scaled_warm(pos: np.ndarray, vel: np.ndarray, acc: np.ndarray, T, sc: Scaled) -> dict:
-    """Knot positions, speeds and accelerations of a motion in the NLP's units (at rest at
-    both ends; controls from the differences, clipped to the limits); ``T`` is the duration
-    (equal intervals) or the ``(N,)`` interval lengths."""
-    vel, acc = vel.copy(), acc.copy()
-    vel[[0, -1]] = 0.0
-    dt = np.full(sc.N, T / sc.N) if np.ndim(T) == 0 else np.asarray(T, dtype=float)
-    warm = {"X": (pos - sc.lmin) / sc.h, "V": vel / sc.limits.vmax, "dt": dt}
-    if sc.order == 2:
-        warm["U"] = np.clip(np.diff(vel, axis=0) / dt[:, None] / sc.limits.amax, -1, 1)
-    else:
-        acc[[0, -1]] = 0.0
-        warm["A"] = np.clip(acc / sc.limits.amax, -1, 1)
-        warm["U"] = np.clip(np.diff(acc, axis=0) / dt[:, None] / sc.limits.jmax, -1, 1)
-    return warm
-
-
-def _fitted_warm(pieces: list, ends: np.ndarray, sc: Scaled, boxes, margin: float,
-                 upper: np.ndarray) -> dict | None:
-    """The motion ``pieces`` as a warm start whose knots are fitted to the corridor
-    ``boxes`` (``knots.fitted_knots``: every interval inside one box, equal lengths within a
-    run of one box), with that box sequence (``box``) and runs (``run``); None when it does
-    not fit (e.g. boxes that only touch, which the dynamic programme of ``sequence`` handles)."""
-    T = float(sum(p.duration for p in pieces))
-    t = kn.sample_times(T, T * sc.limits.vmax / sc.h)  # at most vmax: at most that travel
-    P = (mo.sample_motion(pieces, t)[0] - sc.lmin) / sc.h
-    P[[0, -1]] = ends
-    lo, hi = regions(boxes, margin, upper)
-    fit = kn.fitted_knots(t, P, lo, hi, sc.N, (boxes.lo - 0.5, boxes.hi + 0.5))
-    if fit is None:
-        return None
-    knots, box, run = fit
-    pos, vel, acc = mo.sample_motion(pieces, knots)
-    pos[[0, -1]] = sc.lmin + sc.h * ends
-    warm = _scaled_warm(pos, vel, acc, np.diff(knots), sc)
-    warm.update(box=box, run=run, margin=margin)
-    return warm
-
-
 def _samples(piece: mo.PolyPiece, per_interval: int, trajectory: Trajectory, h: float) -> np.ndarray:
     """The motion's positions at every knot and ``per_interval - 1`` times inside each
     interval; the first and last exactly the input's ends. A knot on the plane between two
@@ -358,47 +309,6 @@ def _samples(piece: mo.PolyPiece, per_interval: int, trajectory: Trajectory, h: 
     L = np.asarray(trajectory.lengths, dtype=float)
     pts[0], pts[-1] = L[0], L[-1]
     return pts
-
-
-def _path_warm(trajectory: Trajectory, sc: Scaled) -> dict:
-    """A warm start from the input's path alone: its points run as one straight rest-to-rest
-    profile of Chebyshev arc length (``RunPiece``: trapezoid, double-S with ``jmax``), so the
-    time is spread along the path as a near-optimal motion spreads it (an input that rests
-    at its corners spends most of its time near them)."""
-    L = np.asarray(trajectory.lengths, dtype=float)
-    d = np.diff(L, axis=0)
-    cheb = np.abs(d).max(axis=1)
-    keep = cheb > 0
-    L, d, cheb = np.vstack([L[:1], L[1:][keep]]), d[keep], cheb[keep]
-    arc = np.concatenate([[0.0], np.cumsum(cheb)])
-    run = RunPiece(np.zeros(1), arc[-1:], sc.limits)
-    t = np.linspace(0.0, run.duration, sc.N + 1)
-    sp, sv, sa = (x[:, 0] for x in run.at(t))
-    seg = np.clip(np.searchsorted(arc, sp, side="right") - 1, 0, len(cheb) - 1)
-    pos = L[seg] + ((sp - arc[seg]) / cheb[seg])[:, None] * d[seg]
-    pos[-1] = L[-1]
-    unit = d[seg] / cheb[seg][:, None]
-    vel, acc = unit * sv[:, None], unit * sa[:, None]
-    return _scaled_warm(pos, vel, acc, run.duration, sc)
-
-
-def _piece_warm(problem: Problem, piece: mo.PolyPiece, sc: Scaled) -> dict:
-    """A solved motion's knot states and controls as the next round's warm start."""
-    lim = sc.limits
-    warm = {"X": problem.grid.index(piece.S[:, 0]), "V": piece.S[:, 1] / lim.vmax,
-            "U": piece.U / sc.umax, "dt": piece.dt.copy()}
-    if sc.order == 3:
-        warm["A"] = piece.S[:, 2] / lim.amax
-    return warm
-
-
-def _warm_points(warm: dict, sc: Scaled) -> list[np.ndarray]:
-    """Every interval's Bezier control points of the warm start (index units), knots included."""
-    X, V = warm["X"], warm["V"] * (sc.limits.vmax / sc.h)
-    c = warm["dt"][:, None]  # interval k's length
-    if sc.order == 2:
-        return [X[:-1], X[:-1] + V[:-1] * c / 2, X[1:]]
-    return [X[:-1], X[:-1] + V[:-1] * c / 3, X[1:] - V[1:] * c / 3, X[1:]]
 
 
 def _floor(problem: Problem, trajectory: Trajectory) -> tuple[float, float] | None:
