@@ -67,3 +67,16 @@ def test_a_crossing_between_samples_needs_touching_boxes():
     far = (lo + np.array([[0, 0], [2, 0]]), hi + np.array([[0, 0], [2, 0]]))  # a gap between them
     P2 = np.stack([np.linspace(0.0, 3.0, 31), np.zeros(31)], axis=1)
     assert kn.run_cover(P2, far[0] + 1e-3, far[1] - 1e-3, planes=far) is None
+
+
+def test_excess_is_the_worst_chebyshev_distance_outside():
+    from framework.space.boxes import Boxes
+    from optimisers.casadi_time.sequence import excess
+
+    boxes = Boxes(np.array([[0, 0], [2, 0]]), np.array([[1, 1], [3, 1]]))  # cells 0..1 and 2..3
+    inside = [np.array([[0.0, 0.0], [2.5, 0.5]])]
+    assert excess(boxes, inside, np.array([0, 1]), 0.0) == 0.0
+    out = [np.array([[0.0, 0.0], [0.0, 1.8]])]  # 0.3 above both boxes, 1.5 left of box 1
+    assert excess(boxes, out, np.array([0, 1]), 0.0) == pytest.approx(1.5)
+    assert excess(boxes, out, np.array([0, 0]), 0.0) == pytest.approx(0.3)
+    assert excess(boxes, out, np.array([0, 0]), 0.1) == pytest.approx(0.4)  # shrunk by 0.1
