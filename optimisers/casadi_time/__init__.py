@@ -23,6 +23,7 @@ output carries its exact ``Motion``: rows and schedules use it.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from typing import Annotated, Literal
@@ -33,15 +34,15 @@ from pydantic import Field
 from framework.base.params import Params
 from framework.base.status import Status
 from framework.motion.dynamics import Motion, motion_of
-from framework.motion.sampling import RunPiece
 from framework.motion.trajectory import Trajectory
 from framework.planning.refiner import Refiner, RefineResult
 from framework.problem import Problem
 from framework.problem.evaluate import ends_duration_bound
 from optimisers.casadi_time import motion as mo
+from optimisers.casadi_time import warm as wm
 from optimisers.casadi_time.corridor import touch_knots, touch_samples, touching_corridor
 from optimisers.casadi_time.ocp import Scaled, solve
-from optimisers.casadi_time.sequence import box_sequence, regions
+from optimisers.casadi_time.sequence import box_sequence, excess, regions
 
 #: an input this close to the certified bound (relative) returns at once: nothing to gain
 AT_BOUND = 1e-4
@@ -49,6 +50,10 @@ AT_BOUND = 1e-4
 #: the share of ``seconds`` one IPOPT solve may take (``max_wall_time``); a further round
 #: starts only when the last one fits in what is left
 WALL_SHARE = 0.7
+
+#: the worst distance (cells) of the equal-interval warm start outside its boxes above which
+#: the knots are fitted to the corridor instead (``knots``)
+FIT_EXCESS = 0.5
 
 #: index units by which an interval keeps off the faces of its box
 BOX_MARGIN = 1e-3
@@ -79,6 +84,8 @@ class CasadiTimeRefiner(Refiner):
         round starts only when the last one fits); results then depend on the machine's
         load, so the default is none (deterministic: ``max_iter`` bounds the work).
     verbose: show IPOPT's output.
+    fit: fit the warm start's knots to the corridor (``knots``) where the equal intervals lie
+        more than ``FIT_EXCESS`` cells outside their boxes (``boxes``, not ``times: one``).
     """
 
     name = "casadi_time"
@@ -96,14 +103,14 @@ class CasadiTimeRefiner(Refiner):
         times: Literal["one", "per_box", "interval"] = "per_box"
         seconds: Annotated[float, Field(gt=0, le=3600, allow_inf_nan=False)] | None = None
         verbose: bool = False
-
-
+        fit: bool = True
 
 
     def ipopt_options(self) -> dict:
         """IPOPT's options (docs/duration_refiners.md says which ones matter)."""
         return {"max_iter": self.max_iter, "tol": self.tol, "constr_viol_tol": 1e-9,
-                "acceptable_tol": 1e-6, "linear_solver": "mumps", "mu_strategy": "adaptive",
+                "acceptable_tol": 1e-5, "acceptable_iter": 4, "acceptable_constr_viol_tol": 1e-7,
+                "acceptable_obj_change_tol": 1e-8, "linear_solver": "mumps", "mu_strategy": "adaptive",
                 "bound_relax_factor": 0.0, "warm_start_init_point": "yes", "mu_init": 1e-4,
                 "warm_start_bound_push": 1e-8, "warm_start_bound_frac": 1e-8,
                 "warm_start_slack_bound_push": 1e-8, "warm_start_slack_bound_frac": 1e-8,
@@ -129,17 +136,17 @@ class CasadiTimeRefiner(Refiner):
         order = 3 if limits.jmax is not None else 2
         grid = problem.grid
         sc = Scaled(self.intervals, grid.m, order, grid.h, grid.lmin, limits, t_in)
-        floor = _floor(problem, trajectory)
+        floor = functools.cache(lambda: _floor(problem, trajectory))  # only when R or jmin is broken
         info["rounds"] = []
         # the solvers of B's problems outlive the call: one per shape and limits, a few at most
         self._cache = {"solvers": problem.space.cache.setdefault("casadi_time_solvers", {})}
-        warm = _warm_start(pieces, trajectory, sc)
+        warm = self._warm(problem, trajectory, pieces, sc)
         best, why, status = self._rounds(problem, trajectory, sc, warm, floor, info)
         # an input timed from its points alone (e.g. resting at its corners): its path too
         if (best is None or not best.duration < t_in) and trajectory.motion is None \
                 and self._left() > 0.5 * (self.seconds or math.inf):
             info["warm_path"] = True
-            other, why2, status2 = self._rounds(problem, trajectory, sc, _path_warm(trajectory, sc), floor, info)
+            other, why2, status2 = self._rounds(problem, trajectory, sc, wm.from_path(trajectory, sc), floor, info)
             if other is not None and (best is None or other.duration < best.duration):
                 best, why, status = other, why2, status2
         info.update({k: v for k, v in info["rounds"][-1].items() if k != "duration"})
@@ -176,7 +183,9 @@ class CasadiTimeRefiner(Refiner):
             last = time.perf_counter() - t0
             gain = piece is not None and (best is None or piece.duration < best.duration * (1 - 1e-6))
             if gain:
-                best, warm = piece, _piece_warm(problem, piece, sc)
+                best = piece
+                if r + 1 < self.rounds:  # the next round's warm start, only when there is one
+                    warm = self._warm(problem, trajectory, [piece], sc)
             elif best is None:
                 why, status = why_r, status_r
             wider = [w for w in WIDER_MARGINS if w > self._margin]
@@ -187,6 +196,31 @@ class CasadiTimeRefiner(Refiner):
                 break
             r += 1
         return best, why, status
+
+    def _warm(self, problem: Problem, trajectory: Trajectory, pieces: list, sc: Scaled) -> dict:
+        """The warm start from the motion ``pieces``: knots fitted to the corridor when there
+        is one and the lengths may differ (``warm.fitted_warm``), else equal intervals."""
+        if len(pieces) == 1 and isinstance(pieces[0], mo.PolyPiece) and pieces[0].N == sc.N:
+            warm = wm.from_piece(problem, pieces[0], sc)
+        else:
+            warm = wm.from_motion(pieces, trajectory, sc)
+        boxes, _ = self._corridor(problem, trajectory) if self.safety == "boxes" else (None, "")
+        if boxes is None or self.times == "one" or not self.fit:
+            return warm
+        upper = np.array(problem.free.shape, dtype=float) - 1
+        points = wm.warm_points(warm, sc)
+        seq, misses = box_sequence(boxes, points, self._margin, upper)
+        if seq is not None and excess(boxes, points, seq, self._margin, upper) <= FIT_EXCESS:
+            warm["dp"] = (self._margin, seq, misses)  # ``_safety`` uses this sequence
+            return warm
+        ends = problem.grid.index(np.asarray(trajectory.lengths, dtype=float)[[0, -1]])
+        return wm.fitted_warm(pieces, ends, sc, boxes, self._margin, upper) or warm
+
+    def _corridor(self, problem: Problem, trajectory: Trajectory):
+        """The corridor of boxes along the input (once per call): ``(boxes, why)``."""
+        if "corridor" not in self._cache:
+            self._cache["corridor"] = touching_corridor(problem.free, trajectory.index_coords(problem.grid))
+        return self._cache["corridor"]
 
     def _left(self) -> float:
         """Seconds left of the budget ``seconds`` of this call (inf without one)."""
@@ -231,15 +265,18 @@ class CasadiTimeRefiner(Refiner):
             if "casadi_grid_field" not in problem.space.cache:  # one field per B (seconds to build)
                 problem.space.cache["casadi_grid_field"] = CasadiRefiner._grid_field(problem)
             return {"clearance": (problem.space.cache["casadi_grid_field"], need, upper)}
-        if "corridor" not in self._cache:
-            self._cache["corridor"] = touching_corridor(problem.free, trajectory.index_coords(problem.grid))
-        boxes, why = self._cache["corridor"]
+        boxes, why = self._corridor(problem, trajectory)
         if boxes is None:
             return f"no corridor along the input: {why}"
         upper = np.array(problem.free.shape, dtype=float) - 1
         margin = self._margin
         info["box_margin"] = margin
-        seq, misses = box_sequence(boxes, _warm_points(warm, sc), margin, upper)
+        if warm.get("margin") == margin:  # knots fitted to the corridor (``knots``)
+            seq, misses = warm["box"], 0
+        elif warm.get("dp", (None,))[0] == margin:
+            seq, misses = warm["dp"][1:]
+        else:
+            seq, misses = box_sequence(boxes, wm.warm_points(warm, sc), margin, upper)
         if seq is None:
             return "no sequence of overlapping corridor boxes joins the ends"
         info.update(boxes=len(boxes), boxes_used=int(len(np.unique(seq))), warm_outside=misses)
@@ -247,38 +284,15 @@ class CasadiTimeRefiner(Refiner):
         times = self.times
         info["times"] = times
         sc.seg = None
-        if times == "per_box":  # one time variable per run of intervals in one box
+        if times == "per_box" and warm.get("margin") == margin:
+            sc.seg = warm["run"]
+        elif times == "per_box":  # one time variable per run of intervals in one box
             sc.seg = np.concatenate([[0], np.cumsum(seq[1:] != seq[:-1])]).astype(np.int64)
         elif times == "interval":  # one time variable per interval
             sc.seg = np.arange(sc.N, dtype=np.int64)
         knots = touch_knots(boxes.lo[seq], boxes.hi[seq], margin, upper)
         info["crossings"] = int(knots[2].any(axis=1).sum())
         return {"boxes": (lo[seq], hi[seq]), "knots": knots}
-
-
-def _warm_start(pieces: list, trajectory: Trajectory, sc: Scaled) -> dict:
-    """The input's executable motion (``pieces``) sampled at the ``N + 1`` knots, in the
-    NLP's units."""
-    t = np.linspace(0.0, sc.T0, sc.N + 1)
-    pos, vel, acc = mo.sample_motion(pieces, t)
-    pos[[0, -1]] = np.asarray(trajectory.lengths, float)[[0, -1]]
-    return _scaled_warm(pos, vel, acc, sc.T0, sc)
-
-
-def _scaled_warm(pos: np.ndarray, vel: np.ndarray, acc: np.ndarray, T: float, sc: Scaled) -> dict:
-    """Knot positions, speeds and accelerations of a motion of duration ``T`` in the NLP's
-    units (at rest at both ends; controls from the differences, clipped to the limits)."""
-    vel, acc = vel.copy(), acc.copy()
-    vel[[0, -1]] = 0.0
-    dt = T / sc.N
-    warm = {"X": (pos - sc.lmin) / sc.h, "V": vel / sc.limits.vmax, "dt": np.full(sc.N, dt)}
-    if sc.order == 2:
-        warm["U"] = np.clip(np.diff(vel, axis=0) / dt / sc.limits.amax, -1, 1)
-    else:
-        acc[[0, -1]] = 0.0
-        warm["A"] = np.clip(acc / sc.limits.amax, -1, 1)
-        warm["U"] = np.clip(np.diff(acc, axis=0) / dt / sc.limits.jmax, -1, 1)
-    return warm
 
 
 def _samples(piece: mo.PolyPiece, per_interval: int, trajectory: Trajectory, h: float) -> np.ndarray:
@@ -297,47 +311,6 @@ def _samples(piece: mo.PolyPiece, per_interval: int, trajectory: Trajectory, h: 
     return pts
 
 
-def _path_warm(trajectory: Trajectory, sc: Scaled) -> dict:
-    """A warm start from the input's path alone: its points run as one straight rest-to-rest
-    profile of Chebyshev arc length (``RunPiece``: trapezoid, double-S with ``jmax``), so the
-    time is spread along the path as a near-optimal motion spreads it (an input that rests
-    at its corners spends most of its time near them)."""
-    L = np.asarray(trajectory.lengths, dtype=float)
-    d = np.diff(L, axis=0)
-    cheb = np.abs(d).max(axis=1)
-    keep = cheb > 0
-    L, d, cheb = np.vstack([L[:1], L[1:][keep]]), d[keep], cheb[keep]
-    arc = np.concatenate([[0.0], np.cumsum(cheb)])
-    run = RunPiece(np.zeros(1), arc[-1:], sc.limits)
-    t = np.linspace(0.0, run.duration, sc.N + 1)
-    sp, sv, sa = (x[:, 0] for x in run.at(t))
-    seg = np.clip(np.searchsorted(arc, sp, side="right") - 1, 0, len(cheb) - 1)
-    pos = L[seg] + ((sp - arc[seg]) / cheb[seg])[:, None] * d[seg]
-    pos[-1] = L[-1]
-    unit = d[seg] / cheb[seg][:, None]
-    vel, acc = unit * sv[:, None], unit * sa[:, None]
-    return _scaled_warm(pos, vel, acc, run.duration, sc)
-
-
-def _piece_warm(problem: Problem, piece: mo.PolyPiece, sc: Scaled) -> dict:
-    """A solved motion's knot states and controls as the next round's warm start."""
-    lim = sc.limits
-    warm = {"X": problem.grid.index(piece.S[:, 0]), "V": piece.S[:, 1] / lim.vmax,
-            "U": piece.U / sc.umax, "dt": piece.dt.copy()}
-    if sc.order == 3:
-        warm["A"] = piece.S[:, 2] / lim.amax
-    return warm
-
-
-def _warm_points(warm: dict, sc: Scaled) -> list[np.ndarray]:
-    """Every interval's Bezier control points of the warm start (index units), knots included."""
-    X, V = warm["X"], warm["V"] * (sc.limits.vmax / sc.h)
-    c = warm["dt"][:, None]  # interval k's length
-    if sc.order == 2:
-        return [X[:-1], X[:-1] + V[:-1] * c / 2, X[1:]]
-    return [X[:-1], X[:-1] + V[:-1] * c / 3, X[1:] - V[1:] * c / 3, X[1:]]
-
-
 def _floor(problem: Problem, trajectory: Trajectory) -> tuple[float, float] | None:
     """The FK margins the output keeps: ``R`` and ``jmin``, or the input's own smallest values
     along dense samples where those are lower (B certifies grid points; between them a
@@ -348,18 +321,20 @@ def _floor(problem: Problem, trajectory: Trajectory) -> tuple[float, float] | No
     return min(problem.clearance, cc["min_clearance"]), min(problem.mechanism.jmin, cc["min_jacobian"])
 
 
-def _unsafe(problem: Problem, floor: tuple[float, float] | None, pts: np.ndarray, info: dict) -> str:
+def _unsafe(problem: Problem, floor, pts: np.ndarray, info: dict) -> str:
     """Why the sampled motion ``pts`` is not safe ('' when it is): the exact segment test, the
-    FK margins (``floor``), the certified verdict on certified B."""
+    FK margins (``R`` and ``jmin``, or where those are broken the input's own, ``floor()``:
+    computed only then), the certified verdict on certified B."""
     pt_ok, seg_ok = problem.space.path_safety(problem.grid.index(pts))
     if not (pt_ok.all() and seg_ok.all()):
         return f"is not segment-safe ({int((~pt_ok).sum())} points, {int((~seg_ok).sum())} chords)"
-    if floor is not None:
+    if problem.mechanism.has_fk:
         clr, jac = problem.space.sample_margins(pts)
         info.update(min_clearance=float(clr.min()), min_jacobian=float(jac.min()))
-        if clr.min() < floor[0] or jac.min() < floor[1]:
-            return (f"breaks the FK margins (clearance {clr.min():.6g} < {floor[0]:.6g} or aspect*J "
-                    f"{jac.min():.6g} < {floor[1]:.6g})")
+        low = clr.min() < problem.clearance or jac.min() < problem.mechanism.jmin
+        if low and (clr.min() < floor()[0] or jac.min() < floor()[1]):
+            return (f"breaks the FK margins (clearance {clr.min():.6g} < {floor()[0]:.6g} or aspect*J "
+                    f"{jac.min():.6g} < {floor()[1]:.6g})")
     gr = problem.space.grid_result
     if gr is not None and gr.safety == "certified":
         from framework.space.certified.verdict import certified_path_verdict
