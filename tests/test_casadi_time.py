@@ -217,8 +217,8 @@ def test_touching_corridor_follows_a_diagonal_staircase():
     """A slot of cells that share only edges: no face-connected corridor exists, the touching
     one has a box per step, consecutive boxes touch, and the knot bounds put the crossing
     knots on the common plane with the crossing sign."""
-    from framework.space.boxes import corridor
-    from optimisers.casadi_time.corridor import touch_knots, touching_corridor
+    from framework.space.boxes import corridor, touching_corridor
+    from optimisers.casadi_time.corridor import touch_knots
 
     rng = np.random.default_rng(3)
     for _ in range(5):

@@ -3,8 +3,8 @@
 ``framework.space.boxes.corridor`` needs a face-connected route of allowed cells. In a slot one
 cell thick on a diagonal there is none: the segment-safe input passes from cell to cell
 through their shared edge or corner (the exact test merges crossings closer than its
-tolerance). ``touching_corridor`` then starts a new box from the next cell alone, so that the
-two boxes *touch* there instead of overlapping. A Bezier curve crosses such a join at its
+tolerance). ``framework.space.boxes.touching_corridor`` then starts a new box from the next
+cell alone, so that the two boxes *touch* there instead of overlapping. A Bezier curve crosses such a join at its
 join point, which lies on the touching planes (``crossings``: the pieces, directions and signs),
 at a least speed across each plane; its inner control points keep off the planes, so the
 curve touches the forbidden neighbours at that one point only. The output is sampled just
@@ -18,7 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from framework.space.boxes import Boxes, corridor, face_route, grow_box, path_cells
+from framework.space.boxes import Boxes
+from framework.space.boxes import touching_corridor as box_chain
 
 #: index units by which the samples around a crossing keep off its planes (above the exact
 #: test's 1e-7, far below a cell)
@@ -41,31 +42,11 @@ class GridBoxes(Boxes):
 
 
 def touching_corridor(free: np.ndarray, idx: np.ndarray) -> tuple[GridBoxes | None, str]:
-    """``framework.space.boxes.corridor``, or, where it finds none because the path crosses an
-    edge or a corner, a chain of maximal boxes in which consecutive boxes overlap in volume
-    or touch where the path makes such a crossing; their regions end at the grid's box."""
-    free = np.asarray(free, dtype=bool)
-    upper = np.array(free.shape, dtype=float) - 1
-    boxes, why = corridor(free, idx)
-    if boxes is not None:
-        return GridBoxes(boxes.lo, boxes.hi, upper), why
-    if "edge or a corner" not in why:
+    """``framework.space.boxes.touching_corridor`` with regions that end at the grid's box."""
+    boxes, why = box_chain(free, idx)
+    if boxes is None:
         return None, why
-    cells = path_cells(np.asarray(idx, dtype=float))
-    if np.any(np.abs(np.diff(cells, axis=0)) > 1):
-        return None, why
-    lo, hi = grow_box(free, cells[0])
-    los, his = [lo], [hi]
-    for prev, nxt in zip(cells[:-1], cells[1:], strict=True):
-        route = face_route(free, prev, nxt)
-        for a, c in zip([prev] + (route or [nxt])[:-1], route or [nxt], strict=True):
-            if np.all((c >= lo) & (c <= hi)):
-                continue
-            # an edge or corner crossing starts a box from the next cell alone
-            lo, hi = grow_box(free, c) if route is None else grow_box(free, np.minimum(a, c), np.maximum(a, c))
-            los.append(lo)
-            his.append(hi)
-    return GridBoxes(np.array(los), np.array(his), upper), ""
+    return GridBoxes(boxes.lo, boxes.hi, np.array(np.shape(free), dtype=float) - 1), why
 
 
 def crossings(boxes: Boxes, seq: list[int]) -> np.ndarray:

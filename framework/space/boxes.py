@@ -308,3 +308,30 @@ def corridor(free: np.ndarray, idx: np.ndarray) -> tuple[Boxes | None, str]:
         los.append(lo)
         his.append(hi)
     return Boxes(np.array(los), np.array(his)), ""
+
+
+def touching_corridor(free: np.ndarray, idx: np.ndarray) -> tuple[Boxes | None, str]:
+    """``corridor``, or, where it finds none because the path passes between cells that share
+    only an edge or a corner (a slot one cell thick on a diagonal), a chain of maximal boxes in
+    which consecutive boxes overlap in volume or *touch* at such a crossing: the step starts a
+    new box grown from the next cell alone. The curve then crosses the touching planes at one
+    point (docs/gcs.md, docs/duration_refiners.md "casadi_time")."""
+    boxes, why = corridor(free, idx)
+    if boxes is not None or "edge or a corner" not in why:
+        return boxes, why
+    free = np.asarray(free, dtype=bool)
+    cells = path_cells(np.asarray(idx, dtype=float))
+    if np.any(np.abs(np.diff(cells, axis=0)) > 1):
+        return None, why
+    lo, hi = grow_box(free, cells[0])
+    los, his = [lo], [hi]
+    for prev, nxt in zip(cells[:-1], cells[1:], strict=True):
+        route = face_route(free, prev, nxt)
+        for a, c in zip([prev] + (route or [nxt])[:-1], route or [nxt], strict=True):
+            if np.all((c >= lo) & (c <= hi)):
+                continue
+            # an edge or corner crossing starts a box from the next cell alone
+            lo, hi = grow_box(free, c) if route is None else grow_box(free, np.minimum(a, c), np.maximum(a, c))
+            los.append(lo)
+            his.append(hi)
+    return Boxes(np.array(los), np.array(his)), ""

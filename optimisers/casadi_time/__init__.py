@@ -38,9 +38,10 @@ from framework.motion.trajectory import Trajectory
 from framework.planning.refiner import Refiner, RefineResult
 from framework.problem import Problem
 from framework.problem.evaluate import ends_duration_bound
+from framework.space.boxes import touching_corridor
 from optimisers.casadi_time import motion as mo
 from optimisers.casadi_time import warm as wm
-from optimisers.casadi_time.corridor import touch_knots, touch_samples, touching_corridor
+from optimisers.casadi_time.corridor import touch_knots, touch_samples
 from optimisers.casadi_time.ocp import Scaled, solve
 from optimisers.casadi_time.sequence import box_sequence, excess, regions
 

@@ -1,49 +1,19 @@
-"""The box corridor of ``casadi_time`` when the input crosses between cells that share only an
-edge or a corner (docs/duration_refiners.md, "casadi_time").
+"""The knots and samples of ``casadi_time`` where its box corridor crosses between cells that
+share only an edge or a corner (docs/duration_refiners.md, "casadi_time").
 
-``framework.space.boxes.corridor`` needs a face-connected route of allowed cells; in a slot
-one cell thick on a diagonal (the narrow scene on certified B at L = 64) there is none: the
-segment-safe input passes from cell to cell through their shared edge (the exact test merges
-crossings closer than its tolerance). Here such a step starts a new box grown from the next
-cell alone, so the two boxes *touch* along that edge (or corner) instead of overlapping. The
-OCP then puts the knot between their intervals exactly on the shared edge, with a speed that
-crosses it (``touch_knots``), and the output is sampled just before and just after that knot
-rather than on it, so that every chord crosses the edge within the exact test's tolerance.
+In a slot one cell thick on a diagonal (the narrow scene on certified B at L = 64) the
+corridor's consecutive boxes *touch* along that edge (or corner) instead of overlapping
+(``framework.space.boxes.touching_corridor``). The OCP then puts the knot between their
+intervals exactly on the shared edge, with a speed that crosses it (``touch_knots``), and the
+output is sampled just before and just after that knot rather than on it
+(``touch_samples``), so that every chord crosses the edge within the exact test's tolerance.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from framework.space.boxes import Boxes, corridor, face_route, grow_box, path_cells
 from framework.space.safety import path_safety
-
-
-def touching_corridor(free: np.ndarray, idx: np.ndarray) -> tuple[Boxes | None, str]:
-    """``framework.space.boxes.corridor``, or, where it finds none, a chain of maximal boxes in
-    which consecutive boxes overlap in volume or touch where the path crosses an edge or a
-    corner between two allowed cells."""
-    boxes, why = corridor(free, idx)
-    if boxes is not None or "edge or a corner" not in why:
-        return boxes, why
-    free = np.asarray(free, dtype=bool)
-    cells = path_cells(np.asarray(idx, dtype=float))
-    if np.any(np.abs(np.diff(cells, axis=0)) > 1):
-        return None, why
-    los, his = [], []
-    lo, hi = grow_box(free, cells[0])
-    los.append(lo), his.append(hi)
-    for prev, nxt in zip(cells[:-1], cells[1:], strict=True):
-        route = face_route(free, prev, nxt)
-        for a, c in zip([prev] + (route or [nxt])[:-1], route or [nxt], strict=True):
-            if np.all((c >= lo) & (c <= hi)):
-                continue
-            if route is None:  # an edge or corner crossing: a new box from the next cell alone
-                lo, hi = grow_box(free, c)
-            else:
-                lo, hi = grow_box(free, np.minimum(a, c), np.maximum(a, c))
-            los.append(lo), his.append(hi)
-    return Boxes(np.array(los), np.array(his)), ""
 
 
 def touch_knots(lo: np.ndarray, hi: np.ndarray, margin: float,

@@ -55,7 +55,7 @@ def box_sequence(boxes: Boxes, points: list[np.ndarray], margin: float,
     order = np.arange(nb)
     joins = np.all(ohi > olo, axis=2) & (order[:, None] <= order[None])  # joins[b', b]: b' -> b
     # the next box of the chain may only touch this one (an edge or corner crossing of the
-    # input, ``corridor.touching_corridor``): the knot then lies on their common plane
+    # input, ``framework.space.boxes.touching_corridor``): the knot then lies on their common plane
     ulo, uhi = boxes.lo - 0.5, boxes.hi + 0.5
     touch = np.all(np.minimum(uhi[:-1], uhi[1:]) >= np.maximum(ulo[:-1], ulo[1:]), axis=1)
     joins[order[:-1], order[1:]] |= touch
