@@ -17,9 +17,10 @@ from framework.problem.endpoints import attach_endpoints
 
 from .conftest import DEFAULT
 
-PIPELINES = [[], ["discrete_local"], ["blend"], ["discrete_local", "blend"], ["fir"], ["discrete_local", "fir"]]
+PIPELINES = [[], ["discrete_local"], ["blend"], ["discrete_local", "blend"], ["fir"], ["discrete_local", "fir"],
+             ["fir", ("casadi_time", {"intervals": 60})]]
 if importlib.util.find_spec("pydrake") is not None:
-    PIPELINES.append([("gcs_corridor", {"rounds": 1, "max_lps": 80, "time_search": "descent"})])
+    PIPELINES.append(["gcs_corridor"])
 
 
 @pytest.fixture(scope="module", params=[{"vmax": 0.05, "amax": 0.5}, {"vmax": 0.05, "amax": 0.1, "jmax": 2.0}],
