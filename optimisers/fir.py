@@ -42,6 +42,7 @@ from framework.planning.refiner import Refiner, RefineResult
 from framework.problem import Problem
 from framework.problem.evaluate import ends_duration_bound
 from framework.space.safety import segments_safe
+from optimisers.fir_checks import margins_ok, path_floor
 
 
 def subdivide(points: np.ndarray, piece: float) -> np.ndarray:
@@ -384,8 +385,8 @@ class FirRefiner(Refiner):
         values along dense samples where those are lower (None without FK)."""
         if not problem.mechanism.has_fk:
             return None
-        cc = problem.continuous_check(path, per_cell=max(1, int(self.per_cell)))
-        return min(problem.clearance, cc["min_clearance"]), min(problem.mechanism.jmin, cc["min_jacobian"])
+        return path_floor(problem.space, path.lengths, problem.clearance, problem.mechanism.jmin,
+                          max(1, int(self.per_cell)))
 
     @staticmethod
     def _unsafe_chords(problem: Problem, pts: np.ndarray, floor: tuple[float, float] | None) -> np.ndarray:
@@ -393,7 +394,6 @@ class FirRefiner(Refiner):
         pt_ok, seg_ok = problem.space.path_safety(problem.grid.index(pts))
         ok = pt_ok[:-1] & pt_ok[1:] & seg_ok
         if floor is not None:
-            clr, jac = problem.space.sample_margins(pts)
-            fine = (clr >= floor[0]) & (jac >= floor[1])
+            fine = margins_ok(problem.space, pts, floor)
             ok &= fine[:-1] & fine[1:]
         return ~ok

@@ -79,7 +79,7 @@ class FirPiece:
         """Positions, speeds and accelerations ``(n, m)`` at times ``t`` (and jerks when
         ``jerk``; two boxes only). Jumps more than ``sum(boxes)`` ago contribute in closed form
         (``x = t - sum(b)``: raw position plus raw velocity times the filter's lag), the few
-        inside the window through ``box_response``."""
+        inside the window through ``box_response``, all (time, jump) pairs at once."""
         t = np.clip(np.asarray(t, dtype=float), 0.0, self.duration)
         r, B = len(self.boxes), self.span
         x = t - B
@@ -89,18 +89,17 @@ class FirPiece:
         acc = np.zeros_like(vel)
         jrk = np.zeros_like(vel)
         lo = np.searchsorted(self.times, x, side="right")
-        hi = np.searchsorted(self.times, t, side="right")
-        for o in range(int((hi - lo).max(initial=0))):
-            k = lo + o
-            sel = k < hi
-            kk = k[sel]
-            s = (t[sel] - self.times[kk])[:, None]
+        cnt = np.searchsorted(self.times, t, side="right") - lo
+        if cnt.sum() > 0:
+            has = np.flatnonzero(cnt > 0)
+            start = np.cumsum(cnt[has]) - cnt[has]  # first pair of each time with jumps
+            row = np.repeat(has, cnt[has])
+            kk = np.repeat(lo[has] - start, cnt[has]) + np.arange(len(row))
+            s = (t[row] - self.times[kk])[:, None]
             J = self.jumps[kk]
-            pos[sel] += J * box_response(s, self.boxes, r + 1)
-            vel[sel] += J * box_response(s, self.boxes, r)
-            acc[sel] += J * box_response(s, self.boxes, r - 1)
-            if jerk and r >= 2:
-                jrk[sel] += J * box_response(s, self.boxes, r - 2)
+            outs = [(pos, r + 1), (vel, r), (acc, r - 1)] + ([(jrk, r - 2)] if jerk and r >= 2 else [])
+            for arr, order in outs:
+                arr[has] += np.add.reduceat(J * box_response(s, self.boxes, order), start, axis=0)
         return (pos, vel, acc, jrk) if jerk else (pos, vel, acc)
 
     def breakpoints(self) -> np.ndarray:
