@@ -19,13 +19,12 @@ fails.
 
 from __future__ import annotations
 
-import logging
-
 import numpy as np
 
 from framework.base.errors import TripodError
 from framework.model.drives import DriveLimits
 from framework.motion.fir_filter import FirPiece
+from framework.motion.reachability import parameterize, toppra_speeds
 from framework.motion.sampling import assemble_arrays
 from framework.motion.topp import CHECK_PER_INTERVAL, SmoothPiece
 
@@ -130,26 +129,15 @@ def _grid(piece, n_grid: int) -> np.ndarray:
     return grid[np.concatenate([[True], np.diff(grid) > 0.5 * SIDE * T * 1e-3])]
 
 
-def _solve(path: CurvePath, grid: np.ndarray, limits: DriveLimits, xmax: np.ndarray | None = None) -> RetimedPiece:
+def _solve(path: CurvePath, grid: np.ndarray, limits: DriveLimits, xmax: np.ndarray | None = None,
+           toppra: bool = False) -> RetimedPiece:
     """TOPP-RA's fastest law on ``grid`` (path speeds at the grid points), with the squared
-    path speed at most ``xmax`` per grid point when given."""
-    import toppra.algorithm as algo  # start-up cost: toppra only where a curve is re-timed
-    import toppra.constraint as constraint
-
-    logging.getLogger("toppra").setLevel(logging.WARNING)
-    m = path.dof
-    cons = [constraint.JointVelocityConstraint(np.tile([-limits.vmax, limits.vmax], (m, 1))),
-            constraint.JointAccelerationConstraint(np.tile([-limits.amax, limits.amax], (m, 1)))]
-    if xmax is not None:
-        cap = constraint.LinearConstraint()  # a bound on x = sd^2 alone, per grid point
-        bound = np.column_stack([np.zeros(len(grid)), xmax])
-        cap.compute_constraint_params = lambda *_a, **_k: (None, None, None, None, None, None, bound)
-        cons.append(cap)
-    inst = algo.TOPPRA(cons, path, gridpoints=grid, parametrizer="ParametrizeConstAccel")
-    sd = inst.compute_parameterization(0.0, 0.0)[1]
-    if sd is None or not np.all(np.isfinite(sd)):
-        raise TripodError("TOPP-RA found no feasible law along the curve (limits cannot be met)")
-    return RetimedPiece(path, grid, sd, limits)
+    path speed at most ``xmax`` per grid point when given: solved in closed form
+    (``framework.motion.reachability``), or by the toppra library when ``toppra``."""
+    if toppra:
+        return RetimedPiece(path, grid, toppra_speeds(path, grid, limits.vmax, limits.amax, xmax), limits)
+    _, d1, d2 = path.piece.at(grid)[:3]
+    return RetimedPiece(path, grid, parameterize(d1, d2, grid, limits.vmax, limits.amax, xmax), limits)
 
 
 def _excess(piece: RetimedPiece) -> tuple[float, np.ndarray]:

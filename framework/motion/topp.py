@@ -22,6 +22,7 @@ import numpy as np
 
 from framework.base.errors import TripodError
 from framework.model.drives import DriveLimits
+from framework.motion.reachability import speeds
 
 #: points per TOPP-RA grid interval where the overshoot factor ``k`` is measured
 CHECK_PER_INTERVAL = 16
@@ -97,27 +98,20 @@ def _toppra(q: np.ndarray, limits: DriveLimits, n_grid: int):
     on ``CHECK_PER_INTERVAL`` points of every grid interval (with the interval's own constant
     path acceleration, so the jumps at grid points count from both sides)."""
     import toppra
-    import toppra.algorithm as algo
-    import toppra.constraint as constraint
     from toppra.parametrizer import ParametrizeConstAccel
 
     logging.getLogger("toppra").setLevel(logging.WARNING)
-    m = q.shape[1]
     ss = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(q, axis=0), axis=1))])
     path = toppra.SplineInterpolator(ss, q)
-    cons = [constraint.JointVelocityConstraint(np.tile([-limits.vmax, limits.vmax], (m, 1)))]
-    if limits.amax is not None:
-        cons.append(constraint.JointAccelerationConstraint(np.tile([-limits.amax, limits.amax], (m, 1))))
     w = np.arange(SUBDIVIDE)[None, :] / SUBDIVIDE
     knots = np.append((ss[:-1, None] + w * np.diff(ss)[:, None]).ravel(), ss[-1])
     grid = np.union1d(knots, np.linspace(0.0, ss[-1], max(int(n_grid), 2) + 1))
     grid = grid[np.concatenate([[True], np.diff(grid) > 1e-9 * ss[-1]])]
     grid[-1] = ss[-1]
-    inst = algo.TOPPRA(cons, path, gridpoints=grid, parametrizer="ParametrizeConstAccel")
-    sd = inst.compute_parameterization(0.0, 0.0)[1]
-    if sd is None or not np.all(np.isfinite(sd)):
-        raise TripodError("TOPP-RA found no feasible motion along the smooth path (limits cannot be met)")
-    sd = np.maximum(sd, 0.0)
+    try:  # TOPP-RA's stages in closed form (framework.motion.reachability): toppra's law
+        sd = speeds(path, grid, limits.vmax, limits.amax)
+    except TripodError:
+        raise TripodError("TOPP-RA found no feasible motion along the smooth path (limits cannot be met)") from None
     x = sd * sd
     u = 0.5 * np.diff(x) / np.diff(grid)
     w = np.linspace(0.0, 1.0, CHECK_PER_INTERVAL + 1)[None, :]
