@@ -69,38 +69,73 @@ class FirPiece:
         self.w = np.vstack([np.zeros((1, m)), w, np.zeros((1, m))])  # w[k] on (t_{k-1}, t_k)
         self.jumps = np.diff(self.w, axis=0)  # jump k at times[k]
 
-    def _raw(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Raw position and velocity at raw times ``x`` (at rest before 0 and after the end)."""
-        pos = np.stack([np.interp(x, self.times, self.points[:, j]) for j in range(self.points.shape[1])], axis=1)
-        k = np.searchsorted(self.times, x, side="right")  # segment k is (t_{k-1}, t_k)
-        return pos, self.w[np.clip(k, 0, len(self.w) - 1)]
+    def _table(self) -> np.ndarray:
+        """``G (n + 2, m, r + 2)`` per vertex (and one row for after the end): the ``k``-th
+        integral from 0 of the raw position minus ``points[0]`` at the vertex time in column
+        ``k = 0 .. r`` (``r`` boxes; column 0 the position) and in column ``r + 1`` the raw
+        velocity of the segment that starts there. On segment ``i`` each integral is the
+        polynomial whose Taylor coefficients at ``t_i`` are the lower integrals and the
+        velocity."""
+        r = len(self.boxes)
+        dt = np.diff(self.times)[:, None]
+        w = self.w[1:-1]
+        cols = [self.points - self.points[0]]
+        for k in range(1, r + 1):
+            inc = w * dt ** (k + 1) / math.factorial(k + 1)
+            for j in range(1, k + 1):
+                inc = inc + cols[k - j][:-1] * dt**j / math.factorial(j)
+            cols.append(np.vstack([np.zeros((1, inc.shape[1])), np.cumsum(inc, axis=0)]))
+        G = np.stack(cols + [self.w[1:]], axis=2)  # w[n + 1] = 0: at rest after the end
+        return np.concatenate([G, G[-1:]], axis=0)
+
+    def _integral(self, x: np.ndarray, orders: tuple[int, ...]) -> list[np.ndarray]:
+        """The raw motion's ``k``-th integrals ``(len(x), m)`` at raw times ``x`` for each
+        ``k`` of ``orders`` (``-1``: the raw velocity, right-continuous; all 0 at rest before
+        the start)."""
+        r = len(self.boxes)
+        xc = np.maximum(x, 0.0)  # before the start: the integrals are 0 at t = 0
+        i = np.clip(np.searchsorted(self.times, xc, side="right") - 1, 0, len(self.times) - 1)
+        d = (xc - self.times[i])[:, None]
+        G = np.take(self._G, i, axis=0)  # (n, m, r + 2)
+        D = [np.ones_like(d)]
+        for j in range(1, r + 2):
+            D.append(D[-1] * d / j)  # d^j / j!
+        out = []
+        for k in orders:
+            if k < 0:
+                out.append(np.where((x < 0)[:, None], 0.0, G[:, :, r + 1]))
+                continue
+            val = G[:, :, r + 1] * D[k + 1]
+            for j in range(k + 1):
+                val += G[:, :, k - j] * D[j]
+            out.append(val)
+        return out
 
     def at(self, t: np.ndarray, jerk: bool = False):
         """Positions, speeds and accelerations ``(n, m)`` at times ``t`` (and jerks when
-        ``jerk``; two boxes only). Jumps more than ``sum(boxes)`` ago contribute in closed form
-        (``x = t - sum(b)``: raw position plus raw velocity times the filter's lag), the few
-        inside the window through ``box_response``, all (time, jump) pairs at once."""
+        ``jerk``; two boxes only), in closed form: the filtered position is
+        ``sum over subsets S of (-1)^|S| I_r(t - b_S) / prod(b)`` with ``I_r`` the ``r``-th
+        integral of the raw position (``r`` boxes), and each derivative takes one integral
+        less (the raw velocity after the position)."""
         t = np.clip(np.asarray(t, dtype=float), 0.0, self.duration)
-        r, B = len(self.boxes), self.span
-        x = t - B
-        pos, vel = self._raw(x)
-        pos = pos + vel * (B - B / 2)  # each box delays by half its width: lag sum(b) / 2
-        vel = vel.copy()
-        acc = np.zeros_like(vel)
-        jrk = np.zeros_like(vel)
-        lo = np.searchsorted(self.times, x, side="right")
-        cnt = np.searchsorted(self.times, t, side="right") - lo
-        if cnt.sum() > 0:
-            has = np.flatnonzero(cnt > 0)
-            start = np.cumsum(cnt[has]) - cnt[has]  # first pair of each time with jumps
-            row = np.repeat(has, cnt[has])
-            kk = np.repeat(lo[has] - start, cnt[has]) + np.arange(len(row))
-            s = (t[row] - self.times[kk])[:, None]
-            J = self.jumps[kk]
-            outs = [(pos, r + 1), (vel, r), (acc, r - 1)] + ([(jrk, r - 2)] if jerk and r >= 2 else [])
-            for arr, order in outs:
-                arr[has] += np.add.reduceat(J * box_response(s, self.boxes, order), start, axis=0)
-        return (pos, vel, acc, jrk) if jerk else (pos, vel, acc)
+        r = len(self.boxes)
+        if not hasattr(self, "_G"):
+            self._G = self._table()
+        orders = (r, r - 1, r - 2) + ((r - 3,) if jerk and r >= 2 else ())
+        total = [np.zeros((len(t), self.points.shape[1])) for _ in orders]
+        for mask in range(1 << r):
+            shift = sum(b for i, b in enumerate(self.boxes) if mask >> i & 1)
+            odd = bin(mask).count("1") % 2
+            for acc_k, v in zip(total, self._integral(t - shift, orders), strict=True):
+                if odd:
+                    acc_k -= v
+                else:
+                    acc_k += v
+        scale = math.prod(self.boxes)
+        pos, vel, acc = total[0] / scale + self.points[0], total[1] / scale, total[2] / scale
+        if jerk:
+            return pos, vel, acc, (total[3] / scale if len(orders) > 3 else np.zeros_like(pos))
+        return pos, vel, acc
 
     def breakpoints(self) -> np.ndarray:
         """Times where the acceleration (two boxes) or the jerk changes slope or value: every
