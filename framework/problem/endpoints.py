@@ -82,7 +82,7 @@ def exact_path(problem, traj: Trajectory) -> Trajectory:
     connectors), else the connectors' path. Either way the first and last points are the
     requested lengths and the refiner's "never slower than the input" holds against the
     input as a result row measures it."""
-    from framework.motion.dynamics import duration_for
+    from framework.motion.dynamics import Motion, duration_for, motion_of
 
     att = attach_endpoints(problem, traj)
     rs, rg = requested_lengths(problem)
@@ -93,7 +93,8 @@ def exact_path(problem, traj: Trajectory) -> Trajectory:
     pt_ok, seg_ok = problem.space.path_safety(problem.grid.index(B))
     if not (pt_ok.all() and seg_ok.all()):
         return att
-    out = Trajectory(B, None)
+    out, att = (Trajectory(T.lengths, T.idx, motion=Motion(tuple(motion_of(problem, T)), problem.limits))
+                for T in (Trajectory(B, None), att))  # timed once: the refiner reads the motion
     return out if duration_for(problem, out) <= duration_for(problem, att) else att
 
 
