@@ -42,6 +42,11 @@ REST_STEPS = np.geomspace(1e-2, 1e-7, 11)
 SCHEDULE_RATE = 1000.0
 #: points per TOPP-RA interval where the jerk of ``amax / jmax``'s window is read
 JERK_PER_INTERVAL = 4
+#: points per TOPP-RA interval where ``_excess`` measures the limits, and in the intervals much
+#: shorter than the median (beside a point where the curve rests) ``CHECK_PER_INTERVAL``; the
+#: schedule's own check, ``limits_ratio`` at ``SCHEDULE_RATE``, has the last word
+EXCESS_PER_INTERVAL = 4
+SHORT_INTERVAL = 0.1
 #: time step (seconds) of the quadrature behind ``JerkFiltered``'s positions
 QUAD_DT = 2.5e-4
 
@@ -103,12 +108,30 @@ class RetimedPiece(SmoothPiece):
         k = self.k
         return q, d1 * (sd / k)[:, None], (d1 * u[:, None] + d2 * (sd * sd)[:, None]) / (k * k)
 
+    def excess_times(self) -> np.ndarray:
+        """``dense_times`` with ``EXCESS_PER_INTERVAL`` times per interval, and
+        ``CHECK_PER_INTERVAL`` in the intervals shorter than ``SHORT_INTERVAL`` times the
+        median (where the curve comes to rest)."""
+        dt = np.diff(self.t_grid)
+        count = np.where(dt < SHORT_INTERVAL * np.median(dt), CHECK_PER_INTERVAL, EXCESS_PER_INTERVAL)
+        eps = 1e-9 * max(self.T0, 1e-300)
+        t = np.concatenate([_spread(self.t_grid, count), self.t_grid[1:] - eps, self.t_grid[-1:]])
+        return np.unique(np.clip(t, 0, self.T0)) * self.k
+
     def dense_times(self, per_interval: int = CHECK_PER_INTERVAL) -> np.ndarray:
         """``per_interval`` times in every TOPP-RA interval and just inside both of its ends."""
         w = np.linspace(0.0, 1.0, per_interval + 1)[None, :]
         t = self.t_grid[:-1, None] + w * np.diff(self.t_grid)[:, None]
         eps = 1e-9 * max(self.T0, 1e-300)
         return np.unique(np.clip(np.concatenate([t.ravel(), self.t_grid[1:] - eps]), 0, self.T0)) * self.k
+
+
+def _spread(t_grid: np.ndarray, count: np.ndarray) -> np.ndarray:
+    """``count[i]`` even times in each interval ``[t_i, t_{i+1})`` of ``t_grid``."""
+    dt = np.diff(t_grid)
+    i = np.repeat(np.arange(len(dt)), count)
+    start = np.repeat(np.cumsum(count) - count, count)
+    return t_grid[i] + (np.arange(len(i)) - start) / np.repeat(count, count) * dt[i]
 
 
 def _grid(piece, n_grid: int) -> np.ndarray:
@@ -143,7 +166,7 @@ def _solve(path: CurvePath, grid: np.ndarray, limits: DriveLimits, xmax: np.ndar
 def _excess(piece: RetimedPiece) -> tuple[float, np.ndarray]:
     """The slow-down factor (``>= 1``) that brings the dense sampling within the limits, and
     per grid interval the largest factor its samples need."""
-    t = piece.dense_times()
+    t = piece.excess_times()
     _, v, a = piece.at(t)
     lim = piece.limits
     over = np.maximum(np.abs(v).max(axis=1) / lim.vmax, np.sqrt(np.abs(a).max(axis=1) / lim.amax))
