@@ -207,9 +207,13 @@ class JerkFiltered:
     the inner position, speed and acceleration across the window, divided by ``b``; the
     position is the window's mean, by Hermite quadrature of the inner motion (``QUAD_DT``)."""
 
-    def __init__(self, inner, b: float) -> None:
+    def __init__(self, inner, b: float, like: JerkFiltered | None = None) -> None:
         self.inner, self.b = inner, float(b)
         self.duration = float(inner.duration) + self.b
+        if like is not None and like.inner is inner and float(like.tq[-1]) == float(inner.duration):
+            self.tq, self.q, self.v, self.cum = like.tq, like.q, like.v, like.cum  # the same quadrature
+            self.first, self.last = self.q[0], self.q[-1]
+            return
         T = float(inner.duration)
         self.tq = np.linspace(0.0, T, max(2, int(np.ceil(T / QUAD_DT)) + 1))
         self.q, self.v = inner.at(self.tq)[:2]
@@ -262,7 +266,7 @@ def retimed_motion(piece, limits: DriveLimits, n_grid: int = N_GRID):
     rp = retime_curve(inner, limits, n_grid)
     out = JerkFiltered(rp, limits.amax / limits.jmax)
     if _jerk_peak(out) > limits.jmax:
-        out = JerkFiltered(rp, 2 * limits.amax / limits.jmax * (1 + 1e-12))
+        out = JerkFiltered(rp, 2 * limits.amax / limits.jmax * (1 + 1e-12), like=out)
     return out
 
 
