@@ -87,9 +87,104 @@ def parameterize(d1: np.ndarray, d2: np.ndarray, grid: np.ndarray, vmax: float, 
     return np.sqrt(np.maximum(x, 0.0))
 
 
+#: a line counts as lower than the chosen one by more than this (relative to it and to the
+#: largest value): no flip-flop on ties
+TIE = 1e-14
+#: rounds of choosing the binding line per stage before the passes take every line
+ROUNDS = 12
+
+
+def _choose(a: np.ndarray, b: np.ndarray, y: np.ndarray, pair: tuple | None) -> tuple[tuple, bool]:
+    """Per stage two lines ``a_k y + b_k``: the least at ``y`` and the least at 0 (kept from
+    ``pair`` where one of those already is the least at ``y``, to ``TIE``), and whether
+    ``pair`` already held the least line of every stage."""
+    vals = a * y[:, None] + b
+    best = vals.argmin(axis=1)
+    zero = b.argmin(axis=1)
+    if pair is None:
+        return (best, zero), False
+    rows = np.arange(len(y))
+    low = vals[rows, best]
+    cur = np.minimum(vals[rows, pair[0]], vals[rows, pair[1]])
+    fin = np.abs(cur[np.isfinite(cur)])
+    bad = low < cur - TIE * (np.abs(cur) + (fin.max() if len(fin) else 0.0))
+    return (np.where(bad, best, pair[0]), np.where(bad, pair[0], pair[1])), not bad.any()
+
+
+def _pass(a: np.ndarray, b: np.ndarray, guess: np.ndarray, run) -> np.ndarray | None:
+    """``run(A1, B1, A2, B2)`` (a pass with two lines per stage) until every stage's least
+    line at the values it produced is one of its two; None after ``ROUNDS``."""
+    rows, pair, out = np.arange(len(guess)), None, None
+    for _ in range(ROUNDS):
+        pair, done = _choose(a, b, guess, pair)
+        if done:
+            return out
+        out = run(*(m[rows, k].tolist() for k in pair for m in (a, b)))
+        guess = out[1:] if run.backward else out[:-1]
+    return None
+
+
 def _backward(static: np.ndarray, alpha: np.ndarray, beta: np.ndarray) -> np.ndarray:
-    """Upper ends ``h (N + 1,)`` of the controllable sets: ``h_N = 0``, ``h_i = min(static_i,
-    min_p alpha_ip h_{i+1} + beta_ip)``."""
+    """Upper ends ``h (N + 1,)`` of the controllable sets: ``h_N = 0``, ``h_i = max(0,
+    min(static_i, min_p alpha_ip h_{i+1} + beta_ip))``. The pass runs with two lines per
+    stage (``_choose``, at first at ``h_{i+1} = static_{i+1}``) until every stage's least
+    line at the ``h`` it produced is one of them: that ``h`` solves the recurrence (else,
+    after ``ROUNDS``, the pass takes every line)."""
+    n = len(static)
+
+    def run(A1, B1, A2, B2):
+        out = [0.0] * (n + 1)
+        nxt = 0.0
+        for i in range(n - 1, -1, -1):
+            v = A1[i] * nxt + B1[i]
+            w = A2[i] * nxt + B2[i]
+            if w < v:
+                v = w
+            nxt = out[i] = v if v > 0.0 else 0.0
+        return np.array(out)
+
+    run.backward = True
+    a, b = np.column_stack([np.zeros(n), alpha]), np.column_stack([static, beta])
+    h = _pass(a, b, np.append(static[1:], 0.0), run)
+    return h if h is not None else _backward_all(static, alpha, beta)
+
+
+def _forward(h: np.ndarray, half: np.ndarray, slope: np.ndarray, ds: np.ndarray) -> np.ndarray:
+    """Squared path speeds from ``x_0 = 0``: each step the largest ``u`` of the rows' upper
+    ends (``half_q + slope_q x``) and of ``(h_{i+1} - x) / (2 d_i)``, with toppra's margin,
+    ``x_{i+1}`` within ``[0, h_{i+1}]``; two lines per stage as in ``_backward``."""
+    n = len(ds)
+    hs, dd = h.tolist(), (2 * ds).tolist()
+
+    def run(A1, B1, A2, B2):
+        out = [0.0] * (n + 1)
+        cur = 0.0
+        for i in range(n):
+            u = A1[i] * cur + B1[i]
+            w = A2[i] * cur + B2[i]
+            if w < u:
+                u = w
+            nxt = cur + dd[i] * u
+            low = 0.9999 * nxt
+            nxt -= TINY
+            if nxt < low:
+                nxt = low
+            if nxt < 0.0:
+                nxt = 0.0
+            elif nxt > hs[i + 1]:
+                nxt = hs[i + 1]
+            cur = out[i + 1] = nxt
+        return np.array(out)
+
+    run.backward = False
+    a = np.column_stack([-1.0 / (2 * ds), slope])
+    b = np.column_stack([h[1:] / (2 * ds), half])
+    x = _pass(a, b, h[:-1], run)
+    return x if x is not None else _forward_all(h, half, slope, ds)
+
+
+def _backward_all(static: np.ndarray, alpha: np.ndarray, beta: np.ndarray) -> np.ndarray:
+    """``_backward`` over every line of every stage."""
     n = len(static)
     h = [0.0] * (n + 1)
     st, al, be = static.tolist(), alpha.tolist(), beta.tolist()
@@ -104,9 +199,8 @@ def _backward(static: np.ndarray, alpha: np.ndarray, beta: np.ndarray) -> np.nda
     return np.array(h)
 
 
-def _forward(h: np.ndarray, half: np.ndarray, slope: np.ndarray, ds: np.ndarray) -> np.ndarray:
-    """Squared path speeds from ``x_0 = 0``: each step the largest ``u`` of the rows' upper
-    ends whose ``x_{i+1}`` stays within ``[0, h_{i+1}]``."""
+def _forward_all(h: np.ndarray, half: np.ndarray, slope: np.ndarray, ds: np.ndarray) -> np.ndarray:
+    """``_forward`` over every line of every stage."""
     n = len(ds)
     hs, hf, sl, dd = h.tolist(), half.tolist(), slope.tolist(), ds.tolist()
     x = [0.0] * (n + 1)
