@@ -199,7 +199,7 @@ def with_dwells(raw: FirPiece, dwell: np.ndarray, jmax: float | None = None) -> 
     (``k`` the ``j``-th resting vertex; docs/dynamics.md, section 4c). Where the exact jerk
     exceeds ``jmax``, the second box is doubled (``fir_motion``'s rule)."""
     k = np.flatnonzero(dwell)
-    rest = raw.span * (1 + 1e-9)
+    rest = raw.span * (1 + 1e-6)
     arrive = raw.times + rest * np.concatenate([[0], np.cumsum(dwell)[:-1]])
     times = np.insert(arrive + rest * dwell, k, arrive[k])
     out = FirPiece(np.insert(raw.points, k, raw.points[k], axis=0), times, raw.boxes) if len(k) else raw

@@ -179,7 +179,7 @@ def test_dwells_put_the_curve_through_its_corners():
     dwell = np.zeros(len(P), dtype=bool)
     dwell[[2, 4]] = True
     piece = with_dwells(raw, dwell)
-    assert piece.duration == pytest.approx(raw.duration + 2 * raw.span, rel=1e-8)
+    assert piece.duration == pytest.approx(raw.duration + 2 * raw.span, rel=1e-6)  # each rest lasts span (1 + 1e-6)
     at_rest = piece.times[np.flatnonzero(dwell) + np.arange(2) + 1]
     pos, vel, _ = piece.at(at_rest)
     assert np.allclose(pos, P[[2, 4]], atol=1e-12) and np.abs(vel).max() < 1e-9

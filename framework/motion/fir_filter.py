@@ -68,6 +68,7 @@ class FirPiece:
         m = self.points.shape[1]
         self.w = np.vstack([np.zeros((1, m)), w, np.zeros((1, m))])  # w[k] on (t_{k-1}, t_k)
         self.jumps = np.diff(self.w, axis=0)  # jump k at times[k]
+        self._G = self._table()
 
     def _table(self) -> np.ndarray:
         """``G (n + 2, m, r + 2)`` per vertex (and one row for after the end): the ``k``-th
@@ -119,8 +120,6 @@ class FirPiece:
         less (the raw velocity after the position)."""
         t = np.clip(np.asarray(t, dtype=float), 0.0, self.duration)
         r = len(self.boxes)
-        if not hasattr(self, "_G"):
-            self._G = self._table()
         orders = (r, r - 1, r - 2) + ((r - 3,) if jerk and r >= 2 else ())
         total = [np.zeros((len(t), self.points.shape[1])) for _ in orders]
         for mask in range(1 << r):
