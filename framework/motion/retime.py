@@ -19,13 +19,12 @@ fails.
 
 from __future__ import annotations
 
-import logging
-
 import numpy as np
 
 from framework.base.errors import TripodError
 from framework.model.drives import DriveLimits
 from framework.motion.fir_filter import FirPiece
+from framework.motion.reachability import parameterize, toppra_speeds
 from framework.motion.sampling import assemble_arrays
 from framework.motion.topp import CHECK_PER_INTERVAL, SmoothPiece
 
@@ -43,6 +42,11 @@ REST_STEPS = np.geomspace(1e-2, 1e-7, 11)
 SCHEDULE_RATE = 1000.0
 #: points per TOPP-RA interval where the jerk of ``amax / jmax``'s window is read
 JERK_PER_INTERVAL = 4
+#: points per TOPP-RA interval where ``_excess`` measures the limits, and in the intervals much
+#: shorter than the median (beside a point where the curve rests) ``CHECK_PER_INTERVAL``; the
+#: schedule's own check, ``limits_ratio`` at ``SCHEDULE_RATE``, has the last word
+EXCESS_PER_INTERVAL = 4
+SHORT_INTERVAL = 0.1
 #: time step (seconds) of the quadrature behind ``JerkFiltered``'s positions
 QUAD_DT = 2.5e-4
 
@@ -104,12 +108,30 @@ class RetimedPiece(SmoothPiece):
         k = self.k
         return q, d1 * (sd / k)[:, None], (d1 * u[:, None] + d2 * (sd * sd)[:, None]) / (k * k)
 
+    def excess_times(self) -> np.ndarray:
+        """``dense_times`` with ``EXCESS_PER_INTERVAL`` times per interval, and
+        ``CHECK_PER_INTERVAL`` in the intervals shorter than ``SHORT_INTERVAL`` times the
+        median (where the curve comes to rest)."""
+        dt = np.diff(self.t_grid)
+        count = np.where(dt < SHORT_INTERVAL * np.median(dt), CHECK_PER_INTERVAL, EXCESS_PER_INTERVAL)
+        eps = 1e-9 * max(self.T0, 1e-300)
+        t = np.concatenate([_spread(self.t_grid, count), self.t_grid[1:] - eps, self.t_grid[-1:]])
+        return np.unique(np.clip(t, 0, self.T0)) * self.k
+
     def dense_times(self, per_interval: int = CHECK_PER_INTERVAL) -> np.ndarray:
         """``per_interval`` times in every TOPP-RA interval and just inside both of its ends."""
         w = np.linspace(0.0, 1.0, per_interval + 1)[None, :]
         t = self.t_grid[:-1, None] + w * np.diff(self.t_grid)[:, None]
         eps = 1e-9 * max(self.T0, 1e-300)
         return np.unique(np.clip(np.concatenate([t.ravel(), self.t_grid[1:] - eps]), 0, self.T0)) * self.k
+
+
+def _spread(t_grid: np.ndarray, count: np.ndarray) -> np.ndarray:
+    """``count[i]`` even times in each interval ``[t_i, t_{i+1})`` of ``t_grid``."""
+    dt = np.diff(t_grid)
+    i = np.repeat(np.arange(len(dt)), count)
+    start = np.repeat(np.cumsum(count) - count, count)
+    return t_grid[i] + (np.arange(len(i)) - start) / np.repeat(count, count) * dt[i]
 
 
 def _grid(piece, n_grid: int) -> np.ndarray:
@@ -130,32 +152,21 @@ def _grid(piece, n_grid: int) -> np.ndarray:
     return grid[np.concatenate([[True], np.diff(grid) > 0.5 * SIDE * T * 1e-3])]
 
 
-def _solve(path: CurvePath, grid: np.ndarray, limits: DriveLimits, xmax: np.ndarray | None = None) -> RetimedPiece:
+def _solve(path: CurvePath, grid: np.ndarray, limits: DriveLimits, xmax: np.ndarray | None = None,
+           toppra: bool = False) -> RetimedPiece:
     """TOPP-RA's fastest law on ``grid`` (path speeds at the grid points), with the squared
-    path speed at most ``xmax`` per grid point when given."""
-    import toppra.algorithm as algo  # start-up cost: toppra only where a curve is re-timed
-    import toppra.constraint as constraint
-
-    logging.getLogger("toppra").setLevel(logging.WARNING)
-    m = path.dof
-    cons = [constraint.JointVelocityConstraint(np.tile([-limits.vmax, limits.vmax], (m, 1))),
-            constraint.JointAccelerationConstraint(np.tile([-limits.amax, limits.amax], (m, 1)))]
-    if xmax is not None:
-        cap = constraint.LinearConstraint()  # a bound on x = sd^2 alone, per grid point
-        bound = np.column_stack([np.zeros(len(grid)), xmax])
-        cap.compute_constraint_params = lambda *_a, **_k: (None, None, None, None, None, None, bound)
-        cons.append(cap)
-    inst = algo.TOPPRA(cons, path, gridpoints=grid, parametrizer="ParametrizeConstAccel")
-    sd = inst.compute_parameterization(0.0, 0.0)[1]
-    if sd is None or not np.all(np.isfinite(sd)):
-        raise TripodError("TOPP-RA found no feasible law along the curve (limits cannot be met)")
-    return RetimedPiece(path, grid, sd, limits)
+    path speed at most ``xmax`` per grid point when given: solved in closed form
+    (``framework.motion.reachability``), or by the toppra library when ``toppra``."""
+    if toppra:
+        return RetimedPiece(path, grid, toppra_speeds(path, grid, limits.vmax, limits.amax, xmax), limits)
+    _, d1, d2 = path.piece.at(grid)[:3]
+    return RetimedPiece(path, grid, parameterize(d1, d2, grid, limits.vmax, limits.amax, xmax), limits)
 
 
 def _excess(piece: RetimedPiece) -> tuple[float, np.ndarray]:
     """The slow-down factor (``>= 1``) that brings the dense sampling within the limits, and
     per grid interval the largest factor its samples need."""
-    t = piece.dense_times()
+    t = piece.excess_times()
     _, v, a = piece.at(t)
     lim = piece.limits
     over = np.maximum(np.abs(v).max(axis=1) / lim.vmax, np.sqrt(np.abs(a).max(axis=1) / lim.amax))
@@ -196,9 +207,13 @@ class JerkFiltered:
     the inner position, speed and acceleration across the window, divided by ``b``; the
     position is the window's mean, by Hermite quadrature of the inner motion (``QUAD_DT``)."""
 
-    def __init__(self, inner, b: float) -> None:
+    def __init__(self, inner, b: float, like: JerkFiltered | None = None) -> None:
         self.inner, self.b = inner, float(b)
         self.duration = float(inner.duration) + self.b
+        if like is not None and like.inner is inner and float(like.tq[-1]) == float(inner.duration):
+            self.tq, self.q, self.v, self.cum = like.tq, like.q, like.v, like.cum  # the same quadrature
+            self.first, self.last = self.q[0], self.q[-1]
+            return
         T = float(inner.duration)
         self.tq = np.linspace(0.0, T, max(2, int(np.ceil(T / QUAD_DT)) + 1))
         self.q, self.v = inner.at(self.tq)[:2]
@@ -251,7 +266,7 @@ def retimed_motion(piece, limits: DriveLimits, n_grid: int = N_GRID):
     rp = retime_curve(inner, limits, n_grid)
     out = JerkFiltered(rp, limits.amax / limits.jmax)
     if _jerk_peak(out) > limits.jmax:
-        out = JerkFiltered(rp, 2 * limits.amax / limits.jmax * (1 + 1e-12))
+        out = JerkFiltered(rp, 2 * limits.amax / limits.jmax * (1 + 1e-12), like=out)
     return out
 
 
