@@ -6,7 +6,7 @@ One path per wall weight ``w``: an A* over the grid in which a unit step into a 
 nearest forbidden cell or the grid's edge; ``clear_path``), its staircase replaced by
 farthest-visible chords that keep a cell off the walls where they can (``straighten``), and
 its remaining +1/0/-1 jitter smoothed into gentle slopes (``relax``). Nothing here depends on
-the drive limits: the refiner ``fir`` (optimisers/fir.py) times such a path under them. With
+the drive limits: the refiner ``fir`` (optimisers/fir/) times such a path under them. With
 ``w = 0`` the path is a shortest grid path; larger weights trade length for room at the walls,
 which the filtered motion needs where it cuts corners (docs/dynamics.md, section 4b).
 """

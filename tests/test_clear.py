@@ -1,5 +1,5 @@
 """The seeder ``clear`` (seeders/clear.py) and the refiner ``fir`` on the paths it is given
-(optimisers/fir.py): one path per wall weight, deterministic; fir follows its input, is
+(optimisers/fir/): one path per wall weight, deterministic; fir follows its input, is
 never slower than it and stays safe, on random 2-D scenes and the tripod."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The FIR-filtered motion (framework/motion/fir_filter.py) and the ``fir`` refiner (optimisers/fir.py):
+"""The FIR-filtered motion (framework/motion/fir_filter.py) and the ``fir`` refiner (optimisers/fir/):
 closed forms against the trapezoid and double-S, exact limits, safety, reproducibility
 (the refiner on the seeder ``clear``'s paths: tests/test_clear.py)."""
 

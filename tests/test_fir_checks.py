@@ -1,5 +1,5 @@
 """``fir``'s checks of its samples decided by the distance transform's bounds
-(optimisers/fir_checks.py): the same decisions as the exact clearance against every boundary
+(optimisers/fir/checks.py): the same decisions as the exact clearance against every boundary
 pixel (``Space.sample_margins``), and the same floor as ``Space.continuous_check``, on
 scenes with other mechanisms, obstacles and resolutions."""
 
@@ -10,7 +10,7 @@ import pytest
 
 from framework.base.registry import SEEDERS
 from framework.problem import load_problem
-from optimisers.fir_checks import clearance_at_least, clearance_capped, margins_ok, path_floor
+from optimisers.fir.checks import clearance_at_least, clearance_capped, margins_ok, path_floor
 
 from .conftest import SCENES
 

@@ -13,7 +13,7 @@ the width is doubled, which bounds it by ``2 amax / b = jmax``.
 TOPP-RA holds the limits at its grid points; between them the motion is measured on a dense
 sampling: where an interval exceeds them the path speed is capped there and TOPP-RA runs
 again, and what is left is a uniform slow-down (``slow_down``). Callers check the sampled
-schedule and safety again (optimisers/fir.py), and keep the input's motion when anything
+schedule and safety again (optimisers/fir/), and keep the input's motion when anything
 fails.
 """
 

@@ -1,4 +1,4 @@
-"""The checks ``fir`` (optimisers/fir.py) makes of its dense samples, decided exactly but faster.
+"""The checks ``fir`` (optimisers/fir/) makes of its dense samples, decided exactly but faster.
 
 Every chord between consecutive samples must pass the exact segment test against B, and every
 sample the forward-kinematics margins: clearance ``>= floor[0]`` and ``aspect * J >= floor[1]``

@@ -42,7 +42,7 @@ from framework.planning.refiner import Refiner, RefineResult
 from framework.problem import Problem
 from framework.problem.evaluate import ends_duration_bound
 from framework.space.safety import segments_safe
-from optimisers.fir_checks import margins_ok, path_floor
+from optimisers.fir.checks import margins_ok, path_floor
 
 
 def subdivide(points: np.ndarray, piece: float) -> np.ndarray:
