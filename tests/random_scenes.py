@@ -58,6 +58,7 @@ def with_ends(rng: np.random.Generator, scene: dict, tries: int = 60) -> dict | 
     """``scene`` with random start and goal poses, at least a third of the workspace apart,
     whose cells are allowed and connected at the scene's resolution; None when none found."""
     from framework.problem import build_problem
+    from framework.problem.endpoints import require_connected_ends
     from framework.problem.scene import parse_scene
 
     lo, hi = scene["mechanism"]["phi_range"]
@@ -70,9 +71,10 @@ def with_ends(rng: np.random.Generator, scene: dict, tries: int = 60) -> dict | 
                  "goal": {"pose": [_round(b[0]), _round(b[1]), _round(rng.uniform(lo + 5, hi - 5), 1)]}}
         try:
             prob = build_problem(parse_scene(trial), use_cache=False)
-            if prob.reachable:
-                return trial
-        except TripodError:  # an end outside the workspace or on a forbidden cell
+            prob.require_reachable()
+            require_connected_ends(prob)
+            return trial
+        except TripodError:  # an end outside the workspace, in a forbidden cell or cut off
             continue
     return None
 

@@ -71,6 +71,7 @@ def cmd_plan(args) -> int:
     from framework.motion.sampling import check_rate
     from framework.planning.pipeline import plan, require_trajectory
     from framework.problem import load_problem
+    from framework.problem.endpoints import require_connected_ends
 
     check_rate(args.rate)
     name, params = parse_spec(args.seeder)
@@ -78,6 +79,7 @@ def cmd_plan(args) -> int:
     refiners = _make_refiners(args.refine)
     prob = load_problem(args.scene, L=args.L)
     prob.require_reachable()
+    require_connected_ends(prob)
     res = plan(prob, seeder, refiners, 1, args.seed)
     out = require_trajectory(res, f"seeder '{name}'")
     header = f"{name}: 1 trajectory in {res.seconds['seeding']:.3f} s (seed {args.seed})"

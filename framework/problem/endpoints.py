@@ -28,6 +28,23 @@ def _fmt(v: np.ndarray) -> str:
     return "[" + ", ".join(f"{x:.6g}" for x in v) + "]"
 
 
+def require_connected_ends(problem) -> None:
+    """One ``TripodError`` line when a requested end cannot be joined to its snapped cell by a
+    segment-safe straight segment (the requested lengths lie in a forbidden cell of B, and the
+    nearest allowed cell is beyond a forbidden one): every trajectory from C0 to CK would
+    then fail ``attach_endpoints``."""
+    rs, rg = requested_lengths(problem)
+    grid = problem.grid
+    for end, req, cell in (("start", rs, problem.start), ("goal", rg, problem.goal)):
+        near = grid.lengths(np.array(cell))
+        if not segments_safe(problem.free, grid.index(req)[None], grid.index(near)[None])[0]:
+            moved = float(np.abs(grid.index(req) - np.array(cell)).max())
+            raise TripodError(
+                f"{end}: the requested lengths {_fmt(req)} lie in a forbidden cell of B, and the "
+                f"segment to the nearest allowed cell {list(cell)} ({moved:.2g} cells away) is not "
+                f"segment-safe: move the {end} (safety: {problem.spec.safety})")
+
+
 def attach_endpoints(problem, traj: Trajectory) -> Trajectory:
     """``traj`` with the requested start prepended and the requested goal appended (where they
     differ from its first and last points); the result is off the grid (``idx`` None).
