@@ -57,14 +57,14 @@ def parameterize(d1: np.ndarray, d2: np.ndarray, grid: np.ndarray, vmax: float, 
     ds = np.diff(grid)
     if len(grid) < 2 or not np.all(ds > 0):
         raise TripodError("re-timing: the grid must have increasing points")
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):  # a tiny q' caps nothing
         X = np.where(d1 != 0, (vmax / np.abs(d1)) ** 2, np.inf).min(axis=1)
     X = np.minimum(X, MAXX)
     if xmax is not None:
         X = np.minimum(X, np.asarray(xmax, dtype=float))
     A, B = _rows(d1, d2, ds)
     flat = np.abs(A) <= FLAT * max(float(np.abs(A).max()), 1e-300)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         X[:-1] = np.minimum(X[:-1], np.where(flat & (B != 0), amax / np.abs(B), np.inf).min(axis=1))
         half = np.where(flat, np.inf, amax / np.abs(A))  # u in [-half - s x, half - s x]
         slope = np.where(flat, 0.0, -B / A)
