@@ -27,8 +27,6 @@ operations each; the result is toppra's to its solver's tolerance.
 
 from __future__ import annotations
 
-import logging
-
 import numpy as np
 
 from framework.base.errors import TripodError
@@ -221,7 +219,9 @@ def toppra_speeds(path, grid: np.ndarray, vmax: float, amax: float | None,
                   xmax: np.ndarray | None = None) -> np.ndarray:
     """The same law by the toppra library itself (``path`` a toppra geometric path; without
     ``amax`` the speed limit alone): the reference ``parameterize`` is tested against."""
-    import toppra.algorithm as algo  # start-up cost: toppra only where it is asked for
+    import logging  # start-up cost: logging and toppra only where they are asked for
+
+    import toppra.algorithm as algo
     import toppra.constraint as constraint
 
     logging.getLogger("toppra").setLevel(logging.WARNING)

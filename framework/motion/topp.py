@@ -16,8 +16,6 @@ scale by 1/k, accelerations by 1/k^2), so the written schedules stay within the 
 
 from __future__ import annotations
 
-import logging
-
 import numpy as np
 
 from framework.base.errors import TripodError
@@ -97,6 +95,8 @@ def _toppra(q: np.ndarray, limits: DriveLimits, n_grid: int):
     """TOPP-RA's motion and its largest speed and acceleration ratios to the limits, measured
     on ``CHECK_PER_INTERVAL`` points of every grid interval (with the interval's own constant
     path acceleration, so the jumps at grid points count from both sides)."""
+    import logging  # here: the plan path does not import logging
+
     import toppra
     from toppra.parametrizer import ParametrizeConstAccel
 
