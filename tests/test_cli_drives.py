@@ -89,6 +89,16 @@ def test_unsafe_connecting_segment_is_an_error(tmp_path, capsys):
     path.write_text(yaml.safe_dump(spec))
     out = tmp_path / "out" / "traj.csv"
     assert cli(["plan", str(path), "--seeder", "wave", "--out", str(out)]) == 2
-    err = capsys.readouterr().err
-    assert "start: the segment from the requested lengths" in err and "not segment-safe" in err
+    err = capsys.readouterr().err  # said up front, before any planning
+    assert "start: the requested lengths [42.55, 40] lie in a forbidden cell of B" in err
+    assert "not segment-safe" in err and err.count("\n") == 1
     assert not out.parent.exists()
+    # a row's exact ends meet the same segment test (framework.problem.endpoints)
+    from framework.base.errors import TripodError
+    from framework.problem.endpoints import attach_endpoints
+    from seeders.wave import descend
+
+    prob = load_problem(path)
+    traj = prob.trajectory(descend(prob, np.random.default_rng(0)))
+    with pytest.raises(TripodError, match="start: the segment from the requested lengths .*not segment-safe"):
+        attach_endpoints(prob, traj)

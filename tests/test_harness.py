@@ -361,17 +361,6 @@ def test_plan_errors_are_one_line(tmp_path, capsys):
     assert "did you mean 'max_attempts_factor'" in capsys.readouterr().err
     assert cli(["plan", str(TWO_LINK), "--seeder", "wave", "--refine", "discrete_locale", "--out", str(tmp_path / "x.csv")]) == 2
     assert "did you mean 'discrete_local'" in capsys.readouterr().err
-    inside = _write(tmp_path, """
-    name: inside
-    mechanism: {kind: joint_space, m: 2, lmin: 0.0, lmax: 16.0}
-    forbidden: {shapes: [{rect: [5.0, 9.0, 2.0, 12.0]}]}
-    grid: {L: 16}
-    start: {lengths: [4.9, 7.0]}
-    goal: {lengths: [14.0, 9.0]}
-    """, "inside.yaml")  # outside the block, in a forbidden cell of its edge: no safe segment out
-    assert cli(["plan", str(inside), "--seeder", "wave", "--out", str(tmp_path / "x.csv")]) == 2
-    err = capsys.readouterr().err.strip()
-    assert err.count("\n") == 0 and "start: the requested lengths [4.9, 7] lie in a forbidden cell" in err
     assert not (tmp_path / "x.csv").exists()
 
 
