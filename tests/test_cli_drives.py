@@ -56,6 +56,28 @@ def test_plan_schedule_is_exact_and_within_limits(tmp_path, capsys, drives):
     checked = json.loads(capsys.readouterr().out)
     assert checked["endpoints_match"] and checked["segment_safe"]
     assert checked["duration_dynamic"] == pytest.approx(ev["duration_dynamic"], rel=1e-9)  # CSV digits
+    assert checked["schedule_duration"] == pytest.approx(sched["t"].iloc[-1], rel=1e-12)
+
+
+def test_check_reports_the_schedule_of_a_refined_motion(tmp_path, capsys):
+    """A duration refiner's motion is in the schedule, not in the trajectory's points:
+    ``check`` re-times the points (longer) and reports the schedule beside them as well, with
+    its limit ratios; without a schedule it has no such keys."""
+    scene = _scene(tmp_path, drives={"vmax": 0.05, "amax": 0.5})
+    out = tmp_path / "traj.csv"
+    assert cli(["plan", scene, "--seeder", "clear", "--refine", "fir", "--L", "32", "--json",
+                "--out", str(out)]) == 0
+    ev = json.loads(capsys.readouterr().out)
+    assert cli(["check", scene, str(out), "--L", "32", "--json"]) == 0
+    checked = json.loads(capsys.readouterr().out)
+    assert checked["schedule_duration"] == pytest.approx(ev["duration_dynamic"], rel=1e-6)
+    assert checked["schedule_gap_dynamic"] == pytest.approx(ev["gap_dynamic"], abs=1e-6)
+    assert checked["duration_dynamic"] >= checked["schedule_duration"] * (1 - 1e-9)
+    assert checked["schedule_v_ratio"] <= 1 + 1e-9 and checked["schedule_a_ratio"] <= 1 + 1e-9
+    alone = tmp_path / "alone.csv"
+    alone.write_text(out.read_text())
+    assert cli(["check", scene, str(alone), "--L", "32", "--json"]) == 0
+    assert "schedule_duration" not in json.loads(capsys.readouterr().out)
 
 
 @pytest.mark.parametrize("rate", ["0", "-5", "nan"])
