@@ -111,32 +111,38 @@ def schedule_keys(prob, traj_path: Path, ev: dict) -> list[str]:
     """The executed motion, when ``tripod plan`` wrote its schedule beside the trajectory
     (``TRAJ_schedule.csv``): ``duration_dynamic`` above times the file's points by the drive
     model (the CSV carries no motion), while the schedule's last ``t`` is the refiner's motion.
-    Adds ``schedule_duration``, ``schedule_gap_dynamic`` and the schedule's largest
-    ``|v| / vmax``, ``|a| / amax``, ``|j| / jmax`` to ``ev`` (informational: the verdict is
-    the trajectory's); returns the line to print, or none without a readable schedule."""
+    ``schedule_summary`` of the file (informational: the verdict is the trajectory's); no
+    line and no keys without a readable schedule."""
     sched = traj_path.with_name(traj_path.stem + "_schedule.csv")
     if not sched.is_file():
         return []
-    m, lim = prob.m, prob.limits
     try:
         with sched.open() as f:
             head = f.readline().strip().split(",")
         data = np.loadtxt(sched, delimiter=",", skiprows=1, ndmin=2)
     except (OSError, ValueError):
         return [f"schedule {sched.name}: not readable, left out"]
-    want = ["t"] + [f"{k}{j + 1}" for k in "lva" for j in range(m)]
+    want = ["t"] + [f"{k}{j + 1}" for k in "lva" for j in range(prob.m)]
     if head[: len(want)] != want or data.shape[1] != len(head) or len(data) < 1:
-        return [f"schedule {sched.name}: not a schedule of this scene's {m} drives, left out"]
+        return [f"schedule {sched.name}: not a schedule of this scene's {prob.m} drives, left out"]
+    return [schedule_summary(prob, head, data, ev, sched.name)]
+
+
+def schedule_summary(prob, names: list[str], data: np.ndarray, ev: dict, label: str) -> str:
+    """Adds ``schedule_duration`` (the last ``t``), ``schedule_gap_dynamic`` (to
+    ``duration_bound``) and the schedule's largest ``|v| / vmax``, ``|a| / amax``, ``|j| / jmax``
+    (``schedule_*_ratio``, NaN without that limit) to ``ev``; returns the line to print."""
+    lim = prob.limits
     T = float(data[-1, 0])
     ev["schedule_duration"] = T
     ev["schedule_gap_dynamic"] = T / ev["duration_bound"] - 1 if ev["duration_bound"] > 0 else float("nan")
-    ratios = {"v": (1 + m, lim.vmax), "a": (1 + 2 * m, lim.amax), "j": (1 + 3 * m, lim.jmax)}
-    for key, (c0, cap) in ratios.items():
-        ok = cap is not None and data.shape[1] >= c0 + m and (key != "j" or head[c0] == "j1")
-        ev[f"schedule_{key}_ratio"] = float(np.abs(data[:, c0:c0 + m]).max() / cap) if ok else float("nan")
-    return [f"schedule {sched.name}: duration {T:.6g} s, gap {100 * ev['schedule_gap_dynamic']:.3f} % "
+    for key, cap in (("v", lim.vmax), ("a", lim.amax), ("j", lim.jmax)):
+        cols = [i for i, n in enumerate(names) if n[:1] == key and n[1:].isdigit()]
+        ok = cap is not None and len(cols) == prob.m
+        ev[f"schedule_{key}_ratio"] = float(np.abs(data[:, cols]).max() / cap) if ok else float("nan")
+    return (f"schedule {label}: duration {T:.6g} s, gap {100 * ev['schedule_gap_dynamic']:.3f} % "
             f"(largest v/vmax {ev['schedule_v_ratio']:.6g}, a/amax {ev['schedule_a_ratio']:.6g}, "
-            f"j/jmax {ev['schedule_j_ratio']:.6g})"]
+            f"j/jmax {ev['schedule_j_ratio']:.6g})")
 
 
 def record_verdict(prob, ev: dict) -> str:

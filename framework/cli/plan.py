@@ -37,7 +37,7 @@ def schedule_columns(t, pos, vel, acc, jrk=None) -> tuple[list[str], list]:
     return names, cols
 
 
-def _write(prob, traj, out: str, rate: float) -> tuple[Path, Path]:
+def _write(prob, traj, out: str, rate: float) -> tuple[Path, Path, tuple[list[str], list]]:
     """The trajectory CSV (with its sidecar ``.meta.json``) and its executable schedule
     (``t, l1..lm, v1..vm, a1..am`` at ``rate`` Hz under the scene's drive limits), both
     computed before either is written; a path that cannot be written is one line."""
@@ -54,7 +54,7 @@ def _write(prob, traj, out: str, rate: float) -> tuple[Path, Path]:
         write_table(sched, *sched_cols)
     except OSError as e:
         raise TripodError(f"--out {out}: cannot write: {e.strerror or e}") from None
-    return path, sched
+    return path, sched, sched_cols
 
 
 def _stage_lines(stages: list[dict]) -> list[str]:
@@ -111,22 +111,25 @@ def cmd_refine(args) -> int:
 def _report(prob, traj, res, args, header: str) -> int:
     """Write the trajectory, from the requested start to the requested goal (exact
     endpoints), and its schedule; print what ``check`` prints, and the seconds."""
-    from framework.cli.grid import check_report, record_verdict
+    import numpy as np
+
+    from framework.cli.grid import check_report, record_verdict, schedule_summary
     from framework.problem.endpoints import attach_endpoints
     from framework.problem.evaluate import METRICS
 
     exact = attach_endpoints(prob, traj)
-    path, sched = _write(prob, exact, args.out, args.rate)
+    path, sched, (names, cols) = _write(prob, exact, args.out, args.rate)
     if res.trajectories and res.trajectories[0] is traj is exact:  # the row measured it already
         ev = {k: res.rows[0][k] for k in METRICS} | {"scene": prob.name, "L": prob.grid.L}
     else:
         ev = check_report(prob, exact)
     verdict_line = record_verdict(prob, ev)
+    sched_line = schedule_summary(prob, names, np.column_stack(cols), ev, sched.name)  # what check reads back
     ev["seconds"] = dict(res.seconds)
     s = res.seconds
     stages = res.stages[0] if res.stages else []
     ev["refiners"] = [{k: st[k] for k in ("name", "status", "message", "seconds")} for st in stages]
-    lines = [header, *_stage_lines(stages)] + format_report(ev) + [verdict_line]
+    lines = [header, *_stage_lines(stages)] + format_report(ev) + [sched_line, verdict_line]
     lines += [f"seconds: seeding {s['seeding']:.3f}, refining {s['refining']:.3f}, wavefront {s['wavefront']:.3f}",
               f"wrote {path} and {sched}"]
     emit(ev, args.json, lines)
