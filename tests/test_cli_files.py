@@ -58,8 +58,8 @@ def test_fields_equal_python_percent_g():
 
 
 def test_schedule_bytes_equal_pandas(tmp_path, default_problem_24):
-    from framework.cli.plan import schedule_columns
     from framework.motion.dynamics import schedule_arrays, schedule_for
+    from framework.motion.sampling import schedule_columns
     from seeders.wave import descend
 
     p = default_problem_24
@@ -96,8 +96,8 @@ def test_read_back_and_range(tmp_path):
 def test_schedule_with_jerks_bytes_equal_pandas(tmp_path):
     import yaml
 
-    from framework.cli.plan import schedule_columns
     from framework.motion.dynamics import schedule_arrays, schedule_for
+    from framework.motion.sampling import schedule_columns
     from framework.problem import load_problem
     from seeders.wave import descend
 

@@ -116,14 +116,21 @@ def schedule_keys(prob, traj_path: Path, ev: dict) -> list[str]:
     sched = traj_path.with_name(traj_path.stem + "_schedule.csv")
     if not sched.is_file():
         return []
-    try:
-        with sched.open() as f:
-            head = f.readline().strip().split(",")
-        data = np.loadtxt(sched, delimiter=",", skiprows=1, ndmin=2)
-    except (OSError, ValueError):
+    from framework.motion.sampling import schedule_names
+
+    try:  # one read: the header, then the numbers
+        lines = sched.read_text().splitlines()
+    except (OSError, UnicodeDecodeError):
         return [f"schedule {sched.name}: not readable, left out"]
-    want = ["t"] + [f"{k}{j + 1}" for k in "lva" for j in range(prob.m)]
-    if head[: len(want)] != want or data.shape[1] != len(head) or len(data) < 1:
+    head = lines[0].strip().split(",") if lines else []
+    want = schedule_names(prob.m)
+    if head[: len(want)] != want or len(lines) < 2:
+        return [f"schedule {sched.name}: not a schedule of this scene's {prob.m} drives, left out"]
+    try:
+        data = np.loadtxt(lines[1:], delimiter=",", ndmin=2)
+    except ValueError:
+        return [f"schedule {sched.name}: not readable, left out"]
+    if data.shape[1] != len(head):
         return [f"schedule {sched.name}: not a schedule of this scene's {prob.m} drives, left out"]
     return [schedule_summary(prob, head, data, ev, sched.name)]
 

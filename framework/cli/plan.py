@@ -26,22 +26,12 @@ def _make_refiners(text: str | None) -> list:
     return [REFINERS.make(name, **params) for name, params in _refine_specs(text)]
 
 
-def schedule_columns(t, pos, vel, acc, jrk=None) -> tuple[list[str], list]:
-    """The schedule's columns ``t, l1..lm, v1..vm, a1..am`` and ``j1..jm`` with jerks
-    (``framework.motion.dynamics.schedule_frame``)."""
-    m = pos.shape[1]
-    names, cols = ["t"], [t]
-    for key, arr in (("l", pos), ("v", vel), ("a", acc)) + ((("j", jrk),) if jrk is not None else ()):
-        names += [f"{key}{j + 1}" for j in range(m)]
-        cols += [arr[:, j] for j in range(m)]
-    return names, cols
-
-
 def _write(prob, traj, out: str, rate: float) -> tuple[Path, Path, tuple[list[str], list]]:
     """The trajectory CSV (with its sidecar ``.meta.json``) and its executable schedule
     (``t, l1..lm, v1..vm, a1..am`` at ``rate`` Hz under the scene's drive limits), both
     computed before either is written; a path that cannot be written is one line."""
     from framework.motion.dynamics import schedule_arrays
+    from framework.motion.sampling import schedule_columns
     from framework.motion.trajectory import write_table
     from framework.problem import write_trajectory
 

@@ -104,16 +104,23 @@ def _ruckig_run(p0: np.ndarray, p1: np.ndarray, limits: DriveLimits):
     return traj
 
 
+def schedule_names(m: int, jerk: bool = False) -> list[str]:
+    """The schedule's columns: ``t, l1..lm, v1..vm, a1..am`` (and ``j1..jm`` with jerks)."""
+    return ["t"] + [f"{k}{j + 1}" for k in ("lvaj" if jerk else "lva") for j in range(m)]
+
+
+def schedule_columns(t, pos, vel, acc, jrk=None) -> tuple[list[str], list[np.ndarray]]:
+    """``schedule_names`` and the matching columns of ``schedule_arrays``' output."""
+    arrays = (pos, vel, acc) + ((jrk,) if jrk is not None else ())
+    return schedule_names(pos.shape[1], jrk is not None), [t] + [a[:, j] for a in arrays for j in range(a.shape[1])]
+
+
 def schedule_frame(t, pos, vel, acc, jrk=None) -> pd.DataFrame:
-    """The schedule table: columns ``t, l1..lm, v1..vm, a1..am`` (and ``j1..jm`` with jerks)."""
+    """The schedule table (``schedule_columns`` as a DataFrame)."""
     import pandas as pd  # start-up cost: `tripod plan` writes its schedule without pandas
 
-    m = pos.shape[1]
-    cols = {"t": t}
-    arrays = (("l", pos), ("v", vel), ("a", acc)) + ((("j", jrk),) if jrk is not None else ())
-    for name, arr in arrays:
-        cols.update({f"{name}{j + 1}": arr[:, j] for j in range(m)})
-    return pd.DataFrame(cols)
+    names, cols = schedule_columns(t, pos, vel, acc, jrk)
+    return pd.DataFrame(dict(zip(names, cols, strict=True)))
 
 
 def _piece_jerk(piece, t: np.ndarray) -> np.ndarray:

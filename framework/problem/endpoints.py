@@ -28,6 +28,12 @@ def _fmt(v: np.ndarray) -> str:
     return "[" + ", ".join(f"{x:.6g}" for x in v) + "]"
 
 
+def _joins(problem, a: np.ndarray, b: np.ndarray) -> bool:
+    """Whether the straight segment between lengths ``a`` and ``b`` is segment-safe."""
+    grid = problem.grid
+    return bool(segments_safe(problem.free, grid.index(a)[None], grid.index(b)[None])[0])
+
+
 def require_connected_ends(problem) -> None:
     """One ``TripodError`` line when a requested end cannot be joined to its snapped cell by a
     segment-safe straight segment (the requested lengths lie in a forbidden cell of B, and the
@@ -36,8 +42,7 @@ def require_connected_ends(problem) -> None:
     rs, rg = requested_lengths(problem)
     grid = problem.grid
     for end, req, cell in (("start", rs, problem.start), ("goal", rg, problem.goal)):
-        near = grid.lengths(np.array(cell))
-        if not segments_safe(problem.free, grid.index(req)[None], grid.index(near)[None])[0]:
+        if not _joins(problem, req, grid.lengths(np.array(cell))):
             moved = float(np.abs(grid.index(req) - np.array(cell)).max())
             raise TripodError(
                 f"{end}: the requested lengths {_fmt(req)} lie in a forbidden cell of B, and the "
@@ -63,8 +68,7 @@ def attach_endpoints(problem, traj: Trajectory) -> Trajectory:
     for end, req, near in (("start", rs, L[0]), ("goal", rg, L[-1])):
         if np.abs(req - near).max() <= tol:
             continue
-        ok = segments_safe(problem.free, grid.index(req)[None], grid.index(near)[None])[0]
-        if not ok:
+        if not _joins(problem, req, near):
             raise TripodError(
                 f"{end}: the segment from the requested lengths {_fmt(req)} to the trajectory's "
                 f"{'first' if end == 'start' else 'last'} point {_fmt(near)} passes through a "
