@@ -161,26 +161,15 @@ WORKER_PROBLEMS = 4
 _WORKER_PROBLEMS: OrderedDict[str, Problem] = OrderedDict()
 
 
-def remember(held: OrderedDict, key: str, value=None) -> bool:
-    """Mark ``key`` as the most recent of ``held`` (storing ``value`` when given), dropping the
-    oldest beyond ``WORKER_PROBLEMS``; returns whether it was held before. The processes
-    executor's parent and workers apply the same rule, so the parent knows which problems a
-    worker still holds."""
-    known = key in held
-    old = held.pop(key, None)
-    held[key] = old if value is None else value
-    while len(held) > WORKER_PROBLEMS:
-        held.popitem(last=False)
-    return known
-
-
 def _worker_problem(job: Job) -> Problem:
     """The job's problem, built on this worker once while among its ``WORKER_PROBLEMS``."""
-    prob = _WORKER_PROBLEMS.get(job.problem_key)
+    prob = _WORKER_PROBLEMS.pop(job.problem_key, None)
     if prob is None:
         prob = job.build_problem()
         _ = prob.dist
-    remember(_WORKER_PROBLEMS, job.problem_key, prob)
+    _WORKER_PROBLEMS[job.problem_key] = prob  # now the most recent
+    while len(_WORKER_PROBLEMS) > WORKER_PROBLEMS:
+        _WORKER_PROBLEMS.popitem(last=False)
     return prob
 
 

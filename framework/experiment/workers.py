@@ -26,10 +26,10 @@ from collections.abc import Iterator
 
 from framework.base import isolation
 from framework.experiment.executors import (
+    WORKER_PROBLEMS,
     ProblemFor,
     adopt_registrations,
     registrations,
-    remember,
     run_guarded,
     timed_problem,
     timeout_message,
@@ -44,6 +44,19 @@ RETIRE = ("timeout", "error")
 
 _PRELOAD = ["framework.experiment.jobs", "framework.problem", "framework.planning.seeder",
             "framework.planning.refiner", "numpy", "pandas", "scipy.spatial"]
+
+
+def _remember(held: OrderedDict, key: str, value=None) -> bool:
+    """Mark ``key`` as the most recent of ``held`` (storing ``value`` when given), dropping the
+    oldest beyond ``WORKER_PROBLEMS`` (the Dask worker's rule, ``executors._worker_problem``);
+    returns whether it was held before. The parent and the worker apply the same rule, so the
+    parent knows which problems a worker still holds."""
+    known = key in held
+    old = held.pop(key, None)
+    held[key] = old if value is None else value
+    while len(held) > WORKER_PROBLEMS:
+        held.popitem(last=False)
+    return known
 
 
 def _serve(conn, entries: dict) -> None:
@@ -63,7 +76,7 @@ def _serve(conn, entries: dict) -> None:
         except (EOFError, OSError):
             return
         try:
-            remember(problems, job.problem_key, problem)
+            _remember(problems, job.problem_key, problem)
             out = run_guarded(job, problems[job.problem_key], b_seconds,
                               warmed=lambda: conn.send_bytes(WARMED))
             data = pickle.dumps(out, protocol=pickle.HIGHEST_PROTOCOL)
@@ -89,7 +102,7 @@ class _Worker:
         self.warm = False
 
     def send(self, job: Job, problem: Problem, b_seconds: float) -> None:
-        known = remember(self.held, job.problem_key)
+        known = _remember(self.held, job.problem_key)
         data = pickle.dumps((job, None if known else problem, b_seconds), protocol=pickle.HIGHEST_PROTOCOL)
         self.job, self.t0, self.warm = job, time.monotonic(), False
         self.conn.send_bytes(data)
