@@ -7,7 +7,9 @@ exact requested ends and the bound of those ends (``duration_bound``). A pipelin
 at corners; ``clear``: the wall-avoiding paths, one per wall weight) and its refiners: ``turn``,
 ``turn+blend``, ``dl+blend`` (after wave), ``clear+fir``, ``clear+fir+casadi_time``,
 ``wave+fir``, ``wave+gcs_corridor``; the fastest path of a seeder's is kept. Reported per row:
-``gap_dynamic = duration / duration_bound - 1``, the seeder's seconds (``seconds_seeding``, all
+``gap_dynamic = duration / duration_bound - 1`` (the row's bound, with the end-set term of
+docs/dynamics.md Theorem 3) and ``gap_basic`` against the basic exact-ends bound without it
+(``bound_basic``), the seeder's seconds (``seconds_seeding``, all
 its paths) apart from the refiners' on the kept path (``seconds_refine``; ``seconds_refine_all``
 over every path), whether the output is segment-safe, its smallest clearance and
 ``aspect * J`` along dense samples and whether it is certified. B and the wavefront are built
@@ -33,6 +35,8 @@ sys.path.insert(0, str(ROOT))
 
 from framework.planning.pipeline import plan  # noqa: E402
 from framework.problem import load_problem  # noqa: E402
+from framework.problem.bounds import exact_ends_duration_bound  # noqa: E402
+from framework.problem.endpoints import requested_lengths  # noqa: E402
 
 SCENES = {"default": "default.yaml", "narrow": "narrow.yaml", "two_rod": "two_rod.yaml"}
 #: name -> (seeder, trajectories asked, refiners); the fastest result of a seeder's paths is kept
@@ -54,11 +58,15 @@ def run(problem, pipeline: tuple[str, int, list[str]], seed: int) -> dict:
     res = plan(problem, seeder, [list(refiners)], n, seed, continuous=True)
     rows = [r for r in res.rows if np.isfinite(r.get("duration_dynamic", math.nan))]
     if not rows:
-        return {"gap_dynamic": math.nan, "status": "; ".join(r["status"] for r in res.rows),
+        return {"gap_dynamic": math.nan, "gap_basic": math.nan, "status": "; ".join(r["status"] for r in res.rows),
                 "seconds_seeding": res.seconds["seeding"], "seconds_refine": math.nan}
     ok = [r for r in rows if r["status"] == "ok"] or rows
     r = min(ok, key=lambda r: r["duration_dynamic"])
+    rs, rg = requested_lengths(problem)
+    basic = exact_ends_duration_bound(problem.bound_steps, problem.grid.h, rs, problem.start_lengths, rg,
+                                      problem.goal_lengths, problem.limits)
     return {"gap_dynamic": r["gap_dynamic"], "duration": r["duration_dynamic"], "bound": r["duration_bound"],
+            "bound_basic": basic, "gap_basic": r["duration_dynamic"] / basic - 1,
             "seconds_seeding": res.seconds["seeding"], "seconds_refine": r["seconds_refine"],
             "seconds_refine_all": res.seconds["refining"], "segment_safe": r["segment_safe"],
             "certified_safe": r.get("certified_safe"), "min_clearance": r["min_clearance"],
@@ -124,7 +132,7 @@ def main() -> None:
         df.to_csv(args.out, index=False)
     keys = ["scene", "L", "amax", "jmax", "pipeline"]
     g = df.groupby(keys, dropna=False).agg(
-        gap_mean=("gap_dynamic", "mean"), gap_max=("gap_dynamic", "max"),
+        gap_mean=("gap_dynamic", "mean"), gap_max=("gap_dynamic", "max"), gap_basic_max=("gap_basic", "max"),
         seeding_max=("seconds_seeding", "max"), refine_max=("seconds_refine", "max"),
         safe=("segment_safe", lambda s: bool(s.fillna(False).all())))
     print(g.to_string(float_format=lambda v: f"{v:.4f}"))

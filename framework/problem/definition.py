@@ -126,6 +126,12 @@ class Problem:
         """Wavefront distance (steps) from the goal over allowed cells; -1 = unreachable."""
         return self._wavefront[0]
 
+    @cached_property
+    def start_dist(self) -> np.ndarray:
+        """Wavefront distance (steps) from the start over allowed cells (the exact-ends bound's
+        end-set term, docs/dynamics.md Theorem 3); computed on first use."""
+        return distance_field(self.free, self.start)
+
     @property
     def dist_seconds(self) -> float:
         """Seconds the wavefront took (NaN until it is computed; compilation excluded)."""

@@ -16,7 +16,7 @@ import numpy as np
 from framework.motion.dynamics import duration_for
 from framework.motion.profiles import duration_bound
 from framework.motion.trajectory import METRIC_COLUMNS, metrics
-from framework.problem.bounds import exact_ends_length_bound
+from framework.problem.bounds import ends_sets_bound, exact_ends_length_bound
 
 #: the safety columns (``safety_columns``)
 SAFETY_COLUMNS = ("point_safe", "segment_safe", "unsafe_segments", "endpoints_match", "on_grid")
@@ -82,14 +82,20 @@ def safety_columns(problem, traj) -> dict:
 
 def ends_bounds(problem, lengths: np.ndarray) -> tuple[float, float]:
     """``(bound, grid)`` for a path between the first and last of ``lengths``: the exact-ends
-    bound on its Chebyshev length (``exact_ends_length_bound``) and the Chebyshev length of the
+    bound on its Chebyshev length (``exact_ends_length_bound`` with the end-set term of
+    docs/dynamics.md, Theorem 3) and the Chebyshev length of the
     best grid path between the same ends, ``|r_s - C0|_inf + d h + |CK - r_g|_inf``."""
     lengths = np.asarray(lengths, dtype=float)
     r_s, r_g = lengths[0], lengths[-1]
     c0, ck = problem.grid.lengths(np.array(problem.start)), problem.grid.lengths(np.array(problem.goal))
     d = problem.bound_steps
     steps = math.nan if d is None else float(d)
-    bound = exact_ends_length_bound(steps, problem.grid.h, r_s, c0, r_g, ck)
+    sets = -math.inf
+    x_s, x_g = problem.grid.index(r_s), problem.grid.index(r_g)
+    if d is not None and not (np.array_equal(x_s, problem.start) and np.array_equal(x_g, problem.goal)):
+        sets = ends_sets_bound(problem.free, problem.grid.h, x_s, problem.start, problem.start_dist,
+                               x_g, problem.goal, problem.dist)
+    bound = exact_ends_length_bound(steps, problem.grid.h, r_s, c0, r_g, ck, sets)
     grid = float(np.abs(r_s - c0).max() + steps * problem.grid.h + np.abs(ck - r_g).max())
     return float(bound), grid
 

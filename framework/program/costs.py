@@ -3,19 +3,20 @@
 A target is an approach pose (a stage's start or end, or home). The positioning move from
 target ``p`` to target ``q`` has the certified lower bound ``exact_ends_duration_bound``
 (framework/problem/bounds.py, docs/method.md "The exact-ends bound") of the wavefront distance
-between their cells. The wavefront graph is undirected, so one wavefront per distinct cell
+between their cells, with the end-set term of docs/dynamics.md, Theorem 3. The wavefront graph is undirected, so one wavefront per distinct cell
 gives the bounds both ways.
 """
 
 from __future__ import annotations
 
+import itertools
 import time
 from concurrent.futures import Executor
 from dataclasses import dataclass
 
 import numpy as np
 
-from framework.problem.bounds import exact_ends_duration_bound
+from framework.problem.bounds import end_cells, end_sets_bound, exact_ends_duration_bound
 from framework.problem.definition import warm_wavefront
 from framework.program.spec import Job, Target
 from framework.space.wavefront import distance_field
@@ -87,8 +88,15 @@ def move_costs(job: Job, executor: Executor | None = None) -> Costs:
     for q, t in enumerate(targets):
         d = fields[t.cell]
         steps[:, q] = [d[s.cell] for s in targets]
+    ends = [end_cells(job.space.free, grid.index(t.lengths)) for t in targets]
+    sets = np.full((n, n), -np.inf)
+    for p, q in itertools.permutations(range(n), 2):
+        cp, cq = targets[p].cell, targets[q].cell
+        if cp != cq:
+            sets[p, q] = max(end_sets_bound(ends[p], cp, ends[q], fields[cp]),
+                             end_sets_bound(ends[q], cq, ends[p], fields[cq])) * grid.h
     bound = exact_ends_duration_bound(steps, grid.h, L[:, None, :], C[:, None, :], L[None, :, :],
-                                      C[None, :, :], job.limits)
+                                      C[None, :, :], job.limits, sets)
     return Costs(targets, key, fields, np.asarray(bound), secs, len(fields))
 
 
