@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from framework.problem import build_problem
-from framework.problem.bounds import end_cells, ends_sets_bound, exact_ends_length_bound
+from framework.problem.bounds import end_cells, ends_sets_bound, exact_ends_duration_bound, exact_ends_length_bound
 from framework.problem.endpoints import attach_endpoints, requested_lengths
 from framework.problem.evaluate import ends_bounds, ends_duration_bound
 from framework.problem.scene import parse_scene
@@ -159,3 +159,29 @@ def test_below_random_safe_paths_on_random_scenes(seed):
         assert np.allclose(L[[0, -1]], [rs, rg])
         assert np.abs(np.diff(L, axis=0)).max(axis=1).sum() >= bound * (1 - 1e-12)
     assert ends_duration_bound(p, np.stack([rs, rg])) > 0
+
+
+def test_program_move_bounds_take_the_end_sets_pair_by_pair(tmp_path):
+    """The programs' vectorised move bounds equal Theorem 3 computed for each pair on its own,
+    and are never below the basic exact-ends bound."""
+    from framework.program.costs import move_costs
+    from framework.program.spec import load_job
+    from tests.program_jobs import random_job, write_job
+
+    job = load_job(write_job(random_job(np.random.default_rng(4), 6, L=24), tmp_path / "job.yaml"))
+    costs = move_costs(job)
+    grid, free = job.space.grid, job.space.free
+    raised = 0
+    for p, a in enumerate(costs.targets):
+        for q, b in enumerate(costs.targets):
+            steps = costs.fields[b.cell][a.cell]
+            ca, cb = grid.lengths(np.array(a.cell)), grid.lengths(np.array(b.cell))
+            sets = -math.inf if a.cell == b.cell else ends_sets_bound(
+                free, grid.h, grid.index(a.lengths), a.cell, costs.fields[a.cell],
+                grid.index(b.lengths), b.cell, costs.fields[b.cell])
+            want = exact_ends_duration_bound(steps, grid.h, a.lengths, ca, b.lengths, cb, job.limits, sets)
+            basic = exact_ends_duration_bound(steps, grid.h, a.lengths, ca, b.lengths, cb, job.limits)
+            assert costs.bound[p, q] == pytest.approx(want, rel=1e-12, nan_ok=True)
+            assert not costs.bound[p, q] < basic
+            raised += bool(costs.bound[p, q] > basic * (1 + 1e-6))
+    assert raised > 0

@@ -76,20 +76,51 @@ def end_cells(free: np.ndarray, x, reach: float = REACH) -> EndCells:
     return EndCells(cells, counts[ok], thresholds[ok])
 
 
-def end_sets_bound(near: EndCells, cell, far: EndCells, field: np.ndarray) -> float:
-    """Theorem 3 (docs/dynamics.md) with the near end's set ``{cell}``: the largest
-    ``D_j + t_near + t_j - 2`` over the far end's sets ``A_j`` (thresholds ``t_j``), where
-    ``D_j >= 1`` is the least of ``field`` (the wavefront distance from ``cell``) over ``A_j``.
-    A lower bound, in cells, on the Chebyshev length of every safe curve between the two exact
-    ends; ``-inf`` when the theorem gives nothing."""
+@dataclass(frozen=True)
+class EndStack:
+    """Several ends' ``EndCells`` padded to one shape, for ``end_sets_bounds``: ``cells``
+    ``(Q, K, m)`` with ``valid`` ``(Q, K)``, and ``counts``/``thresholds`` ``(Q, J)``, padded
+    with a count of 1 and a threshold of ``-inf``."""
+
+    cells: np.ndarray
+    valid: np.ndarray
+    counts: np.ndarray
+    thresholds: np.ndarray
+
+
+def stack_ends(ends: list[EndCells]) -> EndStack:
+    q = len(ends)
+    k = max([len(e.cells) for e in ends] + [1])
+    j = max([len(e.counts) for e in ends] + [1])
+    m = ends[0].cells.shape[1] if ends else 1
+    cells, valid = np.zeros((q, k, m), dtype=np.int64), np.zeros((q, k), dtype=bool)
+    counts, thresholds = np.ones((q, j), dtype=np.int64), np.full((q, j), -math.inf)
+    for i, e in enumerate(ends):
+        cells[i, :len(e.cells)], valid[i, :len(e.cells)] = e.cells, True
+        counts[i, :len(e.counts)], thresholds[i, :len(e.counts)] = e.counts, e.thresholds
+    return EndStack(cells, valid, counts, thresholds)
+
+
+def end_sets_bounds(near: EndCells, cell, far: EndStack, field: np.ndarray) -> np.ndarray:
+    """Theorem 3 (docs/dynamics.md) with the near end's set ``{cell}``, for each far end of the
+    stack: the largest ``D_j + t_near + t_j - 2`` over that end's sets ``A_j`` (thresholds
+    ``t_j``), where ``D_j >= 1`` is the least of ``field`` (the wavefront distance from
+    ``cell``) over ``A_j``. A lower bound, in cells, on the Chebyshev length of every safe curve
+    between the two exact ends; ``-inf`` where the theorem gives nothing."""
+    out = np.full(len(far.cells), -math.inf)
     t_near = near.alone(cell)
-    if math.isnan(t_near) or far.counts.size == 0:
-        return -math.inf
-    f = field[tuple(far.cells.T)].astype(float)
-    f[f < 0] = math.inf  # a cell the wavefront does not reach is on no walk between the ends
-    D = np.minimum.accumulate(f)[far.counts - 1]
-    ok = np.isfinite(D) & (D >= 1)
-    return float((D[ok] + far.thresholds[ok]).max() + t_near - 2) if ok.any() else -math.inf
+    if math.isnan(t_near) or far.cells.size == 0:
+        return out
+    f = field[tuple(np.moveaxis(far.cells, -1, 0))].astype(float)
+    f[(f < 0) | ~far.valid] = math.inf  # a cell the wavefront does not reach is on no walk
+    D = np.take_along_axis(np.minimum.accumulate(f, axis=1), far.counts - 1, axis=1)
+    val = np.where(np.isfinite(D) & (D >= 1), D + far.thresholds, -math.inf).max(axis=1)
+    return np.where(np.isfinite(val), val + t_near - 2, -math.inf)
+
+
+def end_sets_bound(near: EndCells, cell, far: EndCells, field: np.ndarray) -> float:
+    """``end_sets_bounds`` for one far end."""
+    return float(end_sets_bounds(near, cell, stack_ends([far]), field)[0])
 
 
 def ends_sets_bound(free: np.ndarray, h: float, x_s, c0, field_c0, x_g, ck, field_ck) -> float:
@@ -127,5 +158,6 @@ def exact_ends_duration_bound(steps, h: float, r_s, c0, r_g, ck,
     return out.reshape(np.shape(s))
 
 
-__all__ = ["REACH", "EndCells", "end_cells", "end_sets_bound", "ends_sets_bound",
+__all__ = ["REACH", "EndCells", "EndStack", "end_cells", "end_sets_bound", "end_sets_bounds", "ends_sets_bound",
+           "stack_ends",
            "exact_ends_duration_bound", "exact_ends_length_bound"]

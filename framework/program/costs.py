@@ -9,14 +9,18 @@ gives the bounds both ways.
 
 from __future__ import annotations
 
-import itertools
 import time
 from concurrent.futures import Executor
 from dataclasses import dataclass
 
 import numpy as np
 
-from framework.problem.bounds import end_cells, end_sets_bound, exact_ends_duration_bound
+from framework.problem.bounds import (
+    end_cells,
+    end_sets_bounds,
+    exact_ends_duration_bound,
+    stack_ends,
+)
 from framework.problem.definition import warm_wavefront
 from framework.program.spec import Job, Target
 from framework.space.wavefront import distance_field
@@ -89,12 +93,11 @@ def move_costs(job: Job, executor: Executor | None = None) -> Costs:
         d = fields[t.cell]
         steps[:, q] = [d[s.cell] for s in targets]
     ends = [end_cells(job.space.free, grid.index(t.lengths)) for t in targets]
-    sets = np.full((n, n), -np.inf)
-    for p, q in itertools.permutations(range(n), 2):
-        cp, cq = targets[p].cell, targets[q].cell
-        if cp != cq:
-            sets[p, q] = max(end_sets_bound(ends[p], cp, ends[q], fields[cp]),
-                             end_sets_bound(ends[q], cq, ends[p], fields[cq])) * grid.h
+    stack = stack_ends(ends)
+    # near[p, q]: Theorem 3 with p's own cell alone; a move's term is the better way round
+    near = np.array([end_sets_bounds(ends[p], t.cell, stack, fields[t.cell]) for p, t in enumerate(targets)])
+    same = np.array([[a.cell == b.cell for b in targets] for a in targets])
+    sets = np.where(same, -np.inf, np.maximum(near, near.T) * grid.h)
     bound = exact_ends_duration_bound(steps, grid.h, L[:, None, :], C[:, None, :], L[None, :, :],
                                       C[None, :, :], job.limits, sets)
     return Costs(targets, key, fields, np.asarray(bound), secs, len(fields))
