@@ -11,7 +11,12 @@ import numpy as np
 import pytest
 
 from framework.problem import build_problem
-from framework.problem.bounds import end_cells, ends_sets_bound, exact_ends_duration_bound, exact_ends_length_bound
+from framework.problem.bounds import (
+    end_cells,
+    ends_sets_bound,
+    exact_ends_duration_bound,
+    exact_ends_length_bound,
+)
 from framework.problem.endpoints import attach_endpoints, requested_lengths
 from framework.problem.evaluate import ends_bounds, ends_duration_bound
 from framework.problem.scene import parse_scene
