@@ -190,3 +190,9 @@ def test_program_move_bounds_take_the_end_sets_pair_by_pair(tmp_path):
             assert not costs.bound[p, q] < basic
             raised += bool(costs.bound[p, q] > basic * (1 + 1e-6))
     assert raised > 0
+
+
+def test_an_end_outside_the_grid_or_not_finite_has_no_sets():
+    free = np.ones((6, 6), dtype=bool)
+    for x in ([np.nan, 2.0], [20.0, 2.0], [-4.0, -4.0]):
+        assert end_cells(free, np.array(x)).counts.size == 0

@@ -53,9 +53,11 @@ def end_cells(free: np.ndarray, x, reach: float = REACH) -> EndCells:
     ``free`` (docs/dynamics.md, Theorem 3). Only sets whose threshold exceeds 1/2 are kept."""
     x = np.asarray(x, dtype=float)
     shape = np.array(free.shape)
+    none = EndCells(np.zeros((0, x.size), dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0))
+    if not np.all(np.isfinite(x)):
+        return none
     lo = np.maximum(np.ceil(x - reach), 0).astype(np.int64)
     hi = np.minimum(np.floor(x + reach), shape - 1).astype(np.int64)
-    none = EndCells(np.zeros((0, x.size), dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0))
     if np.any(lo > hi):
         return none
     axes = np.meshgrid(*[np.arange(a, b + 1) for a, b in zip(lo, hi, strict=True)], indexing="ij")
