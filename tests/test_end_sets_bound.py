@@ -13,7 +13,7 @@ import pytest
 from framework.problem import build_problem
 from framework.problem.bounds import (
     end_cells,
-    ends_sets_bound,
+    end_set_term,
     exact_ends_duration_bound,
     exact_ends_length_bound,
 )
@@ -29,7 +29,7 @@ def _sets(free: np.ndarray, xs, xg) -> tuple[float, float]:
     """(end-set term, basic term d - e_s - e_g), index units, the cells the nearest ones."""
     c0, ck = tuple(np.rint(xs).astype(int)), tuple(np.rint(xg).astype(int))
     f0, fk = distance_field(free, c0), distance_field(free, ck)
-    sets = ends_sets_bound(free, 1.0, xs, c0, f0, xg, ck, fk)
+    sets = end_set_term(free, 1.0, xs, c0, f0, xg, ck, fk)
     basic = f0[ck] - np.abs(np.subtract(xs, c0)).max() - np.abs(np.subtract(xg, ck)).max()
     return sets, float(basic)
 
@@ -181,7 +181,7 @@ def test_program_move_bounds_take_the_end_sets_pair_by_pair(tmp_path):
         for q, b in enumerate(costs.targets):
             steps = costs.fields[b.cell][a.cell]
             ca, cb = grid.lengths(np.array(a.cell)), grid.lengths(np.array(b.cell))
-            sets = -math.inf if a.cell == b.cell else ends_sets_bound(
+            sets = -math.inf if a.cell == b.cell else end_set_term(
                 free, grid.h, grid.index(a.lengths), a.cell, costs.fields[a.cell],
                 grid.index(b.lengths), b.cell, costs.fields[b.cell])
             want = exact_ends_duration_bound(steps, grid.h, a.lengths, ca, b.lengths, cb, job.limits, sets)

@@ -7,7 +7,7 @@ between the snapped cells C0 and CK (docs/method.md#the-lower-bound). A motion t
 the exact lengths ``r_s`` and ends at ``r_g`` becomes such a path once the straight connectors
 ``C0 -> r_s`` and ``r_g -> CK`` are added, so its own Chebyshev length is at least
 ``S_min - |r_s - C0|_inf - |r_g - CK|_inf``; every path is also at least as long as the straight
-line, ``|r_g - r_s|_inf``. The end-set term (``end_sets_bound``, Theorem 3) looks at which
+line, ``|r_g - r_s|_inf``. The end-set term (``end_set_term``, Theorem 3) looks at which
 allowed cells lie near each exact end, so an end offset away from the other end no longer
 shortens the bound. The duration version feeds the length bound to Theorems 1-2 of
 docs/dynamics.md (``framework.motion.profiles.duration_bound``). One function for any ``m`` and
@@ -80,7 +80,7 @@ def end_cells(free: np.ndarray, x, reach: float = REACH) -> EndCells:
 
 @dataclass(frozen=True)
 class EndStack:
-    """Several ends' ``EndCells`` padded to one shape, for ``end_sets_bounds``: ``cells``
+    """Several ends' ``EndCells`` padded to one shape, for ``end_set_terms``: ``cells``
     ``(Q, K, m)`` with ``valid`` ``(Q, K)``, and ``counts``/``thresholds`` ``(Q, J)``, padded
     with a count of 1 and a threshold of ``-inf``."""
 
@@ -91,6 +91,7 @@ class EndStack:
 
 
 def stack_ends(ends: list[EndCells]) -> EndStack:
+    """``ends`` padded into one ``EndStack``."""
     q = len(ends)
     k = max([len(e.cells) for e in ends] + [1])
     j = max([len(e.counts) for e in ends] + [1])
@@ -103,7 +104,7 @@ def stack_ends(ends: list[EndCells]) -> EndStack:
     return EndStack(cells, valid, counts, thresholds)
 
 
-def end_sets_bounds(near: EndCells, cell, far: EndStack, field: np.ndarray) -> np.ndarray:
+def end_set_terms(near: EndCells, cell, far: EndStack, field: np.ndarray) -> np.ndarray:
     """Theorem 3 (docs/dynamics.md) with the near end's set ``{cell}``, for each far end of the
     stack: the largest ``D_j + t_near + t_j - 2`` over that end's sets ``A_j`` (thresholds
     ``t_j``), where ``D_j >= 1`` is the least of ``field`` (the wavefront distance from
@@ -120,17 +121,12 @@ def end_sets_bounds(near: EndCells, cell, far: EndStack, field: np.ndarray) -> n
     return np.where(np.isfinite(val), val + t_near - 2, -math.inf)
 
 
-def end_sets_bound(near: EndCells, cell, far: EndCells, field: np.ndarray) -> float:
-    """``end_sets_bounds`` for one far end."""
-    return float(end_sets_bounds(near, cell, stack_ends([far]), field)[0])
-
-
-def ends_sets_bound(free: np.ndarray, h: float, x_s, c0, field_c0, x_g, ck, field_ck) -> float:
+def end_set_term(free: np.ndarray, h: float, x_s, c0, field_c0, x_g, ck, field_ck) -> float:
     """Theorem 3 (docs/dynamics.md) in length units, both ways round: the exact ends ``x_s`` and
     ``x_g`` in index units, their cells ``c0`` and ``ck`` and the wavefront fields from them."""
     s, g = end_cells(free, x_s), end_cells(free, x_g)
-    best = max(end_sets_bound(s, c0, g, field_c0), end_sets_bound(g, ck, s, field_ck))
-    return best * float(h)
+    best = max(end_set_terms(s, c0, stack_ends([g]), field_c0)[0], end_set_terms(g, ck, stack_ends([s]), field_ck)[0])
+    return float(best) * float(h)
 
 
 def exact_ends_length_bound(steps, h: float, r_s, c0, r_g, ck, sets=-math.inf) -> np.ndarray | float:
@@ -138,7 +134,7 @@ def exact_ends_length_bound(steps, h: float, r_s, c0, r_g, ck, sets=-math.inf) -
     ``(..., m)``) whose snapped cells have the lengths ``c0`` and ``ck``, given the wavefront's
     ``steps`` between the cells (``d``, negative or NaN = unreachable, giving NaN):
     ``max(d h - |r_s - c0|_inf - |r_g - ck|_inf, |r_g - r_s|_inf, sets)``, with ``sets`` the
-    end-set term (``ends_sets_bound``, length units) when it was computed."""
+    end-set term (``end_set_term``, length units) when it was computed."""
     r_s, c0, r_g, ck = (np.asarray(x, dtype=float) for x in (r_s, c0, r_g, ck))
     d = np.asarray(steps, dtype=float)
     conn = np.abs(r_s - c0).max(axis=-1) + np.abs(r_g - ck).max(axis=-1)
@@ -160,6 +156,5 @@ def exact_ends_duration_bound(steps, h: float, r_s, c0, r_g, ck,
     return out.reshape(np.shape(s))
 
 
-__all__ = ["REACH", "EndCells", "EndStack", "end_cells", "end_sets_bound", "end_sets_bounds", "ends_sets_bound",
-           "stack_ends",
-           "exact_ends_duration_bound", "exact_ends_length_bound"]
+__all__ = ["REACH", "EndCells", "EndStack", "end_cells", "end_set_term", "end_set_terms",
+           "exact_ends_duration_bound", "exact_ends_length_bound", "stack_ends"]

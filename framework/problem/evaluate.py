@@ -16,7 +16,7 @@ import numpy as np
 from framework.motion.dynamics import duration_for
 from framework.motion.profiles import duration_bound
 from framework.motion.trajectory import METRIC_COLUMNS, metrics
-from framework.problem.bounds import ends_sets_bound, exact_ends_length_bound
+from framework.problem.bounds import end_set_term, exact_ends_length_bound
 
 #: the safety columns (``safety_columns``)
 SAFETY_COLUMNS = ("point_safe", "segment_safe", "unsafe_segments", "endpoints_match", "on_grid")
@@ -93,7 +93,7 @@ def ends_bounds(problem, lengths: np.ndarray) -> tuple[float, float]:
     sets = -math.inf
     x_s, x_g = problem.grid.index(r_s), problem.grid.index(r_g)
     if d is not None and not (np.array_equal(x_s, problem.start) and np.array_equal(x_g, problem.goal)):
-        sets = ends_sets_bound(problem.free, problem.grid.h, x_s, problem.start, problem.start_dist,
+        sets = end_set_term(problem.free, problem.grid.h, x_s, problem.start, problem.start_dist,
                                x_g, problem.goal, problem.dist)
     bound = exact_ends_length_bound(steps, problem.grid.h, r_s, c0, r_g, ck, sets)
     grid = float(np.abs(r_s - c0).max() + steps * problem.grid.h + np.abs(ck - r_g).max())

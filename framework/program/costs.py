@@ -3,8 +3,8 @@
 A target is an approach pose (a stage's start or end, or home). The positioning move from
 target ``p`` to target ``q`` has the certified lower bound ``exact_ends_duration_bound``
 (framework/problem/bounds.py, docs/method.md "The exact-ends bound") of the wavefront distance
-between their cells, with the end-set term of docs/dynamics.md, Theorem 3. The wavefront graph is undirected, so one wavefront per distinct cell
-gives the bounds both ways.
+between their cells, with the end-set term of docs/dynamics.md, Theorem 3. The wavefront graph
+is undirected, so one wavefront per distinct cell gives the bounds both ways.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ import numpy as np
 
 from framework.problem.bounds import (
     end_cells,
-    end_sets_bounds,
+    end_set_terms,
     exact_ends_duration_bound,
     stack_ends,
 )
@@ -95,8 +95,9 @@ def move_costs(job: Job, executor: Executor | None = None) -> Costs:
     ends = [end_cells(job.space.free, grid.index(t.lengths)) for t in targets]
     stack = stack_ends(ends)
     # near[p, q]: Theorem 3 with p's own cell alone; a move's term is the better way round
-    near = np.array([end_sets_bounds(ends[p], t.cell, stack, fields[t.cell]) for p, t in enumerate(targets)])
-    same = np.array([[a.cell == b.cell for b in targets] for a in targets])
+    near = np.array([end_set_terms(ends[p], t.cell, stack, fields[t.cell]) for p, t in enumerate(targets)])
+    cells = np.array([t.cell for t in targets])
+    same = (cells[:, None, :] == cells[None, :, :]).all(axis=-1)
     sets = np.where(same, -np.inf, np.maximum(near, near.T) * grid.h)
     bound = exact_ends_duration_bound(steps, grid.h, L[:, None, :], C[:, None, :], L[None, :, :],
                                       C[None, :, :], job.limits, sets)
