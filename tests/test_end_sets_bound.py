@@ -86,8 +86,8 @@ def _fine_path_length(free: np.ndarray, xs, xg, k: int) -> float:
 
     fs, fg = cell(xs), cell(xg)
     d = distance_field(fine, tuple(fg))[tuple(fs)]
-    centre = lambda f: (f + 0.5) / k - 0.5  # noqa: E731
-    return float(np.abs(xs - centre(fs)).max() + d / k + np.abs(xg - centre(fg)).max())
+    cs, cg = (fs + 0.5) / k - 0.5, (fg + 0.5) / k - 0.5  # the fine cells' centres
+    return float(np.abs(xs - cs).max() + d / k + np.abs(xg - cg).max())
 
 
 def test_never_above_a_safe_fine_grid_path_around_obstacles():

@@ -110,15 +110,13 @@ def end_set_terms(near: EndCells, cell, far: EndStack, field: np.ndarray) -> np.
     ``t_j``), where ``D_j >= 1`` is the least of ``field`` (the wavefront distance from
     ``cell``) over ``A_j``. A lower bound, in cells, on the Chebyshev length of every safe curve
     between the two exact ends; ``-inf`` where the theorem gives nothing."""
-    out = np.full(len(far.cells), -math.inf)
     t_near = near.alone(cell)
     if math.isnan(t_near) or far.cells.size == 0:
-        return out
+        return np.full(len(far.cells), -math.inf)
     f = field[tuple(np.moveaxis(far.cells, -1, 0))].astype(float)
     f[(f < 0) | ~far.valid] = math.inf  # a cell the wavefront does not reach is on no walk
     D = np.take_along_axis(np.minimum.accumulate(f, axis=1), far.counts - 1, axis=1)
-    val = np.where(np.isfinite(D) & (D >= 1), D + far.thresholds, -math.inf).max(axis=1)
-    return np.where(np.isfinite(val), val + t_near - 2, -math.inf)
+    return np.where(np.isfinite(D) & (D >= 1), D + far.thresholds, -math.inf).max(axis=1) + t_near - 2
 
 
 def end_set_term(free: np.ndarray, h: float, x_s, c0, field_c0, x_g, ck, field_ck) -> float:
